@@ -1,0 +1,411 @@
+//! The `[fire]` section of a scenario file, and its validation into a [`FireModel`].
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    asc::read_asc, error::FireError, grid::Grid, levelset::NumericsConfig, spread::SpreadShape,
+};
+
+/// One circular ignition.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ignition {
+    /// Centre x, metres from the domain's lower-left corner.
+    pub x_m: f64,
+    /// Centre y, metres from the domain's lower-left corner.
+    pub y_m: f64,
+    /// Radius already burned at t = 0, metres. Default 50.
+    #[serde(default = "default_radius")]
+    pub radius_m: f64,
+}
+
+fn default_radius() -> f64 {
+    50.0
+}
+
+/// One ignition or several (their fronts merge as they grow).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Ignitions {
+    /// `ignition = { x_m = .., y_m = .. }`
+    One(Ignition),
+    /// `ignition = [{ .. }, { .. }]`
+    Many(Vec<Ignition>),
+}
+
+impl Ignitions {
+    /// All ignitions as a slice.
+    pub fn as_slice(&self) -> &[Ignition] {
+        match self {
+            Ignitions::One(i) => std::slice::from_ref(i),
+            Ignitions::Many(v) => v,
+        }
+    }
+}
+
+/// How fast the front spreads (SPEC §2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SpreadConfig {
+    /// The same rate in every direction (paper eq. 3).
+    Isotropic {
+        /// Spread rate, m/s.
+        rate_mps: f64,
+    },
+    /// The wind-driven ellipse of Anderson (1983); see [`SpreadShape::elliptical`].
+    Elliptical {
+        /// Head (downwind) rate, m/s. Default 1.33 (Kilmore East, paper Table 1).
+        #[serde(default = "default_head")]
+        head_mps: f64,
+        /// Mid-flame wind speed, m/s. Default 7 (paper Table 1: 5.1–9.2).
+        #[serde(default = "default_wind")]
+        midflame_wind_mps: f64,
+        /// Direction the fire is pushed toward, degrees counter-clockwise from +x (east).
+        /// Default 45.
+        #[serde(default = "default_wind_deg")]
+        wind_deg: f64,
+    },
+}
+
+fn default_head() -> f64 {
+    1.33
+}
+fn default_wind() -> f64 {
+    7.0
+}
+fn default_wind_deg() -> f64 {
+    45.0
+}
+
+impl Default for SpreadConfig {
+    fn default() -> Self {
+        SpreadConfig::Elliptical {
+            head_mps: default_head(),
+            midflame_wind_mps: default_wind(),
+            wind_deg: default_wind_deg(),
+        }
+    }
+}
+
+/// Unit of the values of an arrival-time raster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeUnit {
+    /// Seconds.
+    S,
+    /// Minutes (what FARSITE and FlamMap write). The default.
+    #[default]
+    Min,
+    /// Hours.
+    H,
+}
+
+impl TimeUnit {
+    fn seconds(self) -> f64 {
+        match self {
+            TimeUnit::S => 1.0,
+            TimeUnit::Min => 60.0,
+            TimeUnit::H => 3600.0,
+        }
+    }
+}
+
+/// The `[fire]` section. Either a simulated fire (`nx`, `ny`, `cell_m`, `ignition`, `spread`,
+/// all with defaults) or an imported one (`arrival`, which then sets the grid).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FireConfig {
+    /// Grid nodes along x. Default 400.
+    pub nx: Option<usize>,
+    /// Grid nodes along y. Default 400.
+    pub ny: Option<usize>,
+    /// Grid spacing, metres. Default 10.
+    pub cell_m: Option<f64>,
+    /// Ignition(s). Default: one of radius 50 m at the centre of the domain.
+    pub ignition: Option<Ignitions>,
+    /// Spread model. Default: elliptical, 1.33 m/s head, 7 m/s mid-flame wind toward 45°.
+    pub spread: Option<SpreadConfig>,
+    /// Time-of-arrival raster (ESRI ASCII `.asc`) to use instead of simulating; relative paths
+    /// are taken from the scenario file's folder.
+    pub arrival: Option<PathBuf>,
+    /// Unit of the raster's values. Default `min`.
+    #[serde(default)]
+    pub arrival_unit: TimeUnit,
+    /// Interval between stored snapshots of `Phi`, seconds. Default 10.
+    #[serde(default = "default_snapshot")]
+    pub snapshot_s: f64,
+    /// Solver settings.
+    #[serde(default)]
+    pub numerics: NumericsConfig,
+}
+
+fn default_snapshot() -> f64 {
+    10.0
+}
+
+/// A validated fire: what to simulate, or the arrival times to read a history from.
+#[derive(Debug, Clone)]
+pub enum FireModel {
+    /// A level-set simulation.
+    Simulated {
+        /// The grid (origin at (0, 0)).
+        grid: Grid,
+        /// Spread shape.
+        shape: SpreadShape,
+        /// Ignitions, at least one, all inside the grid.
+        ignitions: Vec<Ignition>,
+        /// Solver settings.
+        numerics: NumericsConfig,
+    },
+    /// Arrival times from a raster, seconds; `f64::INFINITY` where the fire never arrives.
+    Arrival {
+        /// The raster's grid, in its own coordinates.
+        grid: Grid,
+        /// Arrival time per node, seconds.
+        arrival_s: Vec<f64>,
+        /// Where it came from.
+        path: PathBuf,
+    },
+}
+
+impl FireModel {
+    /// The grid of the fire.
+    pub fn grid(&self) -> &Grid {
+        match self {
+            FireModel::Simulated { grid, .. } | FireModel::Arrival { grid, .. } => grid,
+        }
+    }
+}
+
+fn finite_positive(key: &str, v: f64) -> Result<f64, FireError> {
+    if !v.is_finite() || v <= 0.0 {
+        return Err(FireError::config(
+            key,
+            format!("must be a finite number > 0, got {v}"),
+        ));
+    }
+    Ok(v)
+}
+
+fn finite_non_negative(key: &str, v: f64) -> Result<f64, FireError> {
+    if !v.is_finite() || v < 0.0 {
+        return Err(FireError::config(
+            key,
+            format!("must be a finite number >= 0, got {v}"),
+        ));
+    }
+    Ok(v)
+}
+
+impl FireConfig {
+    /// Checks every value and, for an imported fire, reads the raster. `base_dir` resolves a
+    /// relative `arrival` path.
+    pub fn validate(&self, base_dir: &Path) -> Result<FireModel, FireError> {
+        finite_positive("fire.snapshot_s", self.snapshot_s)?;
+        let n = &self.numerics;
+        if !(n.cfl > 0.0 && n.cfl <= 1.0) {
+            return Err(FireError::config(
+                "fire.numerics.cfl",
+                format!("must be in (0, 1], got {}", n.cfl),
+            ));
+        }
+        if n.reinit_every == 0 {
+            return Err(FireError::config(
+                "fire.numerics.reinit_every",
+                "must be >= 1",
+            ));
+        }
+        if n.band_cells < 4 {
+            return Err(FireError::config(
+                "fire.numerics.band_cells",
+                format!("must be >= 4, got {}", n.band_cells),
+            ));
+        }
+        if let Some(path) = &self.arrival {
+            for (key, given) in [
+                ("fire.nx", self.nx.is_some()),
+                ("fire.ny", self.ny.is_some()),
+                ("fire.cell_m", self.cell_m.is_some()),
+                ("fire.ignition", self.ignition.is_some()),
+                ("fire.spread", self.spread.is_some()),
+            ] {
+                if given {
+                    return Err(FireError::config(
+                        key,
+                        "cannot be given with `fire.arrival`: the raster sets the fire",
+                    ));
+                }
+            }
+            let full = if path.is_absolute() {
+                path.clone()
+            } else {
+                base_dir.join(path)
+            };
+            let raster = read_asc(&full)?;
+            let unit = self.arrival_unit.seconds();
+            let mut arrival_s = Vec::with_capacity(raster.values.len());
+            for v in &raster.values {
+                match v {
+                    None => arrival_s.push(f64::INFINITY),
+                    Some(t) if *t < 0.0 => {
+                        return Err(FireError::Raster {
+                            path: full,
+                            line: None,
+                            reason: format!(
+                                "negative arrival time {t} (mark unburned cells with NODATA_value)"
+                            ),
+                        })
+                    }
+                    Some(t) => arrival_s.push(t * unit),
+                }
+            }
+            return Ok(FireModel::Arrival {
+                grid: raster.grid,
+                arrival_s,
+                path: full,
+            });
+        }
+
+        let nx = self.nx.unwrap_or(400);
+        let ny = self.ny.unwrap_or(400);
+        for (key, v) in [("fire.nx", nx), ("fire.ny", ny)] {
+            if !(8..=20_000).contains(&v) {
+                return Err(FireError::config(
+                    key,
+                    format!("must be between 8 and 20000, got {v}"),
+                ));
+            }
+        }
+        let cell_m = finite_positive("fire.cell_m", self.cell_m.unwrap_or(10.0))?;
+        let grid = Grid {
+            nx,
+            ny,
+            cell_m,
+            x0_m: 0.0,
+            y0_m: 0.0,
+        };
+        let ignitions = match &self.ignition {
+            Some(i) => i.as_slice().to_vec(),
+            None => vec![Ignition {
+                x_m: grid.width_m() / 2.0,
+                y_m: grid.height_m() / 2.0,
+                radius_m: 50.0,
+            }],
+        };
+        if ignitions.is_empty() {
+            return Err(FireError::config(
+                "fire.ignition",
+                "needs at least one ignition",
+            ));
+        }
+        for (k, ig) in ignitions.iter().enumerate() {
+            let key = |f: &str| {
+                if ignitions.len() == 1 {
+                    format!("fire.ignition.{f}")
+                } else {
+                    format!("fire.ignition[{k}].{f}")
+                }
+            };
+            finite_positive(&key("radius_m"), ig.radius_m)?;
+            if !ig.x_m.is_finite() || !ig.y_m.is_finite() || !grid.contains(ig.x_m, ig.y_m) {
+                return Err(FireError::config(
+                    &key("x_m"),
+                    format!(
+                        "ignition ({}, {}) is outside the grid [0, {}] x [0, {}] m",
+                        ig.x_m,
+                        ig.y_m,
+                        grid.width_m(),
+                        grid.height_m()
+                    ),
+                ));
+            }
+        }
+        let shape = match self.spread.unwrap_or_default() {
+            SpreadConfig::Isotropic { rate_mps } => {
+                SpreadShape::isotropic(finite_positive("fire.spread.rate_mps", rate_mps)?)
+            }
+            SpreadConfig::Elliptical {
+                head_mps,
+                midflame_wind_mps,
+                wind_deg,
+            } => {
+                let head = finite_positive("fire.spread.head_mps", head_mps)?;
+                let wind = finite_non_negative("fire.spread.midflame_wind_mps", midflame_wind_mps)?;
+                if !wind_deg.is_finite() {
+                    return Err(FireError::config("fire.spread.wind_deg", "must be finite"));
+                }
+                SpreadShape::elliptical(head, wind, wind_deg)
+            }
+        };
+        Ok(FireModel::Simulated {
+            grid,
+            shape,
+            ignitions,
+            numerics: self.numerics,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<FireConfig, toml::de::Error> {
+        toml::from_str(text)
+    }
+
+    #[test]
+    fn the_documented_example_parses_and_validates() {
+        let cfg = parse(
+            r#"
+            nx = 400
+            ny = 400
+            cell_m = 10.0
+            ignition = { x_m = 2000.0, y_m = 2000.0, radius_m = 50.0 }
+            spread = { model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }
+            "#,
+        )
+        .unwrap();
+        let FireModel::Simulated {
+            shape, ignitions, ..
+        } = cfg.validate(Path::new(".")).unwrap()
+        else {
+            panic!("expected a simulated fire");
+        };
+        assert_eq!(ignitions.len(), 1);
+        assert!((shape.head_mps - 1.33).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let e = parse("cell_m = -10.0")
+            .unwrap()
+            .validate(Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("fire.cell_m") && e.contains("> 0"), "{e}");
+        let e = parse("ignition = { x_m = 9000.0, y_m = 10.0 }")
+            .unwrap()
+            .validate(Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("fire.ignition.x_m") && e.contains("outside"),
+            "{e}"
+        );
+        assert!(parse("spread = { model = \"isotropic\", rate = 1.0 }").is_err());
+        assert!(parse("colour = 3").is_err());
+        let e = parse("arrival = \"x.asc\"\nnx = 10")
+            .unwrap()
+            .validate(Path::new("."))
+            .unwrap_err();
+        assert!(e.to_string().contains("fire.nx"));
+        let e = parse("arrival = \"missing.asc\"")
+            .unwrap()
+            .validate(Path::new("/nonexistent"))
+            .unwrap_err();
+        assert!(e.to_string().contains("missing.asc"), "{e}");
+    }
+}

@@ -1,0 +1,154 @@
+//! Re-distancing: turn any function whose zero contour is the front into the signed distance
+//! to that contour, over the whole grid.
+//!
+//! The contour is taken as marching-squares segments (so the front does not move by more
+//! than the interpolation error), exact point-to-segment distances are seeded at the corners
+//! of the cells that hold a segment, and the index of the nearest segment is propagated over
+//! the grid by two raster sweeps (the vector distance transform of Danielsson, 1980, with
+//! segments in place of pixels). Every node ends with the exact distance to the segment it
+//! holds; that segment is the nearest one except in rare, far-from-front configurations,
+//! where the error is a fraction of a cell.
+
+use crate::{contour, grid::Grid};
+
+#[inline]
+fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
+    let (dx, dy) = (s[2] - s[0], s[3] - s[1]);
+    let len_sq = dx * dx + dy * dy;
+    let t = if len_sq > 0.0 {
+        (((px - s[0]) * dx + (py - s[1]) * dy) / len_sq).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (ex, ey) = (s[0] + t * dx - px, s[1] + t * dy - py);
+    ex * ex + ey * ey
+}
+
+/// Replaces `phi` by the signed distance to its own zero contour, keeping its sign.
+///
+/// Nodes with `|phi| < keep_m` keep their values: the solver keeps its narrow band (see
+/// [`crate::levelset`]), an imported raster keeps none (`keep_m = 0`). Where there is no
+/// front at all, every node gets `±far_m` with its sign.
+pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
+    let segs = contour::segments(grid, phi);
+    let n = grid.len();
+    let mut nearest = vec![u32::MAX; n];
+    let mut dist_sq = vec![f64::INFINITY; n];
+    let nx = grid.nx;
+
+    let offer = |k: usize, s: u32, nearest: &mut [u32], dist_sq: &mut [f64]| {
+        let (x, y) = grid.node_xy(k % nx, k / nx);
+        let d = point_segment_distance_sq(x, y, &segs[s as usize].1);
+        if d < dist_sq[k] {
+            dist_sq[k] = d;
+            nearest[k] = s;
+        }
+    };
+    for (s, (cell, _)) in segs.iter().enumerate() {
+        for k in [*cell, cell + 1, cell + nx, cell + nx + 1] {
+            offer(k, s as u32, &mut nearest, &mut dist_sq);
+        }
+    }
+
+    if !segs.is_empty() {
+        let (nxi, nyi) = (grid.nx as isize, grid.ny as isize);
+        let visit =
+            |i: isize, j: isize, from: &[(isize, isize)], nearest: &mut [u32], d: &mut [f64]| {
+                let k = (j * nxi + i) as usize;
+                for &(di, dj) in from {
+                    let (a, b) = (i + di, j + dj);
+                    if a < 0 || b < 0 || a >= nxi || b >= nyi {
+                        continue;
+                    }
+                    let s = nearest[(b * nxi + a) as usize];
+                    if s != u32::MAX && s != nearest[k] {
+                        offer(k, s, nearest, d);
+                    }
+                }
+            };
+        const DOWN: [(isize, isize); 4] = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
+        const UP: [(isize, isize); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
+        for j in 0..nyi {
+            for i in 0..nxi {
+                visit(i, j, &DOWN, &mut nearest, &mut dist_sq);
+            }
+            for i in (0..nxi).rev() {
+                visit(i, j, &[(1, 0)], &mut nearest, &mut dist_sq);
+            }
+        }
+        for j in (0..nyi).rev() {
+            for i in (0..nxi).rev() {
+                visit(i, j, &UP, &mut nearest, &mut dist_sq);
+            }
+            for i in 0..nxi {
+                visit(i, j, &[(-1, 0)], &mut nearest, &mut dist_sq);
+            }
+        }
+    }
+
+    for (p, d) in phi.iter_mut().zip(&dist_sq) {
+        if p.abs() < keep_m {
+            continue;
+        }
+        let magnitude = if d.is_finite() {
+            d.sqrt().min(far_m)
+        } else {
+            far_m
+        };
+        *p = if *p < 0.0 { -magnitude } else { magnitude };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_distorted_circle_becomes_its_distance_function() {
+        let g = Grid {
+            nx: 121,
+            ny: 101,
+            cell_m: 5.0,
+            x0_m: 0.0,
+            y0_m: 0.0,
+        };
+        let (cx, cy, r) = (301.0, 248.0, 120.0);
+        // Same zero set as the circle's distance, but three times as steep and curved.
+        let mut phi: Vec<f64> = (0..g.len())
+            .map(|k| {
+                let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+                let d = (x - cx).hypot(y - cy) - r;
+                3.0 * d + d * d / 100.0
+            })
+            .collect();
+        redistance(&g, &mut phi, 1e4, 0.0);
+        let (mut near, mut worst): (f64, f64) = (0.0, 0.0);
+        for (k, p) in phi.iter().enumerate() {
+            let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+            let exact = (x - cx).hypot(y - cy) - r;
+            if exact.abs() < 10.0 {
+                near = near.max((p - exact).abs());
+            }
+            worst = worst.max((p - exact).abs());
+        }
+        // Near the front the error is that of the chords and of linear crossings on this
+        // curved function (a few cm); farther away the sweeps may keep a segment that is
+        // not quite the nearest, which costs a few percent of a cell.
+        assert!(near < 0.06, "error within two cells of the front {near} m");
+        assert!(worst < 0.25, "worst error {worst} m");
+    }
+
+    #[test]
+    fn without_a_front_every_node_is_far() {
+        let g = Grid {
+            nx: 10,
+            ny: 10,
+            cell_m: 1.0,
+            x0_m: 0.0,
+            y0_m: 0.0,
+        };
+        let mut phi = vec![-3.0; g.len()];
+        redistance(&g, &mut phi, 99.0, 0.0);
+        assert!(phi.iter().all(|&p| p == -99.0));
+    }
+}

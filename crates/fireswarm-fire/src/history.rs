@@ -1,0 +1,325 @@
+//! A fire history: signed-distance snapshots of `Phi` at fixed times, computed once per
+//! scenario and shared (read-only) by every episode, with sampling at any point and time.
+
+use serde::Serialize;
+
+use crate::{
+    config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet,
+    spread::SpreadShape,
+};
+
+/// `Phi`, its gradient and the front tangent at one point and time (SPEC §2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FireSample {
+    /// Signed distance to the front, metres: < 0 burned, > 0 unburned.
+    pub phi_m: f64,
+    /// `(Phi_x, Phi_y)`; unit length away from ridges of the distance function.
+    pub grad: (f64, f64),
+    /// `T = (-Phi_y, Phi_x) / |grad Phi|` (paper eq. 2, counter-clockwise); `(0, 0)` where the
+    /// gradient vanishes, so that it is finite everywhere.
+    pub tangent: (f64, f64),
+}
+
+/// The point and direction that head, back and flank distances are measured from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Ignition centre, metres.
+    pub centre: (f64, f64),
+    /// Unit vector the fire is pushed toward.
+    pub wind_dir: (f64, f64),
+}
+
+/// Statistics of the front at one time, as `fireswarm fire` prints them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FireStats {
+    /// Time since ignition, seconds.
+    pub t_s: f64,
+    /// Area inside the front, m².
+    pub burned_area_m2: f64,
+    /// Length of the front, metres.
+    pub perimeter_m: f64,
+    /// From the ignition centre to the front along the wind, metres.
+    pub head_m: Option<f64>,
+    /// From the ignition centre to the front against the wind, metres.
+    pub back_m: Option<f64>,
+    /// Half-width of the burned area across the wind, metres: the mean, over both sides, of the
+    /// farthest front point from the wind axis through the ignition centre.
+    pub flank_m: Option<f64>,
+}
+
+/// `Phi` at a sequence of times.
+#[derive(Debug, Clone)]
+pub struct FireHistory {
+    grid: Grid,
+    times_s: Vec<f64>,
+    snapshots: Vec<Vec<f32>>,
+    perimeter_m: Vec<f64>,
+    reference: Option<Reference>,
+}
+
+impl FireHistory {
+    /// Builds the history of `model` at `times_s` (ascending, >= 0). `progress` is told the
+    /// fraction done after each snapshot.
+    pub fn compute(model: &FireModel, times_s: &[f64], progress: &mut dyn FnMut(f64)) -> Self {
+        assert!(!times_s.is_empty(), "a history needs at least one time");
+        assert!(times_s.windows(2).all(|w| w[0] < w[1]), "times must ascend");
+        let grid = *model.grid();
+        let mut snapshots = Vec::with_capacity(times_s.len());
+        let mut perimeter_m = Vec::with_capacity(times_s.len());
+        let t_end = *times_s.last().unwrap();
+        let store = |phi: &[f64], snapshots: &mut Vec<Vec<f32>>, perimeter: &mut Vec<f64>| {
+            perimeter.push(contour::contour_length(&grid, phi));
+            snapshots.push(phi.iter().map(|&v| v as f32).collect());
+        };
+        let reference = match model {
+            FireModel::Simulated {
+                grid,
+                shape,
+                ignitions,
+                numerics,
+            } => {
+                let phi0 = initial_phi(grid, ignitions);
+                let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0);
+                for &t in times_s {
+                    ls.advance_to(t);
+                    ls.reinitialise();
+                    store(ls.phi(), &mut snapshots, &mut perimeter_m);
+                    progress(t / t_end.max(1e-9));
+                }
+                Some(Reference {
+                    centre: (ignitions[0].x_m, ignitions[0].y_m),
+                    wind_dir: shape.wind_dir,
+                })
+            }
+            FireModel::Arrival {
+                grid, arrival_s, ..
+            } => {
+                let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
+                for &t in times_s {
+                    // Finite stand-in for "never": far in the future, so crossings hug burned nodes.
+                    let mut phi: Vec<f64> = arrival_s
+                        .iter()
+                        .map(|&a| if a.is_finite() { a - t } else { t_end + 1e7 })
+                        .collect();
+                    redistance(grid, &mut phi, far, 0.0);
+                    store(&phi, &mut snapshots, &mut perimeter_m);
+                    progress(t / t_end.max(1e-9));
+                }
+                None
+            }
+        };
+        Self {
+            grid,
+            times_s: times_s.to_vec(),
+            snapshots,
+            perimeter_m,
+            reference,
+        }
+    }
+
+    /// Snapshot times `start, start + every, ...` up to and including `end`.
+    pub fn times(start_s: f64, end_s: f64, every_s: f64) -> Vec<f64> {
+        let n = ((end_s - start_s) / every_s + 1e-9).floor().max(0.0) as usize;
+        let mut t: Vec<f64> = (0..=n).map(|k| start_s + k as f64 * every_s).collect();
+        if *t.last().unwrap() < end_s - 1e-9 {
+            t.push(end_s);
+        }
+        t
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Times of the snapshots, seconds.
+    pub fn times_s(&self) -> &[f64] {
+        &self.times_s
+    }
+
+    /// The snapshot `k` as `f64` values, for contouring and statistics.
+    pub fn snapshot(&self, k: usize) -> Vec<f64> {
+        self.snapshots[k].iter().map(|&v| v as f64).collect()
+    }
+
+    /// Head/back/flank reference, when the fire was simulated from an ignition.
+    pub fn reference(&self) -> Option<Reference> {
+        self.reference
+    }
+
+    /// Snapshot pair and weight of the later one for time `t` (clamped to the stored span).
+    #[inline]
+    fn bracket(&self, t_s: f64) -> (usize, usize, f64) {
+        let ts = &self.times_s;
+        if ts.len() == 1 || t_s <= ts[0] {
+            return (0, 0, 0.0);
+        }
+        let last = ts.len() - 1;
+        if t_s >= ts[last] {
+            return (last, last, 0.0);
+        }
+        let k = ts.partition_point(|&x| x <= t_s) - 1;
+        (k, k + 1, (t_s - ts[k]) / (ts[k + 1] - ts[k]))
+    }
+
+    /// Front length at time `t`, metres, interpolated between snapshots.
+    pub fn perimeter_at(&self, t_s: f64) -> f64 {
+        let (a, b, w) = self.bracket(t_s);
+        (1.0 - w) * self.perimeter_m[a] + w * self.perimeter_m[b]
+    }
+
+    /// `Phi`, `grad Phi` and `T` at `(x, y)` and time `t`: bilinear in space (the gradient from
+    /// central differences at the cell's corners), linear in time. Points outside the grid
+    /// are clamped onto it.
+    #[inline]
+    pub fn sample(&self, x_m: f64, y_m: f64, t_s: f64) -> FireSample {
+        let (a, b, w) = self.bracket(t_s);
+        let (pa, gxa, gya) = self.sample_snapshot(a, x_m, y_m);
+        let (phi_m, gx, gy) = if w > 0.0 {
+            let (pb, gxb, gyb) = self.sample_snapshot(b, x_m, y_m);
+            (
+                pa + w * (pb - pa),
+                gxa + w * (gxb - gxa),
+                gya + w * (gyb - gya),
+            )
+        } else {
+            (pa, gxa, gya)
+        };
+        let norm = gx.hypot(gy);
+        let tangent = if norm > 1e-9 {
+            (-gy / norm, gx / norm)
+        } else {
+            (0.0, 0.0)
+        };
+        FireSample {
+            phi_m,
+            grad: (gx, gy),
+            tangent,
+        }
+    }
+
+    #[inline]
+    fn sample_snapshot(&self, k: usize, x_m: f64, y_m: f64) -> (f64, f64, f64) {
+        let g = &self.grid;
+        let f = &self.snapshots[k];
+        let (i, j, fx, fy) = g.locate(x_m, y_m);
+        let at = |i: usize, j: usize| f[j * g.nx + i] as f64;
+        let inv2h = 0.5 / g.cell_m;
+        // Value and central-difference gradient at node (i, j), one-sided at the edges.
+        let node = |i: usize, j: usize| {
+            let (il, ir) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
+            let (jd, ju) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+            let sx = 2.0 / (ir - il) as f64;
+            let sy = 2.0 / (ju - jd) as f64;
+            (
+                at(i, j),
+                (at(ir, j) - at(il, j)) * inv2h * sx,
+                (at(i, ju) - at(i, jd)) * inv2h * sy,
+            )
+        };
+        let c = [
+            node(i, j),
+            node(i + 1, j),
+            node(i, j + 1),
+            node(i + 1, j + 1),
+        ];
+        let w = [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ];
+        let mut out = (0.0, 0.0, 0.0);
+        for (v, w) in c.iter().zip(w) {
+            out.0 += w * v.0;
+            out.1 += w * v.1;
+            out.2 += w * v.2;
+        }
+        out
+    }
+
+    /// Statistics of snapshot `k`.
+    pub fn stats(&self, k: usize) -> FireStats {
+        let phi = self.snapshot(k);
+        let g = &self.grid;
+        let (mut head_m, mut back_m, mut flank_m) = (None, None, None);
+        if let Some(r) = self.reference {
+            let (wx, wy) = r.wind_dir;
+            head_m = ray_to_front(g, &phi, r.centre, (wx, wy));
+            back_m = ray_to_front(g, &phi, r.centre, (-wx, -wy));
+            let segs = contour::segments(g, &phi);
+            if !segs.is_empty() {
+                let (mut left, mut right) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+                for (_, s) in &segs {
+                    for (x, y) in [(s[0], s[1]), (s[2], s[3])] {
+                        let across = -(x - r.centre.0) * wy + (y - r.centre.1) * wx;
+                        left = left.max(across);
+                        right = right.max(-across);
+                    }
+                }
+                flank_m = Some(0.5 * (left + right));
+            }
+        }
+        FireStats {
+            t_s: self.times_s[k],
+            burned_area_m2: contour::negative_area(g, &phi),
+            perimeter_m: self.perimeter_m[k],
+            head_m,
+            back_m,
+            flank_m,
+        }
+    }
+
+    /// The front at snapshot `k` as polylines, metres.
+    pub fn front(&self, k: usize) -> Vec<Vec<(f64, f64)>> {
+        contour::polylines(&self.grid, &self.snapshot(k))
+    }
+}
+
+/// `Phi` at t = 0: the distance to the union of the ignition disks.
+pub fn initial_phi(grid: &Grid, ignitions: &[crate::config::Ignition]) -> Vec<f64> {
+    (0..grid.len())
+        .map(|k| {
+            let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+            ignitions
+                .iter()
+                .map(|ig| (x - ig.x_m).hypot(y - ig.y_m) - ig.radius_m)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+/// Distance from `from` along `dir` to the first point where bilinear `Phi` turns >= 0;
+/// `None` if `from` is not burned or the ray leaves the grid first.
+fn ray_to_front(grid: &Grid, phi: &[f64], from: (f64, f64), dir: (f64, f64)) -> Option<f64> {
+    let at = |s: f64| grid.bilinear(phi, from.0 + s * dir.0, from.1 + s * dir.1);
+    if at(0.0) >= 0.0 {
+        return None;
+    }
+    let step = 0.5 * grid.cell_m;
+    let (mut lo, mut hi) = (0.0, step);
+    while at(hi) < 0.0 {
+        lo = hi;
+        hi += step;
+        if !grid.contains(from.0 + hi * dir.0, from.1 + hi * dir.1) {
+            return None;
+        }
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The spread shape of a simulated model, if any (for reports).
+pub fn shape_of(model: &FireModel) -> Option<SpreadShape> {
+    match model {
+        FireModel::Simulated { shape, .. } => Some(*shape),
+        FireModel::Arrival { .. } => None,
+    }
+}
