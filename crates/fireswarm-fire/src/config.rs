@@ -114,7 +114,7 @@ impl TimeUnit {
 
 /// The `[fire]` section. Either a simulated fire (`nx`, `ny`, `cell_m`, `ignition`, `spread`,
 /// all with defaults) or an imported one (`arrival`, which then sets the grid).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FireConfig {
     /// Grid nodes along x. Default 400.
@@ -143,6 +143,22 @@ pub struct FireConfig {
 
 fn default_snapshot() -> f64 {
     10.0
+}
+
+impl Default for FireConfig {
+    fn default() -> Self {
+        Self {
+            nx: None,
+            ny: None,
+            cell_m: None,
+            ignition: None,
+            spread: None,
+            arrival: None,
+            arrival_unit: TimeUnit::default(),
+            snapshot_s: default_snapshot(),
+            numerics: NumericsConfig::default(),
+        }
+    }
 }
 
 /// A validated fire: what to simulate, or the arrival times to read a history from.
@@ -200,6 +216,32 @@ fn finite_non_negative(key: &str, v: f64) -> Result<f64, FireError> {
 }
 
 impl FireConfig {
+    /// The same section with every default written out (for the resolved `config.toml` of a
+    /// run). An imported fire is left as it is: its raster sets the grid.
+    pub fn with_defaults(&self) -> FireConfig {
+        if self.arrival.is_some() {
+            return self.clone();
+        }
+        let (nx, ny, cell_m) = (
+            self.nx.unwrap_or(400),
+            self.ny.unwrap_or(400),
+            self.cell_m.unwrap_or(10.0),
+        );
+        let centre = Ignition {
+            x_m: (nx.max(1) - 1) as f64 * cell_m / 2.0,
+            y_m: (ny.max(1) - 1) as f64 * cell_m / 2.0,
+            radius_m: default_radius(),
+        };
+        FireConfig {
+            nx: Some(nx),
+            ny: Some(ny),
+            cell_m: Some(cell_m),
+            ignition: Some(self.ignition.clone().unwrap_or(Ignitions::One(centre))),
+            spread: Some(self.spread.unwrap_or_default()),
+            ..self.clone()
+        }
+    }
+
     /// Checks every value and, for an imported fire, reads the raster. `base_dir` resolves a
     /// relative `arrival` path.
     pub fn validate(&self, base_dir: &Path) -> Result<FireModel, FireError> {

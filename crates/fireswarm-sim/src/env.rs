@@ -1,0 +1,453 @@
+//! The multi-agent environment (SPEC §4, paper §3 and Alg. 1), in the style of PettingZoo's
+//! `ParallelEnv`: `reset(seed)` gives one observation per agent, `step(actions)` gives
+//! observations, rewards, terminated, truncated and info per agent.
+//!
+//! One step, in order:
+//! 1. each action is checked (finite) and clamped to its range;
+//! 2. the planner turns it into set-points: `phi_d = atan2(U T_y + a1, U T_x + a0)` with the
+//!    front tangent `T` at the UAV, `v_d` mapped from [-1, 1] onto `[v_min, v_max]`, gains
+//!    `K_phi`, `K_v` in [0, 1] (1/s);
+//! 3. the low-level controller and the unicycle run for `dt_s` in `substeps` sub-steps;
+//! 4. the fire clock advances, `d_des` is updated (`coverage`), the fire is sampled at the new
+//!    positions and the reward of paper eq. 10 is computed on the new state;
+//! 5. a collision or a UAV outside the domain terminates the episode for every agent; the
+//!    time limit truncates it.
+
+use std::sync::Arc;
+
+use fireswarm_fire::{FireHistory, FireSample};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::{
+    error::SimError,
+    scenario::{
+        DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario, SpacingRule,
+    },
+    uav::{wrap_angle, Command, UavConfig, UavState},
+};
+
+/// Number of action components: `[a0, a1, v_d, K_phi, K_v]`.
+pub const ACTION_DIM: usize = 5;
+
+/// Names of the action components, for errors and logs.
+pub const ACTION_NAMES: [&str; ACTION_DIM] = ["a0", "a1", "v_d", "K_phi", "K_v"];
+
+/// One agent's action (paper eq. 7–8): heading corrections `a0`, `a1` and speed set-point
+/// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
+pub type Action = [f64; ACTION_DIM];
+
+/// Why an episode was terminated.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    /// Two UAVs came closer than `d_collision_m`.
+    Collision {
+        /// First agent.
+        a: usize,
+        /// Second agent.
+        b: usize,
+        /// Their distance, metres.
+        distance_m: f64,
+    },
+    /// A UAV left the fire grid.
+    LeftDomain {
+        /// The agent.
+        agent: usize,
+    },
+}
+
+/// Per-agent information of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AgentInfo {
+    /// `Phi` at the UAV, metres.
+    pub phi_m: f64,
+    /// Over burned ground.
+    pub in_burned: bool,
+    /// `sum_{j in N_i} |d_ij / d_des - 1|`.
+    pub spacing_error: f64,
+    /// Heading and speed tracking error `e_i` of the reward.
+    pub tracking_error: f64,
+    /// Desired heading of this step, radians.
+    pub heading_setpoint_rad: f64,
+    /// Desired speed of this step, m/s.
+    pub speed_setpoint_mps: f64,
+}
+
+/// What `step` returns, borrowed from the environment's own buffers (no allocation per step).
+#[derive(Debug, Clone, Copy)]
+pub struct StepOutput<'a> {
+    /// Observations, `n_agents * obs_dim`, agent-major.
+    pub observations: &'a [f32],
+    /// Reward per agent (paper eq. 10).
+    pub rewards: &'a [f64],
+    /// Ended by a collision or by leaving the domain.
+    pub terminated: &'a [bool],
+    /// Ended by the time limit.
+    pub truncated: &'a [bool],
+    /// Per-agent details.
+    pub infos: &'a [AgentInfo],
+    /// The terminating event, if any.
+    pub event: Option<Event>,
+}
+
+/// The wildfire-tracking environment for a fleet of UAVs.
+#[derive(Debug, Clone)]
+pub struct FireSwarmEnv {
+    fire: Arc<FireHistory>,
+    env: EnvConfig,
+    fleet: FleetConfig,
+    uav: UavConfig,
+    reward: RewardConfig,
+    n: usize,
+    obs_dim: usize,
+    uavs: Vec<UavState>,
+    samples: Vec<FireSample>,
+    distances: Vec<f64>,
+    observations: Vec<f32>,
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    infos: Vec<AgentInfo>,
+    event: Option<Event>,
+    step: usize,
+    d_des_m: f64,
+    done: bool,
+}
+
+impl FireSwarmEnv {
+    /// An environment for `scenario` over the shared, precomputed `fire`.
+    pub fn new(scenario: &Scenario, fire: Arc<FireHistory>) -> Self {
+        let c = &scenario.config;
+        let n = c.fleet.n_uavs;
+        let extra: usize = c
+            .env
+            .extra_obs
+            .iter()
+            .map(|f| match f {
+                ObsFeature::Phi => 1,
+                ObsFeature::Heading => 2,
+                ObsFeature::Bearings => 2 * (n - 1),
+            })
+            .sum();
+        let obs_dim = 5 + (n - 1) + extra;
+        Self {
+            fire,
+            env: c.env.clone(),
+            fleet: c.fleet,
+            uav: c.uav,
+            reward: c.reward,
+            n,
+            obs_dim,
+            uavs: vec![
+                UavState {
+                    x_m: 0.0,
+                    y_m: 0.0,
+                    heading_rad: 0.0,
+                    speed_mps: 0.0
+                };
+                n
+            ],
+            samples: vec![
+                FireSample {
+                    phi_m: 0.0,
+                    grad: (0.0, 0.0),
+                    tangent: (0.0, 0.0)
+                };
+                n
+            ],
+            distances: vec![0.0; n * n],
+            observations: vec![0.0; n * obs_dim],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            infos: vec![AgentInfo::default(); n],
+            event: None,
+            step: 0,
+            d_des_m: 1.0,
+            done: true,
+        }
+    }
+
+    /// Number of agents.
+    pub fn n_agents(&self) -> usize {
+        self.n
+    }
+
+    /// Length of one agent's observation: `x, y, v, Phi_x, Phi_y` and `d_ij / d_des` for the
+    /// other agents in cyclic order `i+1, i+2, ..., i-1`, then any extra features.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// The fire history the environment samples.
+    pub fn fire(&self) -> &FireHistory {
+        &self.fire
+    }
+
+    /// UAV states.
+    pub fn uavs(&self) -> &[UavState] {
+        &self.uavs
+    }
+
+    /// The fire sampled at each UAV at the current time.
+    pub fn samples(&self) -> &[FireSample] {
+        &self.samples
+    }
+
+    /// Distance between agents `i` and `j`, metres.
+    pub fn distance(&self, i: usize, j: usize) -> f64 {
+        self.distances[i * self.n + j]
+    }
+
+    /// Current desired spacing, metres.
+    pub fn d_des_m(&self) -> f64 {
+        self.d_des_m
+    }
+
+    /// Steps taken in this episode.
+    pub fn step_index(&self) -> usize {
+        self.step
+    }
+
+    /// Steps in a full episode.
+    pub fn max_steps(&self) -> usize {
+        self.env.max_steps()
+    }
+
+    /// Fire time now, seconds since ignition.
+    pub fn time_s(&self) -> f64 {
+        self.env.start_s + self.step as f64 * self.env.dt_s
+    }
+
+    /// UAV limits.
+    pub fn uav_config(&self) -> &UavConfig {
+        &self.uav
+    }
+
+    /// The neighbours `N_i = {i-1, i+1}` (cyclic by index, as a set without `i`).
+    pub fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> {
+        let n = self.n;
+        let prev = (i + n - 1) % n;
+        let next = (i + 1) % n;
+        [prev, next]
+            .into_iter()
+            .enumerate()
+            .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
+            .map(|(_, j)| j)
+    }
+
+    /// Observations of the current state, `n_agents * obs_dim`.
+    pub fn observations(&self) -> &[f32] {
+        &self.observations
+    }
+
+    /// Starts an episode: the fleet on its starting line, each UAV moved by a uniform random
+    /// offset drawn from `seed`.
+    pub fn reset(&mut self, seed: u64) -> &[f32] {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let f = &self.fleet;
+        let heading = wrap_angle(f.heading_deg.to_radians());
+        let (sx, sy) = (-heading.sin(), heading.cos());
+        for (i, u) in self.uavs.iter_mut().enumerate() {
+            let offset = (i as f64 - 0.5 * (self.n as f64 - 1.0)) * f.spacing_m;
+            let (jx, jy): (f64, f64) = if f.jitter_m > 0.0 {
+                (
+                    rng.random_range(-f.jitter_m..=f.jitter_m),
+                    rng.random_range(-f.jitter_m..=f.jitter_m),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            *u = UavState {
+                x_m: f.start_x_m + offset * sx + jx,
+                y_m: f.start_y_m + offset * sy + jy,
+                heading_rad: heading,
+                speed_mps: f.speed_mps,
+            };
+        }
+        self.step = 0;
+        self.done = false;
+        self.event = None;
+        self.terminated.fill(false);
+        self.truncated.fill(false);
+        self.rewards.fill(0.0);
+        self.refresh();
+        &self.observations
+    }
+
+    /// Advances one step with one action per agent.
+    pub fn step(&mut self, actions: &[Action]) -> Result<StepOutput<'_>, SimError> {
+        if self.done {
+            return Err(SimError::EpisodeOver);
+        }
+        if actions.len() != self.n {
+            return Err(SimError::ActionCount {
+                expected: self.n,
+                got: actions.len(),
+            });
+        }
+        for (agent, a) in actions.iter().enumerate() {
+            if let Some(component) = a.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::NonFiniteAction {
+                    agent,
+                    component,
+                    name: ACTION_NAMES[component],
+                    value: a[component],
+                });
+            }
+        }
+        let u = self.uav;
+        let h = self.env.dt_s / self.env.substeps as f64;
+        for (i, a) in actions.iter().enumerate() {
+            let (a0, a1) = (a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0));
+            let t = self.samples[i].tangent;
+            let cmd = Command {
+                heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),
+                speed_mps: u.v_min_mps
+                    + 0.5 * (a[2].clamp(-1.0, 1.0) + 1.0) * (u.v_max_mps - u.v_min_mps),
+                k_phi: a[3].clamp(0.0, 1.0),
+                k_v: a[4].clamp(0.0, 1.0),
+            };
+            for _ in 0..self.env.substeps {
+                self.uavs[i].advance(&cmd, &u, h);
+            }
+            self.infos[i].heading_setpoint_rad = cmd.heading_rad;
+            self.infos[i].speed_setpoint_mps = cmd.speed_mps;
+        }
+        self.step += 1;
+        self.refresh();
+
+        let r = self.reward;
+        let d_des = self.d_des_m;
+        for i in 0..self.n {
+            let s = self.samples[i];
+            let uav = self.uavs[i];
+            let spacing: f64 = self
+                .neighbours(i)
+                .map(|j| (self.distances[i * self.n + j] / d_des - 1.0).abs())
+                .sum();
+            let info = &mut self.infos[i];
+            let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
+                / std::f64::consts::PI
+                + (info.speed_setpoint_mps - uav.speed_mps).abs() / u.v_max_mps;
+            info.phi_m = s.phi_m;
+            info.in_burned = s.phi_m < 0.0;
+            info.spacing_error = spacing;
+            info.tracking_error = tracking;
+            self.rewards[i] = -r.g1 * s.phi_m.abs() / d_des
+                - r.g2 * tracking
+                - r.g3 * spacing
+                - if info.in_burned { r.c_burned } else { 0.0 };
+        }
+
+        self.event = self.find_event();
+        let terminated = self.event.is_some();
+        let truncated = !terminated && self.step >= self.env.max_steps();
+        self.terminated.fill(terminated);
+        self.truncated.fill(truncated);
+        self.done = terminated || truncated;
+        Ok(self.output())
+    }
+
+    /// The result of the last step, again (for readers that also need `&self`).
+    pub fn output(&self) -> StepOutput<'_> {
+        StepOutput {
+            observations: &self.observations,
+            rewards: &self.rewards,
+            terminated: &self.terminated,
+            truncated: &self.truncated,
+            infos: &self.infos,
+            event: self.event,
+        }
+    }
+
+    fn find_event(&self) -> Option<Event> {
+        let grid = self.fire.grid();
+        if let Some(agent) = self.uavs.iter().position(|u| !grid.contains(u.x_m, u.y_m)) {
+            return Some(Event::LeftDomain { agent });
+        }
+        for a in 0..self.n {
+            for b in a + 1..self.n {
+                let d = self.distances[a * self.n + b];
+                if d < self.env.d_collision_m {
+                    return Some(Event::Collision {
+                        a,
+                        b,
+                        distance_m: d,
+                    });
+                }
+            }
+        }
+        None
+    }
+
+    /// Samples the fire at every UAV, updates distances, `d_des` and observations.
+    fn refresh(&mut self) {
+        let t = self.time_s();
+        let n = self.n;
+        for (s, u) in self.samples.iter_mut().zip(&self.uavs) {
+            *s = self.fire.sample(u.x_m, u.y_m, t);
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (self.uavs[i].x_m - self.uavs[j].x_m)
+                    .hypot(self.uavs[i].y_m - self.uavs[j].y_m);
+                self.distances[i * n + j] = d;
+                self.distances[j * n + i] = d;
+            }
+        }
+        self.d_des_m = match self.env.d_des {
+            DesiredSpacing::Fixed(d) => d,
+            DesiredSpacing::Rule(SpacingRule::Coverage) => {
+                let r_eq = self.fire.perimeter_at(t) / std::f64::consts::TAU;
+                (2.0 * r_eq * (std::f64::consts::PI / n as f64).sin()).max(1.0)
+            }
+        };
+        self.write_observations();
+    }
+
+    fn write_observations(&mut self) {
+        let grid = *self.fire.grid();
+        let (w, h) = (grid.width_m(), grid.height_m());
+        let n = self.n;
+        let inv_d = 1.0 / self.d_des_m;
+        for i in 0..n {
+            let u = self.uavs[i];
+            let s = self.samples[i];
+            let o = &mut self.observations[i * self.obs_dim..(i + 1) * self.obs_dim];
+            o[0] = ((u.x_m - grid.x0_m) / w) as f32;
+            o[1] = ((u.y_m - grid.y0_m) / h) as f32;
+            o[2] = (u.speed_mps / self.uav.v_max_mps) as f32;
+            o[3] = s.grad.0 as f32;
+            o[4] = s.grad.1 as f32;
+            let mut k = 5;
+            for m in 1..n {
+                o[k] = (self.distances[i * n + (i + m) % n] * inv_d) as f32;
+                k += 1;
+            }
+            for feature in &self.env.extra_obs {
+                match feature {
+                    ObsFeature::Phi => {
+                        o[k] = (s.phi_m * inv_d) as f32;
+                        k += 1;
+                    }
+                    ObsFeature::Heading => {
+                        o[k] = u.heading_rad.cos() as f32;
+                        o[k + 1] = u.heading_rad.sin() as f32;
+                        k += 2;
+                    }
+                    ObsFeature::Bearings => {
+                        for m in 1..n {
+                            let v = self.uavs[(i + m) % n];
+                            let b = (v.y_m - u.y_m).atan2(v.x_m - u.x_m) - u.heading_rad;
+                            o[k] = b.cos() as f32;
+                            o[k + 1] = b.sin() as f32;
+                            k += 2;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! Per-episode metrics (SPEC §4): spacing over the end of the episode, tracking error,
+//! time over burned ground, front coverage and returns.
+
+use serde::Serialize;
+
+use crate::{
+    env::{FireSwarmEnv, StepOutput},
+    scenario::EvalConfig,
+};
+
+/// Metrics of one evaluation episode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EpisodeMetrics {
+    /// Steps played.
+    pub steps: usize,
+    /// Return of each agent (sum of its rewards).
+    pub returns: Vec<f64>,
+    /// Sum of the agents' returns.
+    pub team_return: f64,
+    /// Distance of each neighbour pair `(i, i+1 mod N)` averaged over the window, metres
+    /// (one pair for two UAVs, none for one).
+    pub pair_distances_m: Vec<f64>,
+    /// Mean of `pair_distances_m`, metres.
+    pub spacing_mean_m: f64,
+    /// Population standard deviation of `pair_distances_m`, metres.
+    pub spacing_std_m: f64,
+    /// `spacing_std_m / spacing_mean_m`.
+    pub spacing_cv: f64,
+    /// Desired spacing averaged over the window, metres.
+    pub d_des_m: f64,
+    /// Mean `|Phi|` at the UAVs over the window, metres.
+    pub tracking_error_m: f64,
+    /// Fraction of agent-steps over burned ground, whole episode.
+    pub burned_fraction: f64,
+    /// Fraction of the front's length within `coverage_radius_m` of a UAV at the end.
+    pub coverage: f64,
+    /// What ended the episode early, if anything.
+    pub event: Option<crate::env::Event>,
+}
+
+/// Accumulates an episode's metrics step by step.
+#[derive(Debug, Clone)]
+pub struct EpisodeRecorder {
+    cfg: EvalConfig,
+    window_start: usize,
+    returns: Vec<f64>,
+    pair_sum: Vec<f64>,
+    d_des_sum: f64,
+    phi_abs_sum: f64,
+    window_steps: usize,
+    burned_steps: usize,
+    steps: usize,
+    event: Option<crate::env::Event>,
+}
+
+impl EpisodeRecorder {
+    /// A recorder for an episode of `env` (call right after `reset`).
+    pub fn new(env: &FireSwarmEnv, cfg: EvalConfig) -> Self {
+        let max = env.max_steps();
+        let window = ((max as f64 * cfg.window_fraction).ceil() as usize).clamp(1, max);
+        let n = env.n_agents();
+        Self {
+            cfg,
+            window_start: max - window,
+            returns: vec![0.0; n],
+            pair_sum: vec![0.0; pairs(n)],
+            d_des_sum: 0.0,
+            phi_abs_sum: 0.0,
+            window_steps: 0,
+            burned_steps: 0,
+            steps: 0,
+            event: None,
+        }
+    }
+
+    /// Records the step that `env` just took.
+    pub fn record(&mut self, env: &FireSwarmEnv, out: &StepOutput<'_>) {
+        let n = env.n_agents();
+        self.steps += 1;
+        for (r, x) in self.returns.iter_mut().zip(out.rewards) {
+            *r += x;
+        }
+        self.burned_steps += out.infos.iter().filter(|i| i.in_burned).count();
+        self.event = self.event.or(out.event);
+        // An episode cut short still reports its last steps: the window is the final
+        // `window` steps that were actually played when it ends early.
+        let in_window = self.steps > self.window_start || out.event.is_some();
+        if in_window {
+            self.window_steps += 1;
+            for (p, s) in self.pair_sum.iter_mut().enumerate() {
+                *s += env.distance(p, (p + 1) % n);
+            }
+            self.d_des_sum += env.d_des_m();
+            self.phi_abs_sum += out.infos.iter().map(|i| i.phi_m.abs()).sum::<f64>() / n as f64;
+        }
+    }
+
+    /// The metrics, with coverage measured on the front at the env's current time.
+    pub fn finish(self, env: &FireSwarmEnv) -> EpisodeMetrics {
+        let w = self.window_steps.max(1) as f64;
+        let pair_distances_m: Vec<f64> = self.pair_sum.iter().map(|s| s / w).collect();
+        let (mean, std) = mean_std(&pair_distances_m);
+        let n = env.n_agents();
+        EpisodeMetrics {
+            steps: self.steps,
+            team_return: self.returns.iter().sum(),
+            returns: self.returns,
+            spacing_cv: if mean > 0.0 { std / mean } else { 0.0 },
+            spacing_mean_m: mean,
+            spacing_std_m: std,
+            pair_distances_m,
+            d_des_m: self.d_des_sum / w,
+            tracking_error_m: self.phi_abs_sum / w,
+            burned_fraction: self.burned_steps as f64 / (self.steps.max(1) * n) as f64,
+            coverage: coverage(env, self.cfg.coverage_radius_m),
+            event: self.event,
+        }
+    }
+}
+
+fn pairs(n: usize) -> usize {
+    match n {
+        0 | 1 => 0,
+        2 => 1,
+        _ => n,
+    }
+}
+
+/// Mean and population standard deviation (0, 0 for an empty slice).
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+    (mean, var.sqrt())
+}
+
+/// Fraction of the front's length (the snapshot nearest the env's time) whose segment
+/// midpoints lie within `radius_m` of a UAV.
+fn coverage(env: &FireSwarmEnv, radius_m: f64) -> f64 {
+    let fire = env.fire();
+    let t = env.time_s();
+    let k = fire
+        .times_s()
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+        .map(|(k, _)| k)
+        .unwrap_or(0);
+    let (mut total, mut covered) = (0.0, 0.0);
+    for line in fire.front(k) {
+        for w in line.windows(2) {
+            let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+            let mid = (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1));
+            total += len;
+            if env
+                .uavs()
+                .iter()
+                .any(|u| (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m)
+            {
+                covered += len;
+            }
+        }
+    }
+    if total > 0.0 {
+        covered / total
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_std_of_known_values() {
+        let (m, s) = mean_std(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
+        assert_eq!((m, s), (5.0, 2.0));
+        assert_eq!(pairs(2), 1);
+        assert_eq!(pairs(5), 5);
+    }
+}

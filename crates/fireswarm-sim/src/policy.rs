@@ -1,0 +1,66 @@
+//! Policies: anything that turns the environment's state into one action per agent, and the
+//! non-learning geometric controller, the first policy and a lasting baseline.
+
+use crate::{
+    env::{Action, FireSwarmEnv},
+    scenario::GeometricConfig,
+};
+
+/// A policy for every agent of a [`FireSwarmEnv`]. Learned policies read only
+/// `env.observations()`; controllers may read the full state.
+pub trait Policy {
+    /// Writes one action per agent into `actions`.
+    fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]);
+}
+
+/// Fly the front's tangent, steer onto the front, and regulate speed to even the spacing.
+///
+/// - Heading: the correction `(a0, a1) = -clamp(Phi / track_scale_m, -1, 1) n`, with
+///   `n = grad Phi / |grad Phi|`, turns the tangent of paper eq. 9 toward the front.
+/// - Speed: gradient descent of `J_i = 1/2 sum_{j in N_i} (d_ij / d_des - 1)²` along the
+///   UAV's own tangent: `v_d = v_mid - spacing_gain * (v_max - v_min) / 2 *
+///   sum_j (d_ij / d_des - 1) ((p_i - p_j) · T_i) / d_ij`, so a UAV too close behind its
+///   neighbour slows down and one too far behind speeds up.
+/// - Gains: `K_phi = K_v = 1`.
+///
+/// It uses the state (Phi and the neighbours' positions), not the observation: it is a
+/// controller, not a learner.
+#[derive(Debug, Clone, Copy)]
+pub struct Geometric {
+    cfg: GeometricConfig,
+}
+
+impl Geometric {
+    /// A geometric controller with these gains.
+    pub fn new(cfg: GeometricConfig) -> Self {
+        Self { cfg }
+    }
+}
+
+impl Policy for Geometric {
+    fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]) {
+        let uavs = env.uavs();
+        let d_des = env.d_des_m();
+        for (i, action) in actions.iter_mut().enumerate() {
+            let s = env.samples()[i];
+            let norm = s.grad.0.hypot(s.grad.1);
+            let (nx, ny) = if norm > 1e-9 {
+                (s.grad.0 / norm, s.grad.1 / norm)
+            } else {
+                (0.0, 0.0)
+            };
+            let pull = -(s.phi_m / self.cfg.track_scale_m).clamp(-1.0, 1.0);
+            let (tx, ty) = s.tangent;
+            let mut push = 0.0;
+            for j in env.neighbours(i) {
+                let d = env.distance(i, j).max(1e-6);
+                let along =
+                    ((uavs[i].x_m - uavs[j].x_m) * tx + (uavs[i].y_m - uavs[j].y_m) * ty) / d;
+                push += (d / d_des - 1.0) * along;
+            }
+            // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
+            let v = (-self.cfg.spacing_gain * push).clamp(-1.0, 1.0);
+            *action = [pull * nx, pull * ny, v, 1.0, 1.0];
+        }
+    }
+}

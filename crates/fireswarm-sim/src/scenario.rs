@@ -1,0 +1,505 @@
+//! Scenario files (TOML, SPEC §7): every section, its defaults, validation with the file and
+//! key named, and the built-in scenarios.
+
+use std::path::{Path, PathBuf};
+
+use fireswarm_fire::{FireConfig, FireHistory, FireModel};
+use serde::{Deserialize, Serialize};
+
+use crate::{error::SimError, uav::UavConfig};
+
+/// Built-in scenarios: name and TOML text.
+pub const BUILTINS: &[(&str, &str)] = &[
+    (
+        "paper-3uav",
+        include_str!("../../../scenarios/paper-3uav.toml"),
+    ),
+    (
+        "paper-5uav",
+        include_str!("../../../scenarios/paper-5uav.toml"),
+    ),
+];
+
+/// Where the fleet starts at `reset`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FleetConfig {
+    /// Number of UAVs. Default 3.
+    pub n_uavs: usize,
+    /// Centre of the starting line, x, metres. Default 1400.
+    pub start_x_m: f64,
+    /// Centre of the starting line, y, metres. Default 2000.
+    pub start_y_m: f64,
+    /// Initial heading of every UAV, degrees counter-clockwise from +x. Default 0.
+    pub heading_deg: f64,
+    /// Initial speed, m/s. Default 18.
+    pub speed_mps: f64,
+    /// Spacing along the starting line (perpendicular to the heading), metres. Default 60.
+    pub spacing_m: f64,
+    /// Uniform random offset of each start position in x and y, metres, drawn at `reset`
+    /// from the episode seed. Default 20.
+    pub jitter_m: f64,
+}
+
+impl Default for FleetConfig {
+    fn default() -> Self {
+        Self {
+            n_uavs: 3,
+            start_x_m: 1400.0,
+            start_y_m: 2000.0,
+            heading_deg: 0.0,
+            speed_mps: 18.0,
+            spacing_m: 60.0,
+            jitter_m: 20.0,
+        }
+    }
+}
+
+/// The desired neighbour spacing `d_des`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum DesiredSpacing {
+    /// A fixed distance, metres.
+    Fixed(f64),
+    /// A rule by name.
+    Rule(SpacingRule),
+}
+
+/// Named spacing rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpacingRule {
+    /// The chord of an equal N-partition of the current front: `2 R_eq sin(π/N)`,
+    /// `R_eq = perimeter / 2π` (SPEC §4).
+    Coverage,
+}
+
+/// Optional observation features (SPEC §4: off by default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObsFeature {
+    /// `Phi / d_des` at the UAV.
+    Phi,
+    /// `cos` and `sin` of the heading.
+    Heading,
+    /// `cos` and `sin` of the bearing to each other UAV, relative to the heading.
+    Bearings,
+}
+
+/// The environment (SPEC §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    /// Length of one environment step (one action), seconds. Default 1.
+    pub dt_s: f64,
+    /// Integration sub-steps per environment step (the controller runs at each). Default 2.
+    pub substeps: usize,
+    /// Fire time at which episodes start, seconds after ignition. Default 300.
+    pub start_s: f64,
+    /// Episode length, seconds (then truncated). Default 600.
+    pub duration_s: f64,
+    /// Desired neighbour spacing: metres, or `"coverage"`. Default 100.
+    pub d_des: DesiredSpacing,
+    /// Two UAVs closer than this collide and end the episode, metres. Default 5.
+    pub d_collision_m: f64,
+    /// Extra observation features. Default none.
+    pub extra_obs: Vec<ObsFeature>,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0,
+            substeps: 2,
+            start_s: 300.0,
+            duration_s: 600.0,
+            d_des: DesiredSpacing::Fixed(100.0),
+            d_collision_m: 5.0,
+            extra_obs: Vec::new(),
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Steps in an episode.
+    pub fn max_steps(&self) -> usize {
+        (self.duration_s / self.dt_s).round() as usize
+    }
+}
+
+/// Reward weights of paper eq. 10 (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// Weight of `|Phi| / d_des`. Default 20.
+    pub g1: f64,
+    /// Weight of the heading and speed tracking error. Default 20.
+    pub g2: f64,
+    /// Weight of the spacing error `sum |d_ij / d_des - 1|`. Default 20.
+    pub g3: f64,
+    /// Penalty for a step over burned ground. Default 100.
+    pub c_burned: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            g1: 20.0,
+            g2: 20.0,
+            g3: 20.0,
+            c_burned: 100.0,
+        }
+    }
+}
+
+/// Evaluation episodes and their metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvalConfig {
+    /// Evaluation episodes per run. Default 5.
+    pub episodes: usize,
+    /// Fraction of the episode, at its end, over which spacing and tracking are averaged.
+    /// Default 0.1 (SPEC §4).
+    pub window_fraction: f64,
+    /// A front point counts as covered when a UAV is this close, metres. Default 100.
+    pub coverage_radius_m: f64,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        Self {
+            episodes: 5,
+            window_fraction: 0.1,
+            coverage_radius_m: 100.0,
+        }
+    }
+}
+
+/// Gains of the non-learning geometric controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GeometricConfig {
+    /// Distance from the front at which the steering correction saturates, metres.
+    /// Default 50.
+    pub track_scale_m: f64,
+    /// Speed change per unit of spacing error, as a fraction of the speed range. Default 1.
+    pub spacing_gain: f64,
+}
+
+impl Default for GeometricConfig {
+    fn default() -> Self {
+        Self {
+            track_scale_m: 50.0,
+            spacing_gain: 1.0,
+        }
+    }
+}
+
+/// A scenario file: every section optional.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioConfig {
+    /// Name used in run folders and reports. Default: the file stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The fire (see `fireswarm_fire::FireConfig`).
+    #[serde(default)]
+    pub fire: FireConfig,
+    /// Starting positions.
+    #[serde(default)]
+    pub fleet: FleetConfig,
+    /// UAV limits.
+    #[serde(default)]
+    pub uav: UavConfig,
+    /// Environment.
+    #[serde(default)]
+    pub env: EnvConfig,
+    /// Reward weights.
+    #[serde(default)]
+    pub reward: RewardConfig,
+    /// Evaluation.
+    #[serde(default)]
+    pub eval: EvalConfig,
+    /// Geometric controller.
+    #[serde(default)]
+    pub geometric: GeometricConfig,
+}
+
+/// A validated scenario, ready to build a fire history and environments from.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Where it came from: a path or `builtin:NAME`.
+    pub origin: String,
+    /// The configuration with every default written out.
+    pub config: ScenarioConfig,
+    /// The validated fire.
+    pub fire: FireModel,
+}
+
+impl Scenario {
+    /// A scenario file, or a built-in scenario when no file of that name exists.
+    pub fn load(spec: &str) -> Result<Self, SimError> {
+        let path = Path::new(spec);
+        if path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let base = path
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("."));
+            return Self::from_toml(&text, &path.display().to_string(), &stem, &base);
+        }
+        Self::builtin(spec)
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Result<Self, SimError> {
+        let (_, text) = BUILTINS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            SimError::UnknownScenario(
+                name.to_string(),
+                BUILTINS.iter().map(|b| b.0).collect::<Vec<_>>().join(", "),
+            )
+        })?;
+        Self::from_toml(text, &format!("builtin:{name}"), name, Path::new("."))
+    }
+
+    /// Parses and validates scenario text; `origin` names it in errors, `default_name` is used
+    /// when the file has no `name`, `base_dir` resolves relative raster paths.
+    pub fn from_toml(
+        text: &str,
+        origin: &str,
+        default_name: &str,
+        base_dir: &Path,
+    ) -> Result<Self, SimError> {
+        let deserializer = toml::Deserializer::parse(text).map_err(|e| SimError::Scenario {
+            file: origin.to_string(),
+            key: "(syntax)".into(),
+            reason: e.to_string().trim().to_string(),
+        })?;
+        let mut config: ScenarioConfig =
+            serde_path_to_error::deserialize(deserializer).map_err(|e| {
+                let key = e.path().to_string();
+                SimError::Scenario {
+                    file: origin.to_string(),
+                    key: if key == "." {
+                        "(top level)".into()
+                    } else {
+                        key
+                    },
+                    reason: e.into_inner().message().trim().to_string(),
+                }
+            })?;
+        let bad = |key: &str, reason: String| SimError::Scenario {
+            file: origin.to_string(),
+            key: key.into(),
+            reason,
+        };
+        let fire = config.fire.validate(base_dir).map_err(|e| match e {
+            fireswarm_fire::FireError::Config { key, reason } => bad(&key, reason),
+            other => bad("fire.arrival", other.to_string()),
+        })?;
+        config.fire = config.fire.with_defaults();
+        validate_rest(&config, &fire).map_err(|(key, reason)| bad(key, reason))?;
+        let name = config
+            .name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
+        config.name = Some(name.clone());
+        Ok(Self {
+            name,
+            origin: origin.to_string(),
+            config,
+            fire,
+        })
+    }
+
+    /// Snapshot times the environment needs: from the episode start to its end.
+    pub fn history_times(&self) -> Vec<f64> {
+        let env = &self.config.env;
+        FireHistory::times(
+            env.start_s,
+            env.start_s + env.duration_s,
+            self.config.fire.snapshot_s,
+        )
+    }
+
+    /// Computes the fire history of this scenario (done once; every episode shares it).
+    pub fn fire_history(&self, progress: &mut dyn FnMut(f64)) -> FireHistory {
+        FireHistory::compute(&self.fire, &self.history_times(), progress)
+    }
+
+    /// The resolved configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(&self.config).expect("a validated scenario serialises")
+    }
+}
+
+fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static str, String)> {
+    fn positive(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err((key, format!("must be a finite number > 0, got {v}")))
+        }
+    }
+    fn non_negative(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err((key, format!("must be a finite number >= 0, got {v}")))
+        }
+    }
+    let u = &c.uav;
+    positive("uav.v_min_mps", u.v_min_mps)?;
+    positive("uav.v_max_mps", u.v_max_mps)?;
+    if u.v_max_mps <= u.v_min_mps {
+        return Err((
+            "uav.v_max_mps",
+            format!("must exceed v_min_mps = {}", u.v_min_mps),
+        ));
+    }
+    positive("uav.a_max_mps2", u.a_max_mps2)?;
+    positive("uav.omega_max_radps", u.omega_max_radps)?;
+    non_negative("uav.tangent_weight", u.tangent_weight)?;
+    let f = &c.fleet;
+    if !(1..=10_000).contains(&f.n_uavs) {
+        return Err((
+            "fleet.n_uavs",
+            format!("must be between 1 and 10000, got {}", f.n_uavs),
+        ));
+    }
+    let grid = fire.grid();
+    if !f.start_x_m.is_finite()
+        || !f.start_y_m.is_finite()
+        || !grid.contains(f.start_x_m, f.start_y_m)
+    {
+        return Err((
+            "fleet.start_x_m",
+            format!(
+                "start ({}, {}) is outside the fire grid",
+                f.start_x_m, f.start_y_m
+            ),
+        ));
+    }
+    if !f.heading_deg.is_finite() {
+        return Err(("fleet.heading_deg", "must be finite".into()));
+    }
+    if !(f.speed_mps >= u.v_min_mps && f.speed_mps <= u.v_max_mps) {
+        return Err((
+            "fleet.speed_mps",
+            format!("must be within [v_min_mps, v_max_mps], got {}", f.speed_mps),
+        ));
+    }
+    non_negative("fleet.spacing_m", f.spacing_m)?;
+    non_negative("fleet.jitter_m", f.jitter_m)?;
+    let e = &c.env;
+    positive("env.dt_s", e.dt_s)?;
+    if e.substeps == 0 {
+        return Err(("env.substeps", "must be >= 1".into()));
+    }
+    non_negative("env.start_s", e.start_s)?;
+    positive("env.duration_s", e.duration_s)?;
+    if e.max_steps() == 0 {
+        return Err(("env.duration_s", "must be at least one step (dt_s)".into()));
+    }
+    if let DesiredSpacing::Fixed(d) = e.d_des {
+        positive("env.d_des", d)?;
+    }
+    non_negative("env.d_collision_m", e.d_collision_m)?;
+    let r = &c.reward;
+    for (k, v) in [
+        ("reward.g1", r.g1),
+        ("reward.g2", r.g2),
+        ("reward.g3", r.g3),
+        ("reward.c_burned", r.c_burned),
+    ] {
+        non_negative(k, v)?;
+    }
+    let ev = &c.eval;
+    if ev.episodes == 0 {
+        return Err(("eval.episodes", "must be >= 1".into()));
+    }
+    if !(ev.window_fraction > 0.0 && ev.window_fraction <= 1.0) {
+        return Err((
+            "eval.window_fraction",
+            format!("must be in (0, 1], got {}", ev.window_fraction),
+        ));
+    }
+    non_negative("eval.coverage_radius_m", ev.coverage_radius_m)?;
+    positive("geometric.track_scale_m", c.geometric.track_scale_m)?;
+    non_negative("geometric.spacing_gain", c.geometric.spacing_gain)?;
+    positive("fire.snapshot_s", c.fire.snapshot_s)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_load_and_round_trip_through_their_resolved_toml() {
+        for (name, _) in BUILTINS {
+            let s = Scenario::builtin(name).unwrap();
+            let again = Scenario::from_toml(&s.to_toml(), "resolved", "x", Path::new(".")).unwrap();
+            assert_eq!(again.config, s.config, "{name}");
+        }
+    }
+
+    #[test]
+    fn errors_name_file_key_and_reason() {
+        let err = |text: &str| {
+            Scenario::from_toml(text, "s.toml", "s", Path::new("."))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("[fire]\ncell_m = -1.0");
+        assert!(
+            e.starts_with("s.toml: key `fire.cell_m`") && e.contains("> 0"),
+            "{e}"
+        );
+        let e = err("[env]\ndt = 1.0");
+        assert!(
+            e.contains("`env.dt`") && e.contains("unknown field `dt`"),
+            "{e}"
+        );
+        let e = err("[fleet]\nn_uavs = \"five\"");
+        assert!(
+            e.contains("fleet.n_uavs") && e.contains("invalid type"),
+            "{e}"
+        );
+        let e = err("[fire]\nignition = { x_m = -5.0, y_m = 10.0 }");
+        assert!(
+            e.contains("fire.ignition.x_m") && e.contains("outside"),
+            "{e}"
+        );
+        let e = err("[fire]\narrival = \"nope.asc\"");
+        assert!(e.contains("fire.arrival") && e.contains("nope.asc"), "{e}");
+        let e = err("[uav]\nv_min_mps = 30.0");
+        assert!(e.contains("uav.v_max_mps"), "{e}");
+        let e = err("[env\n");
+        assert!(e.contains("(syntax)"), "{e}");
+        assert!(Scenario::load("no-such-scenario")
+            .unwrap_err()
+            .to_string()
+            .contains("paper-3uav"));
+    }
+
+    #[test]
+    fn coverage_spacing_parses_by_name() {
+        let s =
+            Scenario::from_toml("[env]\nd_des = \"coverage\"", "s", "s", Path::new(".")).unwrap();
+        assert_eq!(
+            s.config.env.d_des,
+            DesiredSpacing::Rule(SpacingRule::Coverage)
+        );
+        assert!(Scenario::from_toml("[env]\nd_des = \"even\"", "s", "s", Path::new(".")).is_err());
+    }
+}

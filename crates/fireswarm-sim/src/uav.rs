@@ -1,0 +1,203 @@
+//! Fixed-wing UAVs as saturated unicycles (paper eq. 1) with the proportional low-level
+//! controller of paper eq. 6 (SPEC §3).
+
+use serde::{Deserialize, Serialize};
+
+/// Limits and planner constants shared by every UAV of a fleet.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct UavConfig {
+    /// Slowest airspeed, m/s (> 0: a fixed wing stalls). Default 12.
+    pub v_min_mps: f64,
+    /// Fastest airspeed, m/s. Default 25.
+    pub v_max_mps: f64,
+    /// Largest |acceleration|, m/s². Default 2.
+    pub a_max_mps2: f64,
+    /// Largest |turn rate|, rad/s. Default 0.5 (a 36 m turn radius at 18 m/s).
+    pub omega_max_radps: f64,
+    /// `U` of paper eq. 9, `phi_d = atan2(U T_y + a1, U T_x + a0)`: the weight of the front
+    /// tangent against the heading corrections in [-1, 1]. The paper uses the spread rate of
+    /// its Table 1. Default 1.33.
+    pub tangent_weight: f64,
+}
+
+impl Default for UavConfig {
+    fn default() -> Self {
+        Self {
+            v_min_mps: 12.0,
+            v_max_mps: 25.0,
+            a_max_mps2: 2.0,
+            omega_max_radps: 0.5,
+            tangent_weight: 1.33,
+        }
+    }
+}
+
+/// State of one UAV (paper eq. 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UavState {
+    /// Position x, metres.
+    pub x_m: f64,
+    /// Position y, metres.
+    pub y_m: f64,
+    /// Heading, radians counter-clockwise from +x, in (-π, π].
+    pub heading_rad: f64,
+    /// Airspeed, m/s.
+    pub speed_mps: f64,
+}
+
+/// Set-points and gains the low-level controller tracks during one environment step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Desired heading, radians.
+    pub heading_rad: f64,
+    /// Desired speed, m/s.
+    pub speed_mps: f64,
+    /// Heading gain `K_phi`, 1/s.
+    pub k_phi: f64,
+    /// Speed gain `K_v`, 1/s.
+    pub k_v: f64,
+}
+
+/// Wraps an angle into (-π, π].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut r = a % two_pi;
+    if r <= -std::f64::consts::PI {
+        r += two_pi;
+    } else if r > std::f64::consts::PI {
+        r -= two_pi;
+    }
+    r
+}
+
+impl UavState {
+    /// Advances by `dt_s` under `cmd`: the controller `omega = K_phi wrap(phi_d - phi)`,
+    /// `a = K_v (v_d - v)`, both saturated, held constant over the step; the speed is clamped
+    /// to `[v_min, v_max]`, and the position follows the exact arc of constant turn rate at the
+    /// step's mean speed, so straight flight and constant turns are integrated exactly.
+    #[inline]
+    pub fn advance(&mut self, cmd: &Command, limits: &UavConfig, dt_s: f64) {
+        let omega = (cmd.k_phi * wrap_angle(cmd.heading_rad - self.heading_rad))
+            .clamp(-limits.omega_max_radps, limits.omega_max_radps);
+        let accel = (cmd.k_v * (cmd.speed_mps - self.speed_mps))
+            .clamp(-limits.a_max_mps2, limits.a_max_mps2);
+        let v_new = (self.speed_mps + accel * dt_s).clamp(limits.v_min_mps, limits.v_max_mps);
+        let v_mean = 0.5 * (self.speed_mps + v_new);
+        let turn = omega * dt_s;
+        let (s0, c0) = self.heading_rad.sin_cos();
+        if turn.abs() > 1e-9 {
+            let (s1, c1) = (self.heading_rad + turn).sin_cos();
+            self.x_m += v_mean / omega * (s1 - s0);
+            self.y_m += v_mean / omega * (c0 - c1);
+        } else {
+            self.x_m += v_mean * dt_s * c0;
+            self.y_m += v_mean * dt_s * s0;
+        }
+        self.heading_rad = wrap_angle(self.heading_rad + turn);
+        self.speed_mps = v_new;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIMITS: UavConfig = UavConfig {
+        v_min_mps: 10.0,
+        v_max_mps: 30.0,
+        a_max_mps2: 2.0,
+        omega_max_radps: 0.3,
+        tangent_weight: 1.33,
+    };
+
+    fn state(heading: f64, speed: f64) -> UavState {
+        UavState {
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: heading,
+            speed_mps: speed,
+        }
+    }
+
+    #[test]
+    fn straight_flight_covers_speed_times_time() {
+        let mut s = state(0.5, 20.0);
+        let cmd = Command {
+            heading_rad: 0.5,
+            speed_mps: 20.0,
+            k_phi: 1.0,
+            k_v: 1.0,
+        };
+        for _ in 0..100 {
+            s.advance(&cmd, &LIMITS, 0.1);
+        }
+        assert!((s.x_m - 200.0 * 0.5f64.cos()).abs() < 1e-9);
+        assert!((s.y_m - 200.0 * 0.5f64.sin()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn saturated_turn_is_a_circle_of_radius_v_over_omega() {
+        // A set-point behind the UAV saturates the turn rate at 0.3 rad/s: radius 20/0.3 m.
+        let mut s = state(0.0, 20.0);
+        let r = 20.0 / 0.3;
+        for _ in 0..50 {
+            let cmd = Command {
+                heading_rad: s.heading_rad + 3.0,
+                speed_mps: 20.0,
+                k_phi: 1.0,
+                k_v: 1.0,
+            };
+            s.advance(&cmd, &LIMITS, 0.1);
+            // The centre of the circle is at (0, r).
+            assert!((s.x_m.hypot(s.y_m - r) - r).abs() < 1e-9);
+        }
+        assert!((s.heading_rad - 1.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn acceleration_and_speed_saturate() {
+        let mut s = state(0.0, 20.0);
+        let cmd = Command {
+            heading_rad: 0.0,
+            speed_mps: 100.0,
+            k_phi: 1.0,
+            k_v: 1.0,
+        };
+        s.advance(&cmd, &LIMITS, 1.0);
+        assert!((s.speed_mps - 22.0).abs() < 1e-12, "limited by a_max");
+        assert!((s.x_m - 21.0).abs() < 1e-12, "mean speed over the step");
+        for _ in 0..20 {
+            s.advance(&cmd, &LIMITS, 1.0);
+        }
+        assert_eq!(s.speed_mps, 30.0);
+        let slow = Command {
+            speed_mps: 0.0,
+            ..cmd
+        };
+        for _ in 0..20 {
+            s.advance(&slow, &LIMITS, 1.0);
+        }
+        assert_eq!(s.speed_mps, 10.0, "a fixed wing never goes below v_min");
+    }
+
+    #[test]
+    fn proportional_heading_control_below_saturation() {
+        // K_phi = 0.2, error 0.5 rad: omega = 0.1 rad/s < 0.3, so after 1 s the heading is 0.1.
+        let mut s = state(0.0, 20.0);
+        s.advance(
+            &Command {
+                heading_rad: 0.5,
+                speed_mps: 20.0,
+                k_phi: 0.2,
+                k_v: 0.0,
+            },
+            &LIMITS,
+            1.0,
+        );
+        assert!((s.heading_rad - 0.1).abs() < 1e-12);
+        assert!((wrap_angle(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
+        assert!((wrap_angle(-std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+    }
+}

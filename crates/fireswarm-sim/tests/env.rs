@@ -1,0 +1,214 @@
+//! End-to-end behaviour of the environment and the geometric controller.
+
+use std::{path::Path, sync::Arc};
+
+use fireswarm_sim::{
+    policy::{Geometric, Policy},
+    rollout::play_episode,
+    Event, FireSwarmEnv, Scenario, SimError,
+};
+
+/// A small, fast scenario: a 2 km domain, isotropic fire, three UAVs.
+const SMALL: &str = r#"
+[fire]
+nx = 101
+ny = 101
+cell_m = 20.0
+ignition = { x_m = 1000.0, y_m = 1000.0, radius_m = 100.0 }
+spread = { model = "isotropic", rate_mps = 1.0 }
+[fleet]
+n_uavs = 3
+start_x_m = 500.0
+start_y_m = 1000.0
+[env]
+start_s = 100.0
+duration_s = 300.0
+d_des = 150.0
+"#;
+
+fn small(extra: &str) -> (Scenario, Arc<fireswarm_fire::FireHistory>) {
+    let s =
+        Scenario::from_toml(&format!("{SMALL}{extra}"), "small", "small", Path::new(".")).unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    (s, fire)
+}
+
+#[test]
+fn same_seed_gives_bit_identical_trajectories() {
+    let (s, fire) = small("");
+    let run = |seed| {
+        let mut env = FireSwarmEnv::new(&s, fire.clone());
+        let mut rows = Vec::new();
+        let mut policy = Geometric::new(s.config.geometric);
+        play_episode(&mut env, &mut policy, seed, s.config.eval, 0, &mut |r| {
+            rows.push(r)
+        })
+        .unwrap();
+        rows.iter()
+            .map(|r| (r.x_m.to_bits(), r.y_m.to_bits(), r.reward.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7), run(8));
+}
+
+#[test]
+fn geometric_controller_reaches_the_front_and_spreads_out() {
+    let (s, fire) = small("");
+    let mut env = FireSwarmEnv::new(&s, fire);
+    let mut policy = Geometric::new(s.config.geometric);
+    let m = play_episode(&mut env, &mut policy, 1, s.config.eval, 0, &mut |_| {}).unwrap();
+    assert_eq!(m.event, None, "no crash");
+    assert_eq!(m.steps, 300);
+    // The fleet starts 300 m from the front; by the end it flies on it.
+    assert!(
+        m.tracking_error_m < 15.0,
+        "tracking error {} m",
+        m.tracking_error_m
+    );
+    // Three UAVs are all neighbours; on a 400 m-radius front they cannot all be 150 m apart,
+    // but the spacing error must be far below that of the tight starting line (60 m).
+    assert!(
+        m.spacing_mean_m > 100.0,
+        "mean spacing {}",
+        m.spacing_mean_m
+    );
+    assert!(m.coverage > 0.0);
+}
+
+#[test]
+fn observations_have_the_documented_layout() {
+    let (s, fire) = small("extra_obs = [\"phi\", \"heading\", \"bearings\"]\n");
+    let mut env = FireSwarmEnv::new(&s, fire);
+    assert_eq!(env.obs_dim(), 5 + 2 + 1 + 2 + 4);
+    let obs = env.reset(3).to_vec();
+    let u = env.uavs()[0];
+    assert!((obs[0] as f64 - u.x_m / 2000.0).abs() < 1e-6);
+    assert!((obs[2] as f64 - 18.0 / 25.0).abs() < 1e-6);
+    // Distances to agents 1 then 2, over d_des.
+    assert!((obs[5] as f64 - env.distance(0, 1) / 150.0).abs() < 1e-6);
+    assert!((obs[6] as f64 - env.distance(0, 2) / 150.0).abs() < 1e-6);
+    assert!(obs.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn reward_is_paper_eq_10_on_the_new_state() {
+    let (s, fire) = small("");
+    let mut env = FireSwarmEnv::new(&s, fire);
+    env.reset(5);
+    let actions = vec![[0.3, -0.2, 0.1, 0.5, 0.5]; 3];
+    let out = env.step(&actions).unwrap();
+    let (r, infos) = (out.rewards.to_vec(), out.infos.to_vec());
+    for i in 0..3 {
+        let u = env.uavs()[i];
+        let info = infos[i];
+        let spacing: f64 = env
+            .neighbours(i)
+            .map(|j| (env.distance(i, j) / 150.0 - 1.0).abs())
+            .sum();
+        let e = fireswarm_sim::uav::wrap_angle(info.heading_setpoint_rad - u.heading_rad).abs()
+            / std::f64::consts::PI
+            + (info.speed_setpoint_mps - u.speed_mps).abs() / 25.0;
+        let burned = if info.phi_m < 0.0 { 100.0 } else { 0.0 };
+        let want = -20.0 * info.phi_m.abs() / 150.0 - 20.0 * e - 20.0 * spacing - burned;
+        assert!((r[i] - want).abs() < 1e-9, "agent {i}: {} vs {want}", r[i]);
+        // v_d = 0.1 maps onto 12 + 0.55 * 13 m/s.
+        assert!((info.speed_setpoint_mps - (12.0 + 0.55 * 13.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bad_actions_are_refused_and_episodes_end_properly() {
+    let (s, fire) = small("");
+    let mut env = FireSwarmEnv::new(&s, fire.clone());
+    env.reset(0);
+    let mut a = vec![[0.0; 5]; 3];
+    a[1][3] = f64::NAN;
+    let e = env.step(&a).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SimError::NonFiniteAction {
+                agent: 1,
+                component: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(matches!(
+        env.step(&a[..2]),
+        Err(SimError::ActionCount {
+            expected: 3,
+            got: 2
+        })
+    ));
+
+    // Truncation at the time limit, not termination.
+    let mut env = FireSwarmEnv::new(&s, fire.clone());
+    let mut policy = Geometric::new(s.config.geometric);
+    env.reset(0);
+    let mut actions = vec![[0.0; 5]; 3];
+    let mut steps = 0;
+    loop {
+        policy.act(&env, &mut actions);
+        let out = env.step(&actions).unwrap();
+        steps += 1;
+        if out.truncated[0] {
+            assert!(!out.terminated.iter().any(|&t| t));
+            break;
+        }
+    }
+    assert_eq!(steps, 300);
+    assert!(matches!(env.step(&actions), Err(SimError::EpisodeOver)));
+
+    // Flying west at full speed leaves the domain: terminated, with the event.
+    let mut env = FireSwarmEnv::new(&s, fire.clone());
+    env.reset(0);
+    let west = [[-1.0, 0.0, 1.0, 1.0, 1.0]; 3];
+    let event = loop {
+        // Steer hard left of the tangent until the fleet flies out.
+        let out = env.step(&west).unwrap();
+        if out.terminated[0] {
+            break out.event;
+        }
+        assert!(!out.truncated[0], "should have left the domain");
+    };
+    assert!(matches!(event, Some(Event::LeftDomain { .. })), "{event:?}");
+
+    // Two UAVs started on top of each other collide at once.
+    let crowded = Scenario::from_toml(
+        &SMALL.replace(
+            "start_y_m = 1000.0",
+            "start_y_m = 1000.0\nspacing_m = 0.0\njitter_m = 0.0",
+        ),
+        "c",
+        "c",
+        Path::new("."),
+    )
+    .unwrap();
+    let mut env = FireSwarmEnv::new(&crowded, fire);
+    env.reset(0);
+    let out = env.step(&[[0.0; 5]; 3]).unwrap();
+    assert!(out.terminated.iter().all(|&t| t));
+    assert!(matches!(
+        out.event,
+        Some(Event::Collision { a: 0, b: 1, .. })
+    ));
+}
+
+#[test]
+fn coverage_spacing_follows_the_growing_front() {
+    let (_, fire) = small("");
+    let text = SMALL.replace("d_des = 150.0", "d_des = \"coverage\"");
+    let cov = Scenario::from_toml(&text, "c", "c", Path::new(".")).unwrap();
+    let mut env = FireSwarmEnv::new(&cov, fire);
+    env.reset(0);
+    // At t = 100 s the front is a 200 m circle: R_eq = 200, d_des = 2 * 200 * sin(π/3).
+    let want = 2.0 * 200.0 * (std::f64::consts::PI / 3.0).sin();
+    assert!(
+        (env.d_des_m() / want - 1.0).abs() < 0.01,
+        "{} vs {want}",
+        env.d_des_m()
+    );
+}
