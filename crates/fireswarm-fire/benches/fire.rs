@@ -1,1 +1,39 @@
-fn main() {}
+//! Fire solver speed: the 400 x 400, 900 s elliptical case of the accuracy tests (issue 2),
+//! on one core. `cargo bench -p fireswarm-fire --bench fire`
+#![allow(missing_docs)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fireswarm_fire::{FireConfig, FireHistory};
+
+fn elliptical_900s(c: &mut Criterion) {
+    let cfg: FireConfig = toml::from_str(
+        r#"
+        nx = 400
+        ny = 400
+        cell_m = 10.0
+        ignition = { x_m = 2000.0, y_m = 2000.0, radius_m = 50.0 }
+        spread = { model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }
+        "#,
+    )
+    .unwrap();
+    let model = cfg.validate(std::path::Path::new(".")).unwrap();
+    let mut group = c.benchmark_group("fire");
+    group.sample_size(10);
+    group.bench_function("elliptical_400x400_900s", |b| {
+        b.iter(|| FireHistory::compute(&model, &[900.0], &mut |_| {}))
+    });
+    let history = FireHistory::compute(&model, &[600.0, 900.0], &mut |_| {});
+    group.sample_size(100);
+    group.bench_function("sample_phi_grad_tangent", |b| {
+        let mut k = 0u32;
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let x = 1000.0 + (k % 2000) as f64;
+            history.sample(x, 4000.0 - x, 750.0)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, elliptical_900s);
+criterion_main!(benches);

@@ -239,8 +239,9 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// A scenario file, or a built-in scenario when no file of that name exists.
-    pub fn load(spec: &str) -> Result<Self, SimError> {
+    /// A scenario file, or a built-in scenario when no file of that name exists, with
+    /// `key=value` overrides applied (see [`Scenario::from_toml_with`]).
+    pub fn load(spec: &str, overrides: &[String]) -> Result<Self, SimError> {
         let path = Path::new(spec);
         if path.exists() {
             let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
@@ -255,19 +256,27 @@ impl Scenario {
                 .parent()
                 .map(Path::to_path_buf)
                 .unwrap_or_else(|| PathBuf::from("."));
-            return Self::from_toml(&text, &path.display().to_string(), &stem, &base);
+            return Self::from_toml_with(
+                &text,
+                &path.display().to_string(),
+                &stem,
+                &base,
+                overrides,
+            );
         }
-        Self::builtin(spec)
+        let (name, text) = builtin_text(spec)?;
+        Self::from_toml_with(
+            text,
+            &format!("builtin:{name}"),
+            name,
+            Path::new("."),
+            overrides,
+        )
     }
 
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Self, SimError> {
-        let (_, text) = BUILTINS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            SimError::UnknownScenario(
-                name.to_string(),
-                BUILTINS.iter().map(|b| b.0).collect::<Vec<_>>().join(", "),
-            )
-        })?;
+        let (name, text) = builtin_text(name)?;
         Self::from_toml(text, &format!("builtin:{name}"), name, Path::new("."))
     }
 
@@ -279,29 +288,42 @@ impl Scenario {
         default_name: &str,
         base_dir: &Path,
     ) -> Result<Self, SimError> {
-        let deserializer = toml::Deserializer::parse(text).map_err(|e| SimError::Scenario {
-            file: origin.to_string(),
-            key: "(syntax)".into(),
-            reason: e.to_string().trim().to_string(),
-        })?;
-        let mut config: ScenarioConfig =
-            serde_path_to_error::deserialize(deserializer).map_err(|e| {
-                let key = e.path().to_string();
-                SimError::Scenario {
-                    file: origin.to_string(),
-                    key: if key == "." {
-                        "(top level)".into()
-                    } else {
-                        key
-                    },
-                    reason: e.into_inner().message().trim().to_string(),
-                }
-            })?;
+        Self::from_toml_with(text, origin, default_name, base_dir, &[])
+    }
+
+    /// Like [`Scenario::from_toml`], with overrides `section.key=value` applied first (the
+    /// value is read as a TOML value, or as a string if it is not one), as the command
+    /// line's `--set` gives them.
+    pub fn from_toml_with(
+        text: &str,
+        origin: &str,
+        default_name: &str,
+        base_dir: &Path,
+        overrides: &[String],
+    ) -> Result<Self, SimError> {
         let bad = |key: &str, reason: String| SimError::Scenario {
             file: origin.to_string(),
             key: key.into(),
             reason,
         };
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| bad("(syntax)", e.to_string().trim().to_string()))?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|(key, reason)| SimError::Scenario {
+                file: "--set".into(),
+                key,
+                reason,
+            })?;
+        }
+        let mut config: ScenarioConfig =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                let key = e.path().to_string();
+                bad(
+                    if key == "." { "(top level)" } else { &key },
+                    e.into_inner().message().trim().to_string(),
+                )
+            })?;
         let fire = config.fire.validate(base_dir).map_err(|e| match e {
             fireswarm_fire::FireError::Config { key, reason } => bad(&key, reason),
             other => bad("fire.arrival", other.to_string()),
@@ -340,6 +362,49 @@ impl Scenario {
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(&self.config).expect("a validated scenario serialises")
     }
+}
+
+/// Sets `a.b.c = value` in `table`, creating tables on the way.
+fn builtin_text(name: &str) -> Result<(&'static str, &'static str), SimError> {
+    BUILTINS
+        .iter()
+        .copied()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| {
+            SimError::UnknownScenario(
+                name.to_string(),
+                BUILTINS.iter().map(|b| b.0).collect::<Vec<_>>().join(", "),
+            )
+        })
+}
+
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), (String, String)> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| (assignment.to_string(), "expected KEY=VALUE".to_string()))?;
+    let (key, raw) = (key.trim(), raw.trim());
+    let value = match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("just parsed"),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err((key.to_string(), "empty key segment".to_string()));
+    }
+    let mut here = table;
+    for (depth, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = here
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry.as_table_mut().ok_or_else(|| {
+            (
+                parts[..=depth].join("."),
+                "is a value, not a section".to_string(),
+            )
+        })?;
+    }
+    here.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
 }
 
 fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static str, String)> {
@@ -486,10 +551,46 @@ mod tests {
         assert!(e.contains("uav.v_max_mps"), "{e}");
         let e = err("[env\n");
         assert!(e.contains("(syntax)"), "{e}");
-        assert!(Scenario::load("no-such-scenario")
+        assert!(Scenario::load("no-such-scenario", &[])
             .unwrap_err()
             .to_string()
             .contains("paper-3uav"));
+    }
+
+    #[test]
+    fn overrides_set_nested_keys_and_are_validated() {
+        let set = |o: &[&str]| {
+            let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+            Scenario::load("paper-3uav", &o)
+        };
+        let s = set(&[
+            "fleet.n_uavs=4",
+            "env.d_des=coverage",
+            "fire.spread.wind_deg=90",
+        ])
+        .unwrap();
+        assert_eq!(s.config.fleet.n_uavs, 4);
+        assert_eq!(
+            s.config.env.d_des,
+            DesiredSpacing::Rule(SpacingRule::Coverage)
+        );
+        let wind = match s.config.fire.spread {
+            Some(fireswarm_fire::SpreadConfig::Elliptical { wind_deg, .. }) => wind_deg,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(wind, 90.0);
+        let e = set(&["env.dt_s=-1"]).unwrap_err().to_string();
+        assert!(e.contains("env.dt_s") && e.contains("> 0"), "{e}");
+        let e = set(&["fleet.n_uavs=4.5"]).unwrap_err().to_string();
+        assert!(e.contains("fleet.n_uavs"), "{e}");
+        assert!(set(&["env.dt_s.x=1"])
+            .unwrap_err()
+            .to_string()
+            .contains("not a section"));
+        assert!(set(&["nonsense"])
+            .unwrap_err()
+            .to_string()
+            .contains("KEY=VALUE"));
     }
 
     #[test]

@@ -1,1 +1,30 @@
-fn main() {}
+//! `fireswarm`: simulate a wildfire front, fly a UAV fleet along it, and write run folders.
+//!
+//! `main` only parses arguments and maps errors to exit codes: 2 for bad input (a scenario,
+//! flag or folder that is refused before any work), 1 for anything else.
+
+mod cli;
+mod commands;
+mod input;
+mod plots;
+mod progress;
+mod rundir;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match commands::run(args) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            if err.downcast_ref::<input::InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Command-line arguments.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Multi-UAV wildfire-front tracking (FL-DDPG system; see README.md).
+#[derive(Debug, Parser)]
+#[command(name = "fireswarm", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Fly evaluation episodes with a method and write a run folder.
+    Run(RunArgs),
+    /// Simulate the fire alone and print its statistics.
+    Fire(FireArgs),
+    /// Validate a scenario file (every command does this first).
+    Check(CheckArgs),
+    /// Redraw the plots of a run folder from its files.
+    Plot(PlotArgs),
+}
+
+/// Options shared by commands that read a scenario.
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    /// A scenario file (TOML) or a built-in name: paper-3uav, paper-5uav.
+    #[arg(default_value = "paper-5uav")]
+    pub scenario: String,
+    /// Override a scenario key, e.g. `--set fleet.n_uavs=4` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// How the fleet is controlled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// The non-learning geometric controller (tangent tracking + spacing regulation).
+    Geometric,
+}
+
+impl Method {
+    /// The name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Geometric => "geometric",
+        }
+    }
+}
+
+/// `fireswarm run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scenario and overrides.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Control method.
+    #[arg(long, value_enum, default_value = "geometric")]
+    pub method: Method,
+    /// Run seed: every random stream of the run derives from it.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Evaluation episodes (overrides `eval.episodes`).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Run folder. Default: runs/<scenario>-<method>-seed<seed>. An existing run folder is
+    /// replaced; any other existing, non-empty folder is refused.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `fireswarm fire`.
+#[derive(Debug, Args)]
+pub struct FireArgs {
+    /// Scenario and overrides (only its `[fire]` section is used).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Times to report, seconds since ignition, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "300,600,900")]
+    pub times: Vec<f64>,
+    /// Print JSON (one array of objects) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the fronts (GeoJSON), their statistics (JSON) and a picture (PNG, SVG) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `fireswarm check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Scenario and overrides.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+/// `fireswarm plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// A run folder written by `fireswarm run`.
+    pub dir: PathBuf,
+}

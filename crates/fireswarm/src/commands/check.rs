@@ -1,0 +1,22 @@
+//! `fireswarm check`: validate a scenario and say what it holds.
+
+use crate::{cli::CheckArgs, input};
+
+pub fn run(args: CheckArgs) -> anyhow::Result<()> {
+    let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
+    let c = &s.config;
+    let g = s.fire.grid();
+    println!(
+        "ok: {}: scenario `{}`: {} UAVs, fire grid {} x {} nodes of {} m, episodes {}–{} s of fire time ({} steps)",
+        s.origin,
+        s.name,
+        c.fleet.n_uavs,
+        g.nx,
+        g.ny,
+        g.cell_m,
+        c.env.start_s,
+        c.env.start_s + c.env.duration_s,
+        c.env.max_steps()
+    );
+    Ok(())
+}

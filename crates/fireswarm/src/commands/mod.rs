@@ -1,0 +1,21 @@
+//! One module per command; each validates all of its input before any work.
+
+mod check;
+mod fire;
+mod plot;
+mod run;
+
+use std::process::ExitCode;
+
+use crate::cli::{Cli, Command};
+
+/// Runs the command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Fire(a) => fire::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Plot(a) => plot::run(a),
+    }?;
+    Ok(ExitCode::SUCCESS)
+}

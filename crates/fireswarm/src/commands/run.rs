@@ -1,0 +1,167 @@
+//! `fireswarm run`: fly evaluation episodes with a method and write a run folder:
+//! `config.toml` (resolved, written first), `summary.json`, `trajectories.csv`,
+//! `fronts.geojson`, `timing.json` and the plots.
+
+use std::{path::PathBuf, sync::Arc, time::Instant};
+
+use fireswarm_fire::export::fronts_geojson;
+use fireswarm_sim::{
+    metrics::EpisodeMetrics,
+    policy::{Geometric, Policy},
+    rollout::play_episode,
+    seeds, FireSwarmEnv,
+};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::{
+    cli::{Method, RunArgs},
+    input, plots, progress,
+    rundir::Staging,
+};
+
+/// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
+#[derive(Debug, Serialize)]
+struct EvalSummary {
+    spacing_mean_m: f64,
+    spacing_std_m: f64,
+    spacing_cv: f64,
+    tracking_error_m: f64,
+    burned_fraction: f64,
+    coverage: f64,
+    /// Mean over episodes and agents of the per-agent episode return.
+    avg_episode_reward: f64,
+    /// Mean over episodes of the team return (sum over agents).
+    avg_team_return: f64,
+    episodes: usize,
+}
+
+fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
+    let mean = |f: &dyn Fn(&EpisodeMetrics) -> f64| {
+        episodes.iter().map(f).sum::<f64>() / episodes.len() as f64
+    };
+    EvalSummary {
+        spacing_mean_m: mean(&|m| m.spacing_mean_m),
+        spacing_std_m: mean(&|m| m.spacing_std_m),
+        spacing_cv: mean(&|m| m.spacing_cv),
+        tracking_error_m: mean(&|m| m.tracking_error_m),
+        burned_fraction: mean(&|m| m.burned_fraction),
+        coverage: mean(&|m| m.coverage),
+        avg_episode_reward: mean(&|m| m.team_return / n as f64),
+        avg_team_return: mean(&|m| m.team_return),
+        episodes: episodes.len(),
+    }
+}
+
+pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    let mut set = args.scenario.set.clone();
+    if let Some(k) = args.episodes {
+        set.push(format!("eval.episodes={k}"));
+    }
+    let scenario = input::scenario(&args.scenario.scenario, &set)?;
+    let method = args.method;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs").join(format!(
+            "{}-{}-seed{}",
+            scenario.name,
+            method.name(),
+            args.seed
+        ))
+    });
+    let staging = Staging::begin(&out, "run")?;
+    let dir = staging.path().to_path_buf();
+    std::fs::write(dir.join("config.toml"), scenario.to_toml())?;
+
+    let quiet = args.scenario.quiet;
+    let started = Instant::now();
+    let bar = progress::bar(1000, "fire history", quiet);
+    let fire = Arc::new(scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64)));
+    bar.finish_and_clear();
+    let fire_s = started.elapsed().as_secs_f64();
+
+    let mut env = FireSwarmEnv::new(&scenario, fire.clone());
+    let mut policy: Box<dyn Policy> = match method {
+        Method::Geometric => Box::new(Geometric::new(scenario.config.geometric)),
+    };
+    let eval = scenario.config.eval;
+    let bar = progress::bar(eval.episodes as u64, "evaluating", quiet);
+    let mut writer = csv::Writer::from_path(dir.join("trajectories.csv"))?;
+    let mut episodes = Vec::with_capacity(eval.episodes);
+    let mut csv_error = None;
+    let eval_started = Instant::now();
+    for k in 0..eval.episodes {
+        let seed = seeds::derive(args.seed, &format!("eval/{k}"));
+        let m = play_episode(&mut env, policy.as_mut(), seed, eval, k, &mut |row| {
+            if let Err(e) = writer.serialize(row) {
+                csv_error.get_or_insert(e);
+            }
+        })?;
+        episodes.push(m);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if let Some(e) = csv_error {
+        return Err(e.into());
+    }
+    writer.flush()?;
+    let eval_s = eval_started.elapsed().as_secs_f64();
+
+    // Fronts at six times across the episode, for the pictures.
+    let times = fire.times_s();
+    let which: Vec<usize> = (0..6)
+        .map(|i| i * (times.len() - 1) / 5)
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    std::fs::write(
+        dir.join("fronts.geojson"),
+        serde_json::to_vec(&fronts_geojson(&fire, &which))?,
+    )?;
+
+    let n = scenario.config.fleet.n_uavs;
+    let summary = json!({
+        "scenario": scenario.name,
+        "method": method.name(),
+        "seed": args.seed,
+        "n_uavs": n,
+        "d_des_m": episodes.iter().map(|m| m.d_des_m).sum::<f64>() / episodes.len() as f64,
+        "eval": summarise(&episodes, n),
+        "episodes": episodes,
+    });
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_vec_pretty(&summary)?,
+    )?;
+    let agent_steps: usize = episodes.iter().map(|m| m.steps * n).sum();
+    std::fs::write(
+        dir.join("timing.json"),
+        serde_json::to_vec_pretty(&json!({
+            "fire_history_s": fire_s,
+            "evaluation_s": eval_s,
+            "agent_steps": agent_steps,
+            "agent_steps_per_s": agent_steps as f64 / eval_s.max(1e-9),
+        }))?,
+    )?;
+    plots::draw_run(
+        &dir,
+        &format!("{} — {} (seed {})", scenario.name, method.name(), args.seed),
+    )?;
+    let out = staging.commit()?;
+
+    let e = summarise(&episodes, n);
+    println!(
+        "{} / {} / seed {}: spacing {:.1} ± {:.1} m (cv {:.3}, d_des {:.1} m), tracking error {:.1} m, burned {:.3}, avg episode reward {:.1}",
+        scenario.name,
+        method.name(),
+        args.seed,
+        e.spacing_mean_m,
+        e.spacing_std_m,
+        e.spacing_cv,
+        summary["d_des_m"].as_f64().unwrap_or(0.0),
+        e.tracking_error_m,
+        e.burned_fraction,
+        e.avg_episode_reward
+    );
+    println!("wrote {}", out.display());
+    Ok(())
+}

@@ -1,0 +1,422 @@
+//! Pictures of a run, drawn from the files in its folder (never from live state), as PNG
+//! and SVG: trajectories over fire contours, speed and heading profiles (paper Fig. 8–9),
+//! and normalised cumulative rewards (paper Fig. 4/6).
+
+use std::{path::Path, sync::Once};
+
+use anyhow::{anyhow, Context};
+use fireswarm_sim::rollout::TrajectoryRow;
+use plotters::{coord::Shift, prelude::*};
+
+/// Colours of UAV 1, 2, ... as the paper draws them (blue, black, magenta, cyan, brown),
+/// then more.
+const UAV_COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(0, 0, 0),
+    RGBColor(200, 0, 200),
+    RGBColor(0, 190, 210),
+    RGBColor(140, 80, 30),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
+
+fn colour(i: usize) -> RGBColor {
+    UAV_COLOURS[i % UAV_COLOURS.len()]
+}
+
+/// A labelled, coloured line of `(x, y)` points.
+type Line = (String, RGBColor, Vec<(f64, f64)>);
+
+/// Fire fronts at some times: `(t_s, polylines)`.
+pub type Fronts = Vec<(f64, Vec<Vec<(f64, f64)>>)>;
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // DejaVu Sans, embedded by the `dejavu` crate: PNG text needs no system fonts.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e:?}")
+}
+
+macro_rules! png_and_svg {
+    ($dir:expr, $stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
+        let png = $dir.join(format!("{}.png", $stem));
+        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
+        let svg = $dir.join(format!("{}.svg", $stem));
+        $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)?;
+    }};
+}
+
+/// Reads fronts from a GeoJSON file written by `fireswarm_fire::export::fronts_geojson`.
+pub fn read_fronts(path: &Path) -> anyhow::Result<Fronts> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let features = v["features"]
+        .as_array()
+        .ok_or_else(|| anyhow!("{}: no features", path.display()))?;
+    let mut out = Vec::new();
+    for f in features {
+        let t = f["properties"]["t_s"].as_f64().unwrap_or(0.0);
+        let mut lines = Vec::new();
+        for line in f["geometry"]["coordinates"]
+            .as_array()
+            .into_iter()
+            .flatten()
+        {
+            let pts = line
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|p| Some((p[0].as_f64()?, p[1].as_f64()?)))
+                .collect::<Vec<_>>();
+            lines.push(pts);
+        }
+        out.push((t, lines));
+    }
+    Ok(out)
+}
+
+/// Reads `trajectories.csv`.
+pub fn read_trajectories(path: &Path) -> anyhow::Result<Vec<TrajectoryRow>> {
+    let mut reader =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    reader
+        .deserialize()
+        .collect::<Result<Vec<TrajectoryRow>, _>>()
+        .with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Draws every picture of a run folder from its files.
+pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
+    register_fonts();
+    let fronts = read_fronts(&dir.join("fronts.geojson"))?;
+    let rows = read_trajectories(&dir.join("trajectories.csv"))?;
+    let first: Vec<TrajectoryRow> = rows.into_iter().filter(|r| r.episode == 0).collect();
+    let n = first.iter().map(|r| r.agent + 1).max().unwrap_or(0);
+    png_and_svg!(
+        dir,
+        "trajectories",
+        (900, 900),
+        draw_map(&fronts, &first, n, title)
+    );
+    png_and_svg!(
+        dir,
+        "profiles",
+        (1000, 700),
+        draw_profiles(&first, n, title)
+    );
+    png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
+    Ok(())
+}
+
+/// Draws fronts alone (for `fireswarm fire --out`).
+pub fn draw_fronts(dir: &Path, fronts: &Fronts, title: &str) -> anyhow::Result<()> {
+    register_fonts();
+    png_and_svg!(dir, "fronts", (900, 900), draw_map(fronts, &[], 0, title));
+    Ok(())
+}
+
+/// Square bounds around every point, with a margin.
+fn bounds(fronts: &Fronts, rows: &[TrajectoryRow]) -> (f64, f64, f64, f64) {
+    let pts = fronts
+        .iter()
+        .flat_map(|(_, ls)| ls.iter().flatten().copied())
+        .chain(rows.iter().map(|r| (r.x_m, r.y_m)));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
+    let half = 0.5 * (x1 - x0).max(y1 - y0).max(1.0) * 1.08;
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    (cx - half, cx + half, cy - half, cy + half)
+}
+
+fn draw_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    fronts: &Fronts,
+    rows: &[TrajectoryRow],
+    n: usize,
+    title: &str,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (x0, x1, y0, y1) = bounds(fronts, rows);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()
+        .map_err(plot_err)?;
+    let k = fronts.len().max(1) as f64;
+    for (m, (t, lines)) in fronts.iter().enumerate() {
+        // Older fronts lighter, the latest dark red.
+        let shade = 0.25 + 0.75 * (m as f64 + 1.0) / k;
+        let c =
+            RGBColor(180 + (75.0 * shade) as u8, (150.0 * (1.0 - shade)) as u8, 0).stroke_width(2);
+        for (l, line) in lines.iter().enumerate() {
+            let s = chart
+                .draw_series(LineSeries::new(line.iter().copied(), c))
+                .map_err(plot_err)?;
+            if l == 0 {
+                s.label(format!("front t = {t:.0} s"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            }
+        }
+    }
+    for agent in 0..n {
+        let c = colour(agent).stroke_width(2);
+        let path: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.agent == agent)
+            .map(|r| (r.x_m, r.y_m))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(path.iter().copied(), c))
+            .map_err(plot_err)?
+            .label(format!("UAV {}", agent + 1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+        if let Some(&end) = path.last() {
+            chart
+                .draw_series([Circle::new(end, 5, colour(agent).filled())])
+                .map_err(plot_err)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Per-agent series of `value` against fire time.
+fn series(
+    rows: &[TrajectoryRow],
+    agent: usize,
+    value: impl Fn(&TrajectoryRow) -> f64,
+) -> Vec<(f64, f64)> {
+    rows.iter()
+        .filter(|r| r.agent == agent)
+        .map(|r| (r.t_s, value(r)))
+        .collect()
+}
+
+fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in series.iter().flatten() {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = 0.05 * (y1 - y0).max(1e-6);
+    (x0, x1.max(x0 + 1e-6), y0 - pad, y1 + pad)
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    y_desc: &str,
+    lines: &[Line],
+) -> anyhow::Result<()> {
+    let all: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| l.2.clone()).collect();
+    let (x0, x1, y0, y1) = range(&all);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc("fire time (s)")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(plot_err)?;
+    for (label, c, pts) in lines {
+        let style = c.stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), style))
+            .map_err(plot_err)?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    Ok(())
+}
+
+fn draw_profiles<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    rows: &[TrajectoryRow],
+    n: usize,
+    title: &str,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
+    let panels = root.split_evenly((2, 1));
+    let speed: Vec<_> = (0..n)
+        .map(|a| {
+            (
+                format!("UAV {}", a + 1),
+                colour(a),
+                series(rows, a, |r| r.speed_mps),
+            )
+        })
+        .collect();
+    draw_lines(&panels[0], "speed", "speed (m/s)", &speed)?;
+    let heading: Vec<_> = (0..n)
+        .map(|a| {
+            // Unwrapped, so that circling the fire reads as a steady climb, not a saw-tooth.
+            let mut pts = series(rows, a, |r| r.heading_rad);
+            for k in 1..pts.len() {
+                let d = fireswarm_sim::uav::wrap_angle(pts[k].1 - pts[k - 1].1);
+                pts[k].1 = pts[k - 1].1 + d;
+            }
+            (format!("UAV {}", a + 1), colour(a), pts)
+        })
+        .collect();
+    draw_lines(&panels[1], "heading", "heading (rad, unwrapped)", &heading)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Normalised cumulative reward: each step's reward is min–max normalised over the episode
+/// (all agents together, so agents stay comparable), cumulated, and divided by the number
+/// of steps; a curve rises from 0 toward at most 1, faster when the rewards are better. The
+/// team curve does the same with the mean reward over agents.
+pub fn normalised_cumulative(rows: &[TrajectoryRow], n: usize) -> Vec<Vec<(f64, f64)>> {
+    let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| {
+        (lo.min(r.reward), hi.max(r.reward))
+    });
+    let span = (hi - lo).max(1e-12);
+    let mut per_agent: Vec<Vec<(f64, f64)>> =
+        (0..n).map(|a| series(rows, a, |r| r.reward)).collect();
+    let steps = per_agent.first().map_or(0, |s| s.len());
+    let mut team: Vec<(f64, f64)> = (0..steps)
+        .map(|k| {
+            (
+                per_agent[0][k].0,
+                per_agent.iter().map(|s| s[k].1).sum::<f64>() / n as f64,
+            )
+        })
+        .collect();
+    for s in per_agent.iter_mut().chain(std::iter::once(&mut team)) {
+        let mut acc = 0.0;
+        for p in s.iter_mut() {
+            acc += (p.1 - lo) / span;
+            p.1 = acc / steps.max(1) as f64;
+        }
+    }
+    per_agent.push(team);
+    per_agent
+}
+
+fn draw_rewards<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    rows: &[TrajectoryRow],
+    n: usize,
+    title: &str,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let curves = normalised_cumulative(rows, n);
+    let lines: Vec<_> = curves
+        .into_iter()
+        .enumerate()
+        .map(|(a, pts)| {
+            if a == n {
+                ("team".to_string(), RGBColor(220, 20, 20), pts)
+            } else {
+                (format!("UAV {}", a + 1), colour(a), pts)
+            }
+        })
+        .collect();
+    draw_lines(
+        &root,
+        &format!("{title}: normalised cumulative reward"),
+        "normalised cumulative reward",
+        &lines,
+    )?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(agent: usize, step: usize, reward: f64) -> TrajectoryRow {
+        TrajectoryRow {
+            episode: 0,
+            step,
+            t_s: step as f64,
+            agent,
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+            speed_mps: 0.0,
+            heading_setpoint_rad: 0.0,
+            speed_setpoint_mps: 0.0,
+            phi_m: 0.0,
+            reward,
+            d_des_m: 1.0,
+        }
+    }
+
+    #[test]
+    fn normalised_cumulative_reward_ends_at_the_mean_normalised_reward() {
+        // Agent 0 always gets the best reward, agent 1 the worst: they end at 1 and 0.
+        let rows = vec![
+            row(0, 1, -1.0),
+            row(1, 1, -3.0),
+            row(0, 2, -1.0),
+            row(1, 2, -3.0),
+        ];
+        let c = normalised_cumulative(&rows, 2);
+        assert_eq!(c.len(), 3);
+        assert_eq!(c[0].last().unwrap().1, 1.0);
+        assert_eq!(c[1].last().unwrap().1, 0.0);
+        assert_eq!(c[2].last().unwrap().1, 0.5);
+        assert_eq!(c[0][0].1, 0.5);
+    }
+}

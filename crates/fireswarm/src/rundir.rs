@@ -1,0 +1,138 @@
+//! Output folders written atomically: work goes into a hidden staging folder next to the
+//! target, which is renamed into place only when everything is written. A failed or killed
+//! command leaves the target as it was (at most a `.NAME.partial-PID` folder, removed on
+//! the next try).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use crate::input::bad;
+
+/// The file that marks a folder as written by fireswarm (and so safe to replace).
+pub const MARKER: &str = ".fireswarm";
+
+/// A staging folder that becomes `target` on [`Staging::commit`].
+#[derive(Debug)]
+pub struct Staging {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl Staging {
+    /// Checks that `target` may be (re)written and creates the staging folder. Refuses (as bad
+    /// input) a target that is a file, or a non-empty folder that fireswarm did not write.
+    pub fn begin(target: &Path, kind: &str) -> anyhow::Result<Self> {
+        if target.exists() {
+            if !target.is_dir() {
+                return Err(bad(format!(
+                    "--out {}: exists and is not a folder",
+                    target.display()
+                )));
+            }
+            let empty = std::fs::read_dir(target)
+                .with_context(|| format!("reading {}", target.display()))?
+                .next()
+                .is_none();
+            if !empty && !target.join(MARKER).exists() {
+                return Err(bad(format!(
+                    "--out {}: a non-empty folder not written by fireswarm; refusing to replace it",
+                    target.display()
+                )));
+            }
+        }
+        let name = target
+            .file_name()
+            .ok_or_else(|| bad(format!("--out {}: needs a folder name", target.display())))?
+            .to_string_lossy()
+            .into_owned();
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+        // Leftovers of killed runs of this target.
+        if let Ok(entries) = std::fs::read_dir(&parent) {
+            let prefix = format!(".{name}.partial-");
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(&prefix) {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("creating {}", staging.display()))?;
+        std::fs::write(staging.join(MARKER), format!("fireswarm {kind} folder\n"))?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// Where to write.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves the staging folder onto the target, replacing an older fireswarm folder there.
+    pub fn commit(mut self) -> anyhow::Result<PathBuf> {
+        if self.target.exists() {
+            let old = self.staging.with_extension("old");
+            std::fs::rename(&self.target, &old)
+                .with_context(|| format!("moving the old {} aside", self.target.display()))?;
+            std::fs::rename(&self.staging, &self.target)
+                .with_context(|| format!("renaming into {}", self.target.display()))?;
+            let _ = std::fs::remove_dir_all(&old);
+        } else {
+            std::fs::rename(&self.staging, &self.target)
+                .with_context(|| format!("renaming into {}", self.target.display()))?;
+        }
+        self.committed = true;
+        Ok(self.target.clone())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commit_replaces_an_old_run_and_drop_cleans_up() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("run");
+        let s = Staging::begin(&target, "run").unwrap();
+        std::fs::write(s.path().join("a"), "1").unwrap();
+        s.commit().unwrap();
+        let s = Staging::begin(&target, "run").unwrap();
+        std::fs::write(s.path().join("b"), "2").unwrap();
+        s.commit().unwrap();
+        assert!(!target.join("a").exists() && target.join("b").exists());
+        // An abandoned staging folder disappears and leaves the target alone.
+        let s = Staging::begin(&target, "run").unwrap();
+        let staging = s.path().to_path_buf();
+        drop(s);
+        assert!(!staging.exists() && target.join("b").exists());
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn refuses_foreign_folders_and_files() {
+        let root = tempfile::tempdir().unwrap();
+        std::fs::write(root.path().join("notes.txt"), "mine").unwrap();
+        assert!(Staging::begin(root.path(), "run").is_err());
+        assert!(Staging::begin(&root.path().join("notes.txt"), "run").is_err());
+        assert!(root.path().join("notes.txt").exists());
+    }
+}

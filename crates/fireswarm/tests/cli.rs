@@ -1,0 +1,245 @@
+//! The `fireswarm` binary end to end: every command on a small scenario, and bad input.
+
+use std::{path::Path, process::Command};
+
+const SMALL: &str = r#"
+name = "small"
+[fire]
+nx = 101
+ny = 101
+cell_m = 20.0
+ignition = { x_m = 1000.0, y_m = 1000.0, radius_m = 100.0 }
+spread = { model = "elliptical", head_mps = 1.0, midflame_wind_mps = 5.0, wind_deg = 30.0 }
+[fleet]
+n_uavs = 4
+start_x_m = 500.0
+start_y_m = 1000.0
+[env]
+start_s = 100.0
+duration_s = 200.0
+d_des = "coverage"
+[eval]
+episodes = 2
+"#;
+
+fn fireswarm(args: &[&str], cwd: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn run_writes_a_complete_run_folder_and_is_reproducible() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let o = fireswarm(
+        &[
+            "run",
+            "small.toml",
+            "--method",
+            "geometric",
+            "--seed",
+            "3",
+            "--out",
+            "a",
+            "--quiet",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = tmp.path().join("a");
+    for f in [
+        "config.toml",
+        "summary.json",
+        "trajectories.csv",
+        "fronts.geojson",
+        "trajectories.png",
+        "trajectories.svg",
+        "profiles.png",
+        "profiles.svg",
+        "reward.png",
+        "reward.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["method"], "geometric");
+    assert_eq!(summary["seed"], 3);
+    assert_eq!(summary["n_uavs"], 4);
+    assert!(summary["d_des_m"].as_f64().unwrap() > 0.0);
+    for key in [
+        "spacing_mean_m",
+        "spacing_std_m",
+        "spacing_cv",
+        "tracking_error_m",
+        "burned_fraction",
+        "avg_episode_reward",
+    ] {
+        assert!(summary["eval"][key].as_f64().unwrap().is_finite(), "{key}");
+    }
+    assert_eq!(summary["eval"]["episodes"], 2);
+    // The resolved config is a valid scenario with every default written out.
+    let resolved = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(resolved.contains("tangent_weight"));
+    let o = fireswarm(&["check", "a/config.toml"], tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+
+    // Same seed, same files; the folder is replaced in place.
+    let o = fireswarm(
+        &["run", "small.toml", "--seed", "3", "--out", "b", "--quiet"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["summary.json", "trajectories.csv"] {
+        assert_eq!(
+            std::fs::read(dir.join(f)).unwrap(),
+            std::fs::read(tmp.path().join("b").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let o = fireswarm(
+        &["run", "small.toml", "--seed", "3", "--out", "a", "--quiet"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+
+    // Plots are redrawn from the files alone.
+    std::fs::remove_file(dir.join("reward.png")).unwrap();
+    let o = fireswarm(&["plot", "a"], tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(dir.join("reward.png").is_file());
+}
+
+#[test]
+fn fire_prints_json_statistics_and_writes_contours() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("fire.toml"),
+        "[fire]\nnx = 101\nny = 101\ncell_m = 20.0\nspread = { model = \"isotropic\", rate_mps = 1.0 }\n",
+    )
+    .unwrap();
+    let o = fireswarm(
+        &[
+            "fire",
+            "fire.toml",
+            "--times",
+            "100,200",
+            "--json",
+            "--out",
+            "f",
+            "--quiet",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let stats: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let stats = stats.as_array().unwrap();
+    assert_eq!(stats.len(), 2);
+    for key in [
+        "t_s",
+        "burned_area_m2",
+        "perimeter_m",
+        "head_m",
+        "back_m",
+        "flank_m",
+    ] {
+        assert!(stats[1][key].is_number(), "{key}");
+    }
+    // 50 m ignition + 200 s at 1 m/s.
+    assert!((stats[1]["head_m"].as_f64().unwrap() - 250.0).abs() < 3.0);
+    let geo: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(tmp.path().join("f/fronts.geojson")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(geo["type"], "FeatureCollection");
+    assert_eq!(geo["features"].as_array().unwrap().len(), 2);
+    assert_eq!(geo["features"][0]["geometry"]["type"], "MultiLineString");
+    assert!(tmp.path().join("f/fronts.png").is_file());
+}
+
+#[test]
+fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        ("unknown.toml", "[fire]\ncolour = 1\n", "fire.colour"),
+        ("type.toml", "[fleet]\nn_uavs = \"five\"\n", "fleet.n_uavs"),
+        ("cell.toml", "[fire]\ncell_m = -10.0\n", "fire.cell_m"),
+        (
+            "outside.toml",
+            "[fire]\nignition = { x_m = 99999.0, y_m = 10.0 }\n",
+            "fire.ignition.x_m",
+        ),
+        (
+            "raster.toml",
+            "[fire]\narrival = \"missing.asc\"\n",
+            "missing.asc",
+        ),
+    ];
+    for (file, body, key) in cases {
+        std::fs::write(tmp.path().join(file), body).unwrap();
+        for cmd in ["check", "run", "fire"] {
+            let o = fireswarm(
+                &[cmd, file, "--out", "out", "--quiet"][..if cmd == "check" { 2 } else { 5 }],
+                tmp.path(),
+            );
+            assert_eq!(o.status.code(), Some(2), "{cmd} {file}: {}", text(&o));
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                err.contains(file) && err.contains(key),
+                "{cmd} {file}: {err}"
+            );
+        }
+    }
+    let o = fireswarm(&["run", "no-such-builtin", "--quiet"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = fireswarm(
+        &["run", "paper-3uav", "--set", "env.dt_s=-1", "--quiet"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("env.dt_s"));
+    let o = fireswarm(
+        &["fire", "paper-3uav", "--times", "100,-5", "--quiet"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // A folder that is not a run folder is never replaced.
+    std::fs::create_dir(tmp.path().join("mine")).unwrap();
+    std::fs::write(tmp.path().join("mine/notes.txt"), "keep").unwrap();
+    std::fs::write(tmp.path().join("ok.toml"), SMALL).unwrap();
+    let o = fireswarm(&["run", "ok.toml", "--out", "mine", "--quiet"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // Nothing was written anywhere but the scenario files and `mine`.
+    let mut names: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "cell.toml",
+            "mine",
+            "ok.toml",
+            "outside.toml",
+            "raster.toml",
+            "type.toml",
+            "unknown.toml"
+        ]
+    );
+    assert_eq!(
+        std::fs::read_dir(tmp.path().join("mine")).unwrap().count(),
+        1
+    );
+}
