@@ -20,20 +20,15 @@ pub struct AscRaster {
 
 /// Reads an ESRI ASCII grid, refusing anything malformed or non-finite.
 pub fn read_asc(path: &Path) -> Result<AscRaster, FireError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FireError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|source| FireError::Io { path: path.to_path_buf(), source })?;
     parse_asc(&text, path)
 }
 
 /// Parses the text of an ESRI ASCII grid; `path` only names it in errors.
 pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
-    let err = |line: Option<usize>, reason: String| FireError::Raster {
-        path: path.to_path_buf(),
-        line,
-        reason,
-    };
+    let err =
+        |line: Option<usize>, reason: String| FireError::Raster { path: path.to_path_buf(), line, reason };
     let mut header = std::collections::HashMap::new();
     let mut lines = text.lines().enumerate().peekable();
     while let Some(&(n, line)) = lines.peek() {
@@ -45,15 +40,10 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
         if !key.starts_with(|c: char| c.is_ascii_alphabetic()) {
             break;
         }
-        let value = parts
-            .next()
-            .ok_or_else(|| err(Some(n + 1), format!("header `{key}` has no value")))?;
-        let value: f64 = value.parse().map_err(|_| {
-            err(
-                Some(n + 1),
-                format!("header `{key}`: `{value}` is not a number"),
-            )
-        })?;
+        let value = parts.next().ok_or_else(|| err(Some(n + 1), format!("header `{key}` has no value")))?;
+        let value: f64 = value
+            .parse()
+            .map_err(|_| err(Some(n + 1), format!("header `{key}`: `{value}` is not a number")))?;
         if !value.is_finite() {
             return Err(err(Some(n + 1), format!("header `{key}` is not finite")));
         }
@@ -64,10 +54,7 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
     let need = |k: &str| get(k).ok_or_else(|| err(None, format!("header `{k}` is missing")));
     let (ncols, nrows, cell) = (need("ncols")?, need("nrows")?, need("cellsize")?);
     if ncols < 2.0 || nrows < 2.0 || ncols.fract() != 0.0 || nrows.fract() != 0.0 {
-        return Err(err(
-            None,
-            format!("ncols and nrows must be integers >= 2, got {ncols} x {nrows}"),
-        ));
+        return Err(err(None, format!("ncols and nrows must be integers >= 2, got {ncols} x {nrows}")));
     }
     if cell <= 0.0 {
         return Err(err(None, format!("cellsize must be > 0, got {cell}")));
@@ -75,36 +62,19 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
     let centre = |corner: &str, center: &str| match (get(corner), get(center)) {
         (Some(c), None) => Ok(c + 0.5 * cell),
         (None, Some(c)) => Ok(c),
-        _ => Err(err(
-            None,
-            format!("exactly one of `{corner}` and `{center}` is needed"),
-        )),
+        _ => Err(err(None, format!("exactly one of `{corner}` and `{center}` is needed"))),
     };
-    let (x0, y0) = (
-        centre("xllcorner", "xllcenter")?,
-        centre("yllcorner", "yllcenter")?,
-    );
+    let (x0, y0) = (centre("xllcorner", "xllcenter")?, centre("yllcorner", "yllcenter")?);
     let nodata = get("nodata_value");
     let (nx, ny) = (ncols as usize, nrows as usize);
-    let grid = Grid {
-        nx,
-        ny,
-        cell_m: cell,
-        x0_m: x0,
-        y0_m: y0,
-    };
+    let grid = Grid { nx, ny, cell_m: cell, x0_m: x0, y0_m: y0 };
     let mut values = vec![None; nx * ny];
     let mut count = 0usize;
     for (n, line) in lines {
         for word in line.split_whitespace() {
-            let v: f64 = word
-                .parse()
-                .map_err(|_| err(Some(n + 1), format!("`{word}` is not a number")))?;
+            let v: f64 = word.parse().map_err(|_| err(Some(n + 1), format!("`{word}` is not a number")))?;
             if count >= nx * ny {
-                return Err(err(
-                    Some(n + 1),
-                    format!("more than {nrows} x {ncols} values"),
-                ));
+                return Err(err(Some(n + 1), format!("more than {nrows} x {ncols} values")));
             }
             let (row, col) = (count / nx, count % nx);
             let cell_value = if nodata == Some(v) {
@@ -121,10 +91,7 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
     if count != nx * ny {
         return Err(err(
             None,
-            format!(
-                "expected {} values ({nrows} rows of {ncols}), found {count}",
-                nx * ny
-            ),
+            format!("expected {} values ({nrows} rows of {ncols}), found {count}", nx * ny),
         ));
     }
     Ok(AscRaster { grid, values })
@@ -134,16 +101,14 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
 mod tests {
     use super::*;
 
-    const SMALL: &str = "ncols 3\nnrows 2\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n1 2 3\n4 -9999 6\n";
+    const SMALL: &str =
+        "ncols 3\nnrows 2\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n1 2 3\n4 -9999 6\n";
 
     #[test]
     fn reads_georeferencing_rows_and_nodata() {
         let r = parse_asc(SMALL, Path::new("t.asc")).unwrap();
         assert_eq!((r.grid.nx, r.grid.ny), (3, 2));
-        assert_eq!(
-            (r.grid.x0_m, r.grid.y0_m, r.grid.cell_m),
-            (105.0, 205.0, 10.0)
-        );
+        assert_eq!((r.grid.x0_m, r.grid.y0_m, r.grid.cell_m), (105.0, 205.0, 10.0));
         // The first text row is the north one, so it is grid row 1.
         assert_eq!(r.values[r.grid.index(0, 1)], Some(1.0));
         assert_eq!(r.values[r.grid.index(0, 0)], Some(4.0));
@@ -153,17 +118,12 @@ mod tests {
     #[test]
     fn refuses_short_rasters_and_bad_numbers_with_the_line() {
         let short = SMALL.replace("4 -9999 6\n", "4\n");
-        let e = parse_asc(&short, Path::new("t.asc"))
-            .unwrap_err()
-            .to_string();
+        let e = parse_asc(&short, Path::new("t.asc")).unwrap_err().to_string();
         assert!(e.contains("expected 6 values"), "{e}");
         let bad = SMALL.replace("4 -9999 6", "4 x 6");
         let e = parse_asc(&bad, Path::new("t.asc")).unwrap_err().to_string();
         assert!(e.contains("line 8") && e.contains("`x`"), "{e}");
-        let e = parse_asc(
-            &SMALL.replace("cellsize 10", "cellsize -1"),
-            Path::new("t.asc"),
-        );
+        let e = parse_asc(&SMALL.replace("cellsize 10", "cellsize -1"), Path::new("t.asc"));
         assert!(e.unwrap_err().to_string().contains("cellsize"));
     }
 }

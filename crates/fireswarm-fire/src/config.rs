@@ -4,9 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{
-    asc::read_asc, error::FireError, grid::Grid, levelset::NumericsConfig, spread::SpreadShape,
-};
+use crate::{asc::read_asc, error::FireError, grid::Grid, levelset::NumericsConfig, spread::SpreadShape};
 
 /// One circular ignition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -197,20 +195,14 @@ impl FireModel {
 
 fn finite_positive(key: &str, v: f64) -> Result<f64, FireError> {
     if !v.is_finite() || v <= 0.0 {
-        return Err(FireError::config(
-            key,
-            format!("must be a finite number > 0, got {v}"),
-        ));
+        return Err(FireError::config(key, format!("must be a finite number > 0, got {v}")));
     }
     Ok(v)
 }
 
 fn finite_non_negative(key: &str, v: f64) -> Result<f64, FireError> {
     if !v.is_finite() || v < 0.0 {
-        return Err(FireError::config(
-            key,
-            format!("must be a finite number >= 0, got {v}"),
-        ));
+        return Err(FireError::config(key, format!("must be a finite number >= 0, got {v}")));
     }
     Ok(v)
 }
@@ -222,11 +214,7 @@ impl FireConfig {
         if self.arrival.is_some() {
             return self.clone();
         }
-        let (nx, ny, cell_m) = (
-            self.nx.unwrap_or(400),
-            self.ny.unwrap_or(400),
-            self.cell_m.unwrap_or(10.0),
-        );
+        let (nx, ny, cell_m) = (self.nx.unwrap_or(400), self.ny.unwrap_or(400), self.cell_m.unwrap_or(10.0));
         let centre = Ignition {
             x_m: (nx.max(1) - 1) as f64 * cell_m / 2.0,
             y_m: (ny.max(1) - 1) as f64 * cell_m / 2.0,
@@ -248,21 +236,20 @@ impl FireConfig {
         finite_positive("fire.snapshot_s", self.snapshot_s)?;
         let n = &self.numerics;
         if !(n.cfl > 0.0 && n.cfl <= 1.0) {
-            return Err(FireError::config(
-                "fire.numerics.cfl",
-                format!("must be in (0, 1], got {}", n.cfl),
-            ));
+            return Err(FireError::config("fire.numerics.cfl", format!("must be in (0, 1], got {}", n.cfl)));
         }
         if n.reinit_every == 0 {
-            return Err(FireError::config(
-                "fire.numerics.reinit_every",
-                "must be >= 1",
-            ));
+            return Err(FireError::config("fire.numerics.reinit_every", "must be >= 1"));
         }
-        if n.band_cells < 4 {
+        let travel = (n.cfl * n.reinit_every as f64).ceil() as usize;
+        if n.band_cells < travel + 4 {
             return Err(FireError::config(
                 "fire.numerics.band_cells",
-                format!("must be >= 4, got {}", n.band_cells),
+                format!(
+                    "must be >= ceil(cfl * reinit_every) + 4 = {} so that the front stays in the band, got {}",
+                    travel + 4,
+                    n.band_cells
+                ),
             ));
         }
         if let Some(path) = &self.arrival {
@@ -280,11 +267,7 @@ impl FireConfig {
                     ));
                 }
             }
-            let full = if path.is_absolute() {
-                path.clone()
-            } else {
-                base_dir.join(path)
-            };
+            let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
             let raster = read_asc(&full)?;
             let unit = self.arrival_unit.seconds();
             let mut arrival_s = Vec::with_capacity(raster.values.len());
@@ -303,44 +286,24 @@ impl FireConfig {
                     Some(t) => arrival_s.push(t * unit),
                 }
             }
-            return Ok(FireModel::Arrival {
-                grid: raster.grid,
-                arrival_s,
-                path: full,
-            });
+            return Ok(FireModel::Arrival { grid: raster.grid, arrival_s, path: full });
         }
 
         let nx = self.nx.unwrap_or(400);
         let ny = self.ny.unwrap_or(400);
         for (key, v) in [("fire.nx", nx), ("fire.ny", ny)] {
             if !(8..=20_000).contains(&v) {
-                return Err(FireError::config(
-                    key,
-                    format!("must be between 8 and 20000, got {v}"),
-                ));
+                return Err(FireError::config(key, format!("must be between 8 and 20000, got {v}")));
             }
         }
         let cell_m = finite_positive("fire.cell_m", self.cell_m.unwrap_or(10.0))?;
-        let grid = Grid {
-            nx,
-            ny,
-            cell_m,
-            x0_m: 0.0,
-            y0_m: 0.0,
-        };
+        let grid = Grid { nx, ny, cell_m, x0_m: 0.0, y0_m: 0.0 };
         let ignitions = match &self.ignition {
             Some(i) => i.as_slice().to_vec(),
-            None => vec![Ignition {
-                x_m: grid.width_m() / 2.0,
-                y_m: grid.height_m() / 2.0,
-                radius_m: 50.0,
-            }],
+            None => vec![Ignition { x_m: grid.width_m() / 2.0, y_m: grid.height_m() / 2.0, radius_m: 50.0 }],
         };
         if ignitions.is_empty() {
-            return Err(FireError::config(
-                "fire.ignition",
-                "needs at least one ignition",
-            ));
+            return Err(FireError::config("fire.ignition", "needs at least one ignition"));
         }
         for (k, ig) in ignitions.iter().enumerate() {
             let key = |f: &str| {
@@ -368,11 +331,7 @@ impl FireConfig {
             SpreadConfig::Isotropic { rate_mps } => {
                 SpreadShape::isotropic(finite_positive("fire.spread.rate_mps", rate_mps)?)
             }
-            SpreadConfig::Elliptical {
-                head_mps,
-                midflame_wind_mps,
-                wind_deg,
-            } => {
+            SpreadConfig::Elliptical { head_mps, midflame_wind_mps, wind_deg } => {
                 let head = finite_positive("fire.spread.head_mps", head_mps)?;
                 let wind = finite_non_negative("fire.spread.midflame_wind_mps", midflame_wind_mps)?;
                 if !wind_deg.is_finite() {
@@ -381,12 +340,7 @@ impl FireConfig {
                 SpreadShape::elliptical(head, wind, wind_deg)
             }
         };
-        Ok(FireModel::Simulated {
-            grid,
-            shape,
-            ignitions,
-            numerics: self.numerics,
-        })
+        Ok(FireModel::Simulated { grid, shape, ignitions, numerics: self.numerics })
     }
 }
 
@@ -410,10 +364,7 @@ mod tests {
             "#,
         )
         .unwrap();
-        let FireModel::Simulated {
-            shape, ignitions, ..
-        } = cfg.validate(Path::new(".")).unwrap()
-        else {
+        let FireModel::Simulated { shape, ignitions, .. } = cfg.validate(Path::new(".")).unwrap() else {
             panic!("expected a simulated fire");
         };
         assert_eq!(ignitions.len(), 1);
@@ -422,32 +373,21 @@ mod tests {
 
     #[test]
     fn bad_values_name_their_key() {
-        let e = parse("cell_m = -10.0")
-            .unwrap()
-            .validate(Path::new("."))
-            .unwrap_err()
-            .to_string();
+        let e = parse("cell_m = -10.0").unwrap().validate(Path::new(".")).unwrap_err().to_string();
         assert!(e.contains("fire.cell_m") && e.contains("> 0"), "{e}");
+        let e = parse("[numerics]\nreinit_every = 40").unwrap().validate(Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("fire.numerics.band_cells"), "{e}");
         let e = parse("ignition = { x_m = 9000.0, y_m = 10.0 }")
             .unwrap()
             .validate(Path::new("."))
             .unwrap_err()
             .to_string();
-        assert!(
-            e.contains("fire.ignition.x_m") && e.contains("outside"),
-            "{e}"
-        );
+        assert!(e.contains("fire.ignition.x_m") && e.contains("outside"), "{e}");
         assert!(parse("spread = { model = \"isotropic\", rate = 1.0 }").is_err());
         assert!(parse("colour = 3").is_err());
-        let e = parse("arrival = \"x.asc\"\nnx = 10")
-            .unwrap()
-            .validate(Path::new("."))
-            .unwrap_err();
+        let e = parse("arrival = \"x.asc\"\nnx = 10").unwrap().validate(Path::new(".")).unwrap_err();
         assert!(e.to_string().contains("fire.nx"));
-        let e = parse("arrival = \"missing.asc\"")
-            .unwrap()
-            .validate(Path::new("/nonexistent"))
-            .unwrap_err();
+        let e = parse("arrival = \"missing.asc\"").unwrap().validate(Path::new("/nonexistent")).unwrap_err();
         assert!(e.to_string().contains("missing.asc"), "{e}");
     }
 }

@@ -35,11 +35,7 @@ fn march(grid: &Grid, f: &[f64], mut emit: impl FnMut(usize, Segment, [EdgeId; 2
             // Edges in order bottom, right, top, left; each from corner `a` to corner `b`.
             const EDGES: [(usize, usize); 4] = [(0, 1), (1, 2), (3, 2), (0, 3)];
             let mut points = [(0.0, 0.0); 4];
-            let mut ids = [EdgeId {
-                i: 0,
-                j: 0,
-                horizontal: true,
-            }; 4];
+            let mut ids = [EdgeId { i: 0, j: 0, horizontal: true }; 4];
             let mut has = [false; 4];
             for (e, &(a, b)) in EDGES.iter().enumerate() {
                 if neg[a] == neg[b] {
@@ -53,48 +49,21 @@ fn march(grid: &Grid, f: &[f64], mut emit: impl FnMut(usize, Segment, [EdgeId; 2
                     _ => (0.0, 1.0),
                 };
                 let (pa, pb) = (corner(a), corner(b));
-                points[e] = (
-                    x0 + h * (pa.0 + t * (pb.0 - pa.0)),
-                    y0 + h * (pa.1 + t * (pb.1 - pa.1)),
-                );
+                points[e] = (x0 + h * (pa.0 + t * (pb.0 - pa.0)), y0 + h * (pa.1 + t * (pb.1 - pa.1)));
                 ids[e] = match e {
-                    0 => EdgeId {
-                        i: i as u32,
-                        j: j as u32,
-                        horizontal: true,
-                    },
-                    1 => EdgeId {
-                        i: i as u32 + 1,
-                        j: j as u32,
-                        horizontal: false,
-                    },
-                    2 => EdgeId {
-                        i: i as u32,
-                        j: j as u32 + 1,
-                        horizontal: true,
-                    },
-                    _ => EdgeId {
-                        i: i as u32,
-                        j: j as u32,
-                        horizontal: false,
-                    },
+                    0 => EdgeId { i: i as u32, j: j as u32, horizontal: true },
+                    1 => EdgeId { i: i as u32 + 1, j: j as u32, horizontal: false },
+                    2 => EdgeId { i: i as u32, j: j as u32 + 1, horizontal: true },
+                    _ => EdgeId { i: i as u32, j: j as u32, horizontal: false },
                 };
                 has[e] = true;
             }
-            let seg = |a: usize, b: usize| {
-                (
-                    [points[a].0, points[a].1, points[b].0, points[b].1],
-                    [ids[a], ids[b]],
-                )
-            };
+            let seg =
+                |a: usize, b: usize| ([points[a].0, points[a].1, points[b].0, points[b].1], [ids[a], ids[b]]);
             if has.iter().all(|&b| b) {
                 // Saddle: the centre decides which corners are joined.
                 let centre_neg = v.iter().sum::<f64>() < 0.0;
-                let pairs = if centre_neg == neg[1] {
-                    [(3, 0), (1, 2)]
-                } else {
-                    [(0, 1), (2, 3)]
-                };
+                let pairs = if centre_neg == neg[1] { [(3, 0), (1, 2)] } else { [(0, 1), (2, 3)] };
                 for (a, b) in pairs {
                     let (s, e) = seg(a, b);
                     emit(k, s, e);
@@ -195,11 +164,8 @@ pub fn polylines(grid: &Grid, f: &[f64]) -> Vec<Vec<(f64, f64)>> {
             while let Some(&next) = at[&edge].iter().find(|&&m| !used[m]) {
                 used[next] = true;
                 let (ns, nids) = segs[next];
-                let (p, other) = if nids[0] == edge {
-                    ((ns[2], ns[3]), nids[1])
-                } else {
-                    ((ns[0], ns[1]), nids[0])
-                };
+                let (p, other) =
+                    if nids[0] == edge { ((ns[2], ns[3]), nids[1]) } else { ((ns[0], ns[1]), nids[0]) };
                 out.push(p);
                 edge = other;
             }
@@ -225,13 +191,7 @@ mod tests {
     }
 
     fn grid() -> Grid {
-        Grid {
-            nx: 101,
-            ny: 101,
-            cell_m: 2.0,
-            x0_m: 0.0,
-            y0_m: 0.0,
-        }
+        Grid { nx: 101, ny: 101, cell_m: 2.0, x0_m: 0.0, y0_m: 0.0 }
     }
 
     #[test]
@@ -242,10 +202,7 @@ mod tests {
         let exact = std::f64::consts::PI * 3600.0;
         assert!((area / exact - 1.0).abs() < 1e-3, "area {area} vs {exact}");
         let len = contour_length(&g, &f);
-        assert!(
-            (len / (2.0 * std::f64::consts::PI * 60.0) - 1.0).abs() < 1e-3,
-            "length {len}"
-        );
+        assert!((len / (2.0 * std::f64::consts::PI * 60.0) - 1.0).abs() < 1e-3, "length {len}");
     }
 
     #[test]

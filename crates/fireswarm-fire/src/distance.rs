@@ -15,11 +15,7 @@ use crate::{contour, grid::Grid};
 fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
     let (dx, dy) = (s[2] - s[0], s[3] - s[1]);
     let len_sq = dx * dx + dy * dy;
-    let t = if len_sq > 0.0 {
-        (((px - s[0]) * dx + (py - s[1]) * dy) / len_sq).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if len_sq > 0.0 { (((px - s[0]) * dx + (py - s[1]) * dy) / len_sq).clamp(0.0, 1.0) } else { 0.0 };
     let (ex, ey) = (s[0] + t * dx - px, s[1] + t * dy - py);
     ex * ex + ey * ey
 }
@@ -52,20 +48,19 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
 
     if !segs.is_empty() {
         let (nxi, nyi) = (grid.nx as isize, grid.ny as isize);
-        let visit =
-            |i: isize, j: isize, from: &[(isize, isize)], nearest: &mut [u32], d: &mut [f64]| {
-                let k = (j * nxi + i) as usize;
-                for &(di, dj) in from {
-                    let (a, b) = (i + di, j + dj);
-                    if a < 0 || b < 0 || a >= nxi || b >= nyi {
-                        continue;
-                    }
-                    let s = nearest[(b * nxi + a) as usize];
-                    if s != u32::MAX && s != nearest[k] {
-                        offer(k, s, nearest, d);
-                    }
+        let visit = |i: isize, j: isize, from: &[(isize, isize)], nearest: &mut [u32], d: &mut [f64]| {
+            let k = (j * nxi + i) as usize;
+            for &(di, dj) in from {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a >= nxi || b >= nyi {
+                    continue;
                 }
-            };
+                let s = nearest[(b * nxi + a) as usize];
+                if s != u32::MAX && s != nearest[k] {
+                    offer(k, s, nearest, d);
+                }
+            }
+        };
         const DOWN: [(isize, isize); 4] = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
         const UP: [(isize, isize); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
         for j in 0..nyi {
@@ -90,11 +85,7 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
         if p.abs() < keep_m {
             continue;
         }
-        let magnitude = if d.is_finite() {
-            d.sqrt().min(far_m)
-        } else {
-            far_m
-        };
+        let magnitude = if d.is_finite() { d.sqrt().min(far_m) } else { far_m };
         *p = if *p < 0.0 { -magnitude } else { magnitude };
     }
 }
@@ -105,13 +96,7 @@ mod tests {
 
     #[test]
     fn a_distorted_circle_becomes_its_distance_function() {
-        let g = Grid {
-            nx: 121,
-            ny: 101,
-            cell_m: 5.0,
-            x0_m: 0.0,
-            y0_m: 0.0,
-        };
+        let g = Grid { nx: 121, ny: 101, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
         let (cx, cy, r) = (301.0, 248.0, 120.0);
         // Same zero set as the circle's distance, but three times as steep and curved.
         let mut phi: Vec<f64> = (0..g.len())
@@ -140,13 +125,7 @@ mod tests {
 
     #[test]
     fn without_a_front_every_node_is_far() {
-        let g = Grid {
-            nx: 10,
-            ny: 10,
-            cell_m: 1.0,
-            x0_m: 0.0,
-            y0_m: 0.0,
-        };
+        let g = Grid { nx: 10, ny: 10, cell_m: 1.0, x0_m: 0.0, y0_m: 0.0 };
         let mut phi = vec![-3.0; g.len()];
         redistance(&g, &mut phi, 99.0, 0.0);
         assert!(phi.iter().all(|&p| p == -99.0));

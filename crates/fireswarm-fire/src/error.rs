@@ -36,9 +36,6 @@ pub enum FireError {
 
 impl FireError {
     pub(crate) fn config(key: &str, reason: impl Into<String>) -> Self {
-        Self::Config {
-            key: key.to_string(),
-            reason: reason.into(),
-        }
+        Self::Config { key: key.to_string(), reason: reason.into() }
     }
 }

@@ -17,11 +17,7 @@ pub fn fronts_geojson(history: &FireHistory, which: &[usize]) -> Value {
             let lines: Vec<Vec<[f64; 2]>> = history
                 .front(k)
                 .into_iter()
-                .map(|l| {
-                    l.into_iter()
-                        .map(|(x, y)| [round_mm(x), round_mm(y)])
-                        .collect()
-                })
+                .map(|l| l.into_iter().map(|(x, y)| [round_mm(x), round_mm(y)]).collect())
                 .collect();
             json!({
                 "type": "Feature",

@@ -40,10 +40,7 @@ impl Grid {
     /// Position of node `(i, j)`, metres.
     #[inline]
     pub fn node_xy(&self, i: usize, j: usize) -> (f64, f64) {
-        (
-            self.x0_m + i as f64 * self.cell_m,
-            self.y0_m + j as f64 * self.cell_m,
-        )
+        (self.x0_m + i as f64 * self.cell_m, self.y0_m + j as f64 * self.cell_m)
     }
 
     /// Width of the node span along x, metres.
@@ -58,10 +55,7 @@ impl Grid {
 
     /// Whether `(x, y)` lies inside the node span (boundary included).
     pub fn contains(&self, x_m: f64, y_m: f64) -> bool {
-        let (u, v) = (
-            (x_m - self.x0_m) / self.cell_m,
-            (y_m - self.y0_m) / self.cell_m,
-        );
+        let (u, v) = ((x_m - self.x0_m) / self.cell_m, (y_m - self.y0_m) / self.cell_m);
         u >= 0.0 && v >= 0.0 && u <= (self.nx - 1) as f64 && v <= (self.ny - 1) as f64
     }
 
@@ -92,13 +86,7 @@ mod tests {
     use super::*;
 
     fn grid() -> Grid {
-        Grid {
-            nx: 5,
-            ny: 4,
-            cell_m: 2.0,
-            x0_m: 10.0,
-            y0_m: -4.0,
-        }
+        Grid { nx: 5, ny: 4, cell_m: 2.0, x0_m: 10.0, y0_m: -4.0 }
     }
 
     #[test]

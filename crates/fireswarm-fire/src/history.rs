@@ -4,8 +4,7 @@
 use serde::Serialize;
 
 use crate::{
-    config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet,
-    spread::SpreadShape,
+    config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet, spread::SpreadShape,
 };
 
 /// `Phi`, its gradient and the front tangent at one point and time (SPEC §2).
@@ -72,12 +71,7 @@ impl FireHistory {
             snapshots.push(phi.iter().map(|&v| v as f32).collect());
         };
         let reference = match model {
-            FireModel::Simulated {
-                grid,
-                shape,
-                ignitions,
-                numerics,
-            } => {
+            FireModel::Simulated { grid, shape, ignitions, numerics } => {
                 let phi0 = initial_phi(grid, ignitions);
                 let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0);
                 for &t in times_s {
@@ -86,21 +80,14 @@ impl FireHistory {
                     store(ls.phi(), &mut snapshots, &mut perimeter_m);
                     progress(t / t_end.max(1e-9));
                 }
-                Some(Reference {
-                    centre: (ignitions[0].x_m, ignitions[0].y_m),
-                    wind_dir: shape.wind_dir,
-                })
+                Some(Reference { centre: (ignitions[0].x_m, ignitions[0].y_m), wind_dir: shape.wind_dir })
             }
-            FireModel::Arrival {
-                grid, arrival_s, ..
-            } => {
+            FireModel::Arrival { grid, arrival_s, .. } => {
                 let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
                 for &t in times_s {
                     // Finite stand-in for "never": far in the future, so crossings hug burned nodes.
-                    let mut phi: Vec<f64> = arrival_s
-                        .iter()
-                        .map(|&a| if a.is_finite() { a - t } else { t_end + 1e7 })
-                        .collect();
+                    let mut phi: Vec<f64> =
+                        arrival_s.iter().map(|&a| if a.is_finite() { a - t } else { t_end + 1e7 }).collect();
                     redistance(grid, &mut phi, far, 0.0);
                     store(&phi, &mut snapshots, &mut perimeter_m);
                     progress(t / t_end.max(1e-9));
@@ -108,13 +95,7 @@ impl FireHistory {
                 None
             }
         };
-        Self {
-            grid,
-            times_s: times_s.to_vec(),
-            snapshots,
-            perimeter_m,
-            reference,
-        }
+        Self { grid, times_s: times_s.to_vec(), snapshots, perimeter_m, reference }
     }
 
     /// Snapshot times `start, start + every, ...` up to and including `end`.
@@ -177,25 +158,13 @@ impl FireHistory {
         let (pa, gxa, gya) = self.sample_snapshot(a, x_m, y_m);
         let (phi_m, gx, gy) = if w > 0.0 {
             let (pb, gxb, gyb) = self.sample_snapshot(b, x_m, y_m);
-            (
-                pa + w * (pb - pa),
-                gxa + w * (gxb - gxa),
-                gya + w * (gyb - gya),
-            )
+            (pa + w * (pb - pa), gxa + w * (gxb - gxa), gya + w * (gyb - gya))
         } else {
             (pa, gxa, gya)
         };
         let norm = gx.hypot(gy);
-        let tangent = if norm > 1e-9 {
-            (-gy / norm, gx / norm)
-        } else {
-            (0.0, 0.0)
-        };
-        FireSample {
-            phi_m,
-            grad: (gx, gy),
-            tangent,
-        }
+        let tangent = if norm > 1e-9 { (-gy / norm, gx / norm) } else { (0.0, 0.0) };
+        FireSample { phi_m, grad: (gx, gy), tangent }
     }
 
     #[inline]
@@ -211,24 +180,10 @@ impl FireHistory {
             let (jd, ju) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
             let sx = 2.0 / (ir - il) as f64;
             let sy = 2.0 / (ju - jd) as f64;
-            (
-                at(i, j),
-                (at(ir, j) - at(il, j)) * inv2h * sx,
-                (at(i, ju) - at(i, jd)) * inv2h * sy,
-            )
+            (at(i, j), (at(ir, j) - at(il, j)) * inv2h * sx, (at(i, ju) - at(i, jd)) * inv2h * sy)
         };
-        let c = [
-            node(i, j),
-            node(i + 1, j),
-            node(i, j + 1),
-            node(i + 1, j + 1),
-        ];
-        let w = [
-            (1.0 - fx) * (1.0 - fy),
-            fx * (1.0 - fy),
-            (1.0 - fx) * fy,
-            fx * fy,
-        ];
+        let c = [node(i, j), node(i + 1, j), node(i, j + 1), node(i + 1, j + 1)];
+        let w = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
         let mut out = (0.0, 0.0, 0.0);
         for (v, w) in c.iter().zip(w) {
             out.0 += w * v.0;

@@ -30,17 +30,15 @@ pub struct NumericsConfig {
     pub cfl: f64,
     /// Steps between two re-distancing passes. Default 10.
     pub reinit_every: usize,
-    /// Half-width of the band of advanced nodes, in cells. Default 16.
+    /// Half-width of the band of advanced nodes, in cells. Default 12. It must hold the
+    /// front's travel between two rebuilds (at most `cfl * reinit_every` cells) plus the
+    /// 3-cell stencil and a margin: `band_cells >= ceil(cfl * reinit_every) + 4`.
     pub band_cells: usize,
 }
 
 impl Default for NumericsConfig {
     fn default() -> Self {
-        Self {
-            cfl: 0.5,
-            reinit_every: 10,
-            band_cells: 16,
-        }
+        Self { cfl: 0.5, reinit_every: 10, band_cells: 16 }
     }
 }
 
@@ -60,7 +58,8 @@ pub struct LevelSet {
 }
 
 /// WENO5 approximation of a one-sided derivative from five consecutive differences
-/// (divided by the cell size), ordered away from the upwind side.
+/// (divided by the cell size), ordered away from the upwind side. The nonlinear weights
+/// `w_k ∝ d_k / (S_k + eps)²` are formed over a common denominator, so one division is enough.
 #[inline(always)]
 fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
     let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
@@ -69,15 +68,13 @@ fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
     let s1 = 13.0 / 12.0 * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
     let s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
     let s3 = 13.0 / 12.0 * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
-    let max_sq = (v1 * v1)
-        .max(v2 * v2)
-        .max(v3 * v3)
-        .max(v4 * v4)
-        .max(v5 * v5);
-    let eps = 1e-6 * max_sq + 1e-99;
-    let a1 = 0.1 / (s1 + eps).powi(2);
-    let a2 = 0.6 / (s2 + eps).powi(2);
-    let a3 = 0.3 / (s3 + eps).powi(2);
+    let max_sq = (v1 * v1).max(v2 * v2).max(v3 * v3).max(v4 * v4).max(v5 * v5);
+    // Osher & Fedkiw's eps, with a floor that keeps the products below clear of underflow.
+    let eps = 1e-6 * max_sq + 1e-20;
+    let (q1, q2, q3) = ((s1 + eps).powi(2), (s2 + eps).powi(2), (s3 + eps).powi(2));
+    let a1 = 0.1 * q2 * q3;
+    let a2 = 0.6 * q1 * q3;
+    let a3 = 0.3 * q1 * q2;
     (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
 }
 
@@ -142,13 +139,7 @@ impl LevelSet {
         let keep_m = if self.time_s > 0.0 { width } else { 0.0 };
         redistance(&self.grid, &mut self.phi, self.far_m, keep_m);
         self.band.clear();
-        self.band.extend(
-            self.phi
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.abs() < width)
-                .map(|(k, _)| k as u32),
-        );
+        self.band.extend(self.phi.iter().enumerate().filter(|(_, p)| p.abs() < width).map(|(k, _)| k as u32));
         for s in &mut self.stage {
             s.copy_from_slice(&self.phi);
         }
@@ -168,13 +159,7 @@ impl LevelSet {
     pub fn step(&mut self, dt: f64) {
         let [s1, s2] = &mut self.stage;
         // phi1 = phi + dt L(phi)
-        Self::rate_of_change(
-            &self.grid,
-            &self.shape,
-            &self.band,
-            &self.phi,
-            &mut self.rate,
-        );
+        Self::rate_of_change(&self.grid, &self.shape, &self.band, &self.phi, &mut self.rate);
         for &k in &self.band {
             let k = k as usize;
             s1[k] = self.phi[k] + dt * self.rate[k];
@@ -199,13 +184,7 @@ impl LevelSet {
     }
 
     /// `-H_LF(grad Phi)` at every band node.
-    fn rate_of_change(
-        grid: &Grid,
-        shape: &SpreadShape,
-        band: &[u32],
-        phi: &[f64],
-        out: &mut [f64],
-    ) {
+    fn rate_of_change(grid: &Grid, shape: &SpreadShape, band: &[u32], phi: &[f64], out: &mut [f64]) {
         let (nx, ny) = (grid.nx, grid.ny);
         let inv_h = 1.0 / grid.cell_m;
         let (ax, ay) = shape.characteristic_bounds();
@@ -213,10 +192,7 @@ impl LevelSet {
             let k = k as usize;
             let (i, j) = (k % nx, k / nx);
             let (fx, fy): ([f64; 7], [f64; 7]) = if i >= 3 && i + 3 < nx && j >= 3 && j + 3 < ny {
-                (
-                    std::array::from_fn(|m| phi[k + m - 3]),
-                    std::array::from_fn(|m| phi[k + (m * nx) - 3 * nx]),
-                )
+                (std::array::from_fn(|m| phi[k + m - 3]), std::array::from_fn(|m| phi[k + (m * nx) - 3 * nx]))
             } else {
                 // Near the domain edge: constant extrapolation (zero normal derivative).
                 let clamp = |a: isize, n: usize| a.clamp(0, n as isize - 1) as usize;
@@ -270,6 +246,11 @@ mod tests {
     use super::*;
 
     #[test]
+    fn weno_is_finite_on_flat_data() {
+        assert_eq!(weno_pair([2.0; 7], 1.0), (0.0, 0.0));
+    }
+
+    #[test]
     fn weno_is_exact_on_quadratics() {
         // f(x) = x², h = 1, at x = 0: both one-sided derivatives are exactly 0 for a parabola
         // sampled symmetrically; for f = x² + 3x they are 3.
@@ -283,17 +264,9 @@ mod tests {
 
     #[test]
     fn a_plane_front_moves_at_the_normal_speed() {
-        let grid = Grid {
-            nx: 60,
-            ny: 40,
-            cell_m: 5.0,
-            x0_m: 0.0,
-            y0_m: 0.0,
-        };
+        let grid = Grid { nx: 60, ny: 40, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
         let shape = SpreadShape::elliptical(1.2, 6.0, 0.0);
-        let phi0 = (0..grid.len())
-            .map(|k| grid.node_xy(k % grid.nx, 0).0 - 50.0)
-            .collect();
+        let phi0 = (0..grid.len()).map(|k| grid.node_xy(k % grid.nx, 0).0 - 50.0).collect();
         let mut ls = LevelSet::new(grid, shape, NumericsConfig::default(), phi0);
         ls.advance_to(100.0);
         // The front started at x = 50 m and runs with the wind at 1.2 m/s: x = 170 m.

@@ -42,12 +42,7 @@ impl SpreadShape {
     /// The same rate in every direction; the "wind" axis is +x so that head, back and flank
     /// statistics stay defined.
     pub fn isotropic(rate_mps: f64) -> Self {
-        Self {
-            head_mps: rate_mps,
-            back_mps: rate_mps,
-            flank_mps: rate_mps,
-            wind_dir: (1.0, 0.0),
-        }
+        Self { head_mps: rate_mps, back_mps: rate_mps, flank_mps: rate_mps, wind_dir: (1.0, 0.0) }
     }
 
     /// The wind-driven ellipse of Anderson (1983) with the given head rate, mid-flame wind speed
@@ -59,21 +54,12 @@ impl SpreadShape {
         let back_mps = head_mps / head_to_back;
         let flank_mps = (head_mps + back_mps) / (2.0 * lb);
         let rad = wind_deg.to_radians();
-        Self {
-            head_mps,
-            back_mps,
-            flank_mps,
-            wind_dir: (rad.cos(), rad.sin()),
-        }
+        Self { head_mps, back_mps, flank_mps, wind_dir: (rad.cos(), rad.sin()) }
     }
 
     /// Semi-axes and centre offset of the ellipse covered in one second: `(a, b, c)`.
     fn axes(&self) -> (f64, f64, f64) {
-        (
-            0.5 * (self.head_mps + self.back_mps),
-            self.flank_mps,
-            0.5 * (self.head_mps - self.back_mps),
-        )
+        (0.5 * (self.head_mps + self.back_mps), self.flank_mps, 0.5 * (self.head_mps - self.back_mps))
     }
 
     /// Normal speed of the front, m/s, for the outward normal `n` (a unit vector).

@@ -42,21 +42,14 @@ fn minkowski_area(shape: &SpreadShape, t: f64) -> f64 {
 
 #[test]
 fn circle_grows_at_the_spread_rate() {
-    let s = run(&format!(
-        "{}spread = {{ model = \"isotropic\", rate_mps = 1.33 }}",
-        grid_toml(400, 10.0)
-    ));
+    let s = run(&format!("{}spread = {{ model = \"isotropic\", rate_mps = 1.33 }}", grid_toml(400, 10.0)));
     let r = R0 + 1.33 * T_END;
     for (name, d) in [("head", s.head_m), ("back", s.back_m), ("flank", s.flank_m)] {
         let d = d.unwrap();
         assert!((d - r).abs() < 3.0, "{name} radius {d} vs {r}");
     }
     let area = PI * r * r;
-    assert!(
-        (s.burned_area_m2 / area - 1.0).abs() < 0.005,
-        "area {} vs {area}",
-        s.burned_area_m2
-    );
+    assert!((s.burned_area_m2 / area - 1.0).abs() < 0.005, "area {} vs {area}", s.burned_area_m2);
 }
 
 #[test]
@@ -70,27 +63,17 @@ fn ellipse_matches_head_back_flank_and_area() {
     ];
     for (name, got, want) in expect {
         let got = got.unwrap();
-        assert!(
-            (got - want).abs() < 3.0,
-            "{name}: {got} m vs exact {want} m"
-        );
+        assert!((got - want).abs() < 3.0, "{name}: {got} m vs exact {want} m");
     }
     let area = minkowski_area(&shape, T_END);
-    assert!(
-        (s.burned_area_m2 / area - 1.0).abs() < 0.005,
-        "area {} vs {area}",
-        s.burned_area_m2
-    );
+    assert!((s.burned_area_m2 / area - 1.0).abs() < 0.005, "area {} vs {area}", s.burned_area_m2);
 }
 
 #[test]
 fn head_distance_does_not_depend_on_grid_alignment() {
     let along = elliptical(400, 10.0, 0.0).head_m.unwrap();
     let diagonal = elliptical(400, 10.0, 45.0).head_m.unwrap();
-    assert!(
-        (along / diagonal - 1.0).abs() < 0.01,
-        "0°: {along} m, 45°: {diagonal} m"
-    );
+    assert!((along / diagonal - 1.0).abs() < 0.01, "0°: {along} m, 45°: {diagonal} m");
 }
 
 #[test]
@@ -105,11 +88,7 @@ fn two_ignitions_merge_into_the_union_of_their_fronts() {
     let d: f64 = 1200.0;
     let lens = 2.0 * r * r * (d / (2.0 * r)).acos() - 0.5 * d * (4.0 * r * r - d * d).sqrt();
     let area = 2.0 * PI * r * r - lens;
-    assert!(
-        (s.burned_area_m2 / area - 1.0).abs() < 0.005,
-        "area {} vs {area}",
-        s.burned_area_m2
-    );
+    assert!((s.burned_area_m2 / area - 1.0).abs() < 0.005, "area {} vs {area}", s.burned_area_m2);
 }
 
 #[test]
@@ -121,18 +100,8 @@ fn errors_shrink_when_the_cell_is_halved() {
     let fine = elliptical(400, 10.0, 45.0);
     let area_err = |s: &FireStats| (s.burned_area_m2 - exact).abs();
     let head_err = |s: &FireStats| (s.head_m.unwrap() - head).abs();
-    assert!(
-        area_err(&fine) < area_err(&coarse),
-        "area: {} -> {}",
-        area_err(&coarse),
-        area_err(&fine)
-    );
-    assert!(
-        head_err(&fine) < head_err(&coarse),
-        "head: {} -> {}",
-        head_err(&coarse),
-        head_err(&fine)
-    );
+    assert!(area_err(&fine) < area_err(&coarse), "area: {} -> {}", area_err(&coarse), area_err(&fine));
+    assert!(head_err(&fine) < head_err(&coarse), "head: {} -> {}", head_err(&coarse), head_err(&fine));
 }
 
 #[test]
@@ -161,10 +130,7 @@ fn phi_stays_a_distance_near_the_front_and_samples_are_finite_everywhere() {
             worst = worst.max((gx.hypot(gy) - 1.0).abs());
         }
     }
-    assert!(
-        worst < 0.05,
-        "| |grad Phi| - 1 | reaches {worst} near the front"
-    );
+    assert!(worst < 0.05, "| |grad Phi| - 1 | reaches {worst} near the front");
     // Sampling anywhere, at any time (before, between and after snapshots), is finite; the
     // tangent is unit or zero.
     for a in 0..40 {

@@ -10,7 +10,11 @@ fn write_raster(dir: &std::path::Path) -> (f64, f64) {
     let (n, cell, xll, yll) = (201usize, 10.0, 500_000.0, 4_000_000.0);
     let (cx, cy) = (xll + 1000.0, yll + 1000.0);
     let mut f = std::fs::File::create(dir.join("toa.asc")).unwrap();
-    writeln!(f, "ncols {n}\nnrows {n}\nxllcorner {xll}\nyllcorner {yll}\ncellsize {cell}\nNODATA_value -9999").unwrap();
+    writeln!(
+        f,
+        "ncols {n}\nnrows {n}\nxllcorner {xll}\nyllcorner {yll}\ncellsize {cell}\nNODATA_value -9999"
+    )
+    .unwrap();
     for row in 0..n {
         let y = yll + (n - 1 - row) as f64 * cell + 0.5 * cell;
         let line: Vec<String> = (0..n)
@@ -42,18 +46,11 @@ fn arrival_raster_gives_fronts_at_the_arrival_times_in_raster_coordinates() {
         let s = history.sample(cx + 650.0 * a.cos(), cy + 650.0 * a.sin(), 600.0);
         assert!(s.phi_m.abs() < 2.0, "phi {} at angle {a}", s.phi_m);
         let inside = history.sample(cx + 300.0 * a.cos(), cy + 300.0 * a.sin(), 600.0);
-        assert!(
-            (inside.phi_m + 350.0).abs() < 2.0,
-            "a signed distance inside: {}",
-            inside.phi_m
-        );
+        assert!((inside.phi_m + 350.0).abs() < 2.0, "a signed distance inside: {}", inside.phi_m);
     }
     let st = history.stats(1);
     assert!((st.burned_area_m2 / (PI * 650.0 * 650.0) - 1.0).abs() < 0.005);
-    assert!(
-        st.head_m.is_none(),
-        "an imported fire has no ignition to measure from"
-    );
+    assert!(st.head_m.is_none(), "an imported fire has no ignition to measure from");
 
     let geo = fronts_geojson(&history, &[0, 1]);
     let features = geo["features"].as_array().unwrap();
@@ -62,10 +59,7 @@ fn arrival_raster_gives_fronts_at_the_arrival_times_in_raster_coordinates() {
     let ring = &features[1]["geometry"]["coordinates"][0];
     let p = &ring[0];
     let r = (p[0].as_f64().unwrap() - cx).hypot(p[1].as_f64().unwrap() - cy);
-    assert!(
-        (r - 650.0).abs() < 1.0,
-        "GeoJSON in the raster's coordinates: r = {r}"
-    );
+    assert!((r - 650.0).abs() < 1.0, "GeoJSON in the raster's coordinates: r = {r}");
 }
 
 #[test]
@@ -78,8 +72,5 @@ fn a_bad_raster_is_refused_with_its_path() {
     .unwrap();
     let cfg: FireConfig = toml::from_str("arrival = \"bad.asc\"").unwrap();
     let e = cfg.validate(tmp.path()).unwrap_err().to_string();
-    assert!(
-        e.contains("bad.asc") && e.contains("negative arrival time"),
-        "{e}"
-    );
+    assert!(e.contains("bad.asc") && e.contains("negative arrival time"), "{e}");
 }

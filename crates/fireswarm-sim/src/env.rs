@@ -21,9 +21,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{
     error::SimError,
-    scenario::{
-        DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario, SpacingRule,
-    },
+    scenario::{DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario, SpacingRule},
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
 
@@ -139,23 +137,8 @@ impl FireSwarmEnv {
             reward: c.reward,
             n,
             obs_dim,
-            uavs: vec![
-                UavState {
-                    x_m: 0.0,
-                    y_m: 0.0,
-                    heading_rad: 0.0,
-                    speed_mps: 0.0
-                };
-                n
-            ],
-            samples: vec![
-                FireSample {
-                    phi_m: 0.0,
-                    grad: (0.0, 0.0),
-                    tangent: (0.0, 0.0)
-                };
-                n
-            ],
+            uavs: vec![UavState { x_m: 0.0, y_m: 0.0, heading_rad: 0.0, speed_mps: 0.0 }; n],
+            samples: vec![FireSample { phi_m: 0.0, grad: (0.0, 0.0), tangent: (0.0, 0.0) }; n],
             distances: vec![0.0; n * n],
             observations: vec![0.0; n * obs_dim],
             rewards: vec![0.0; n],
@@ -252,10 +235,7 @@ impl FireSwarmEnv {
         for (i, u) in self.uavs.iter_mut().enumerate() {
             let offset = (i as f64 - 0.5 * (self.n as f64 - 1.0)) * f.spacing_m;
             let (jx, jy): (f64, f64) = if f.jitter_m > 0.0 {
-                (
-                    rng.random_range(-f.jitter_m..=f.jitter_m),
-                    rng.random_range(-f.jitter_m..=f.jitter_m),
-                )
+                (rng.random_range(-f.jitter_m..=f.jitter_m), rng.random_range(-f.jitter_m..=f.jitter_m))
             } else {
                 (0.0, 0.0)
             };
@@ -282,10 +262,7 @@ impl FireSwarmEnv {
             return Err(SimError::EpisodeOver);
         }
         if actions.len() != self.n {
-            return Err(SimError::ActionCount {
-                expected: self.n,
-                got: actions.len(),
-            });
+            return Err(SimError::ActionCount { expected: self.n, got: actions.len() });
         }
         for (agent, a) in actions.iter().enumerate() {
             if let Some(component) = a.iter().position(|v| !v.is_finite()) {
@@ -304,8 +281,7 @@ impl FireSwarmEnv {
             let t = self.samples[i].tangent;
             let cmd = Command {
                 heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),
-                speed_mps: u.v_min_mps
-                    + 0.5 * (a[2].clamp(-1.0, 1.0) + 1.0) * (u.v_max_mps - u.v_min_mps),
+                speed_mps: u.v_min_mps + 0.5 * (a[2].clamp(-1.0, 1.0) + 1.0) * (u.v_max_mps - u.v_min_mps),
                 k_phi: a[3].clamp(0.0, 1.0),
                 k_v: a[4].clamp(0.0, 1.0),
             };
@@ -323,10 +299,8 @@ impl FireSwarmEnv {
         for i in 0..self.n {
             let s = self.samples[i];
             let uav = self.uavs[i];
-            let spacing: f64 = self
-                .neighbours(i)
-                .map(|j| (self.distances[i * self.n + j] / d_des - 1.0).abs())
-                .sum();
+            let spacing: f64 =
+                self.neighbours(i).map(|j| (self.distances[i * self.n + j] / d_des - 1.0).abs()).sum();
             let info = &mut self.infos[i];
             let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
                 / std::f64::consts::PI
@@ -371,11 +345,7 @@ impl FireSwarmEnv {
             for b in a + 1..self.n {
                 let d = self.distances[a * self.n + b];
                 if d < self.env.d_collision_m {
-                    return Some(Event::Collision {
-                        a,
-                        b,
-                        distance_m: d,
-                    });
+                    return Some(Event::Collision { a, b, distance_m: d });
                 }
             }
         }
@@ -391,8 +361,7 @@ impl FireSwarmEnv {
         }
         for i in 0..n {
             for j in i + 1..n {
-                let d = (self.uavs[i].x_m - self.uavs[j].x_m)
-                    .hypot(self.uavs[i].y_m - self.uavs[j].y_m);
+                let d = (self.uavs[i].x_m - self.uavs[j].x_m).hypot(self.uavs[i].y_m - self.uavs[j].y_m);
                 self.distances[i * n + j] = d;
                 self.distances[j * n + i] = d;
             }

@@ -154,11 +154,7 @@ fn coverage(env: &FireSwarmEnv, radius_m: f64) -> f64 {
             let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
             let mid = (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1));
             total += len;
-            if env
-                .uavs()
-                .iter()
-                .any(|u| (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m)
-            {
+            if env.uavs().iter().any(|u| (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m) {
                 covered += len;
             }
         }

@@ -44,18 +44,13 @@ impl Policy for Geometric {
         for (i, action) in actions.iter_mut().enumerate() {
             let s = env.samples()[i];
             let norm = s.grad.0.hypot(s.grad.1);
-            let (nx, ny) = if norm > 1e-9 {
-                (s.grad.0 / norm, s.grad.1 / norm)
-            } else {
-                (0.0, 0.0)
-            };
+            let (nx, ny) = if norm > 1e-9 { (s.grad.0 / norm, s.grad.1 / norm) } else { (0.0, 0.0) };
             let pull = -(s.phi_m / self.cfg.track_scale_m).clamp(-1.0, 1.0);
             let (tx, ty) = s.tangent;
             let mut push = 0.0;
             for j in env.neighbours(i) {
                 let d = env.distance(i, j).max(1e-6);
-                let along =
-                    ((uavs[i].x_m - uavs[j].x_m) * tx + (uavs[i].y_m - uavs[j].y_m) * ty) / d;
+                let along = ((uavs[i].x_m - uavs[j].x_m) * tx + (uavs[i].y_m - uavs[j].y_m) * ty) / d;
                 push += (d / d_des - 1.0) * along;
             }
             // v_d in action units: 0 is the middle of the speed range, ±1 its ends.

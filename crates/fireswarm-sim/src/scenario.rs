@@ -10,14 +10,8 @@ use crate::{error::SimError, uav::UavConfig};
 
 /// Built-in scenarios: name and TOML text.
 pub const BUILTINS: &[(&str, &str)] = &[
-    (
-        "paper-3uav",
-        include_str!("../../../scenarios/paper-3uav.toml"),
-    ),
-    (
-        "paper-5uav",
-        include_str!("../../../scenarios/paper-5uav.toml"),
-    ),
+    ("paper-3uav", include_str!("../../../scenarios/paper-3uav.toml")),
+    ("paper-5uav", include_str!("../../../scenarios/paper-5uav.toml")),
 ];
 
 /// Where the fleet starts at `reset`.
@@ -143,12 +137,7 @@ pub struct RewardConfig {
 
 impl Default for RewardConfig {
     fn default() -> Self {
-        Self {
-            g1: 20.0,
-            g2: 20.0,
-            g3: 20.0,
-            c_burned: 100.0,
-        }
+        Self { g1: 20.0, g2: 20.0, g3: 20.0, c_burned: 100.0 }
     }
 }
 
@@ -167,11 +156,7 @@ pub struct EvalConfig {
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self {
-            episodes: 5,
-            window_fraction: 0.1,
-            coverage_radius_m: 100.0,
-        }
+        Self { episodes: 5, window_fraction: 0.1, coverage_radius_m: 100.0 }
     }
 }
 
@@ -188,10 +173,7 @@ pub struct GeometricConfig {
 
 impl Default for GeometricConfig {
     fn default() -> Self {
-        Self {
-            track_scale_m: 50.0,
-            spacing_gain: 1.0,
-        }
+        Self { track_scale_m: 50.0, spacing_gain: 1.0 }
     }
 }
 
@@ -244,34 +226,14 @@ impl Scenario {
     pub fn load(spec: &str, overrides: &[String]) -> Result<Self, SimError> {
         let path = Path::new(spec);
         if path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let base = path
-                .parent()
-                .map(Path::to_path_buf)
-                .unwrap_or_else(|| PathBuf::from("."));
-            return Self::from_toml_with(
-                &text,
-                &path.display().to_string(),
-                &stem,
-                &base,
-                overrides,
-            );
+            let text = std::fs::read_to_string(path)
+                .map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+            return Self::from_toml_with(&text, &path.display().to_string(), &stem, &base, overrides);
         }
         let (name, text) = builtin_text(spec)?;
-        Self::from_toml_with(
-            text,
-            &format!("builtin:{name}"),
-            name,
-            Path::new("."),
-            overrides,
-        )
+        Self::from_toml_with(text, &format!("builtin:{name}"), name, Path::new("."), overrides)
     }
 
     /// A built-in scenario by name.
@@ -306,9 +268,8 @@ impl Scenario {
             key: key.into(),
             reason,
         };
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| bad("(syntax)", e.to_string().trim().to_string()))?;
+        let mut table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| bad("(syntax)", e.to_string().trim().to_string()))?;
         for o in overrides {
             apply_override(&mut table, o).map_err(|(key, reason)| SimError::Scenario {
                 file: "--set".into(),
@@ -316,8 +277,8 @@ impl Scenario {
                 reason,
             })?;
         }
-        let mut config: ScenarioConfig =
-            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let mut config: ScenarioConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
                 let key = e.path().to_string();
                 bad(
                     if key == "." { "(top level)" } else { &key },
@@ -330,27 +291,15 @@ impl Scenario {
         })?;
         config.fire = config.fire.with_defaults();
         validate_rest(&config, &fire).map_err(|(key, reason)| bad(key, reason))?;
-        let name = config
-            .name
-            .clone()
-            .unwrap_or_else(|| default_name.to_string());
+        let name = config.name.clone().unwrap_or_else(|| default_name.to_string());
         config.name = Some(name.clone());
-        Ok(Self {
-            name,
-            origin: origin.to_string(),
-            config,
-            fire,
-        })
+        Ok(Self { name, origin: origin.to_string(), config, fire })
     }
 
     /// Snapshot times the environment needs: from the episode start to its end.
     pub fn history_times(&self) -> Vec<f64> {
         let env = &self.config.env;
-        FireHistory::times(
-            env.start_s,
-            env.start_s + env.duration_s,
-            self.config.fire.snapshot_s,
-        )
+        FireHistory::times(env.start_s, env.start_s + env.duration_s, self.config.fire.snapshot_s)
     }
 
     /// Computes the fire history of this scenario (done once; every episode shares it).
@@ -366,16 +315,12 @@ impl Scenario {
 
 /// Sets `a.b.c = value` in `table`, creating tables on the way.
 fn builtin_text(name: &str) -> Result<(&'static str, &'static str), SimError> {
-    BUILTINS
-        .iter()
-        .copied()
-        .find(|(n, _)| *n == name)
-        .ok_or_else(|| {
-            SimError::UnknownScenario(
-                name.to_string(),
-                BUILTINS.iter().map(|b| b.0).collect::<Vec<_>>().join(", "),
-            )
-        })
+    BUILTINS.iter().copied().find(|(n, _)| *n == name).ok_or_else(|| {
+        SimError::UnknownScenario(
+            name.to_string(),
+            BUILTINS.iter().map(|b| b.0).collect::<Vec<_>>().join(", "),
+        )
+    })
 }
 
 fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), (String, String)> {
@@ -393,15 +338,10 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), (Stri
     }
     let mut here = table;
     for (depth, part) in parts[..parts.len() - 1].iter().enumerate() {
-        let entry = here
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        here = entry.as_table_mut().ok_or_else(|| {
-            (
-                parts[..=depth].join("."),
-                "is a value, not a section".to_string(),
-            )
-        })?;
+        let entry = here.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry
+            .as_table_mut()
+            .ok_or_else(|| (parts[..=depth].join("."), "is a value, not a section".to_string()))?;
     }
     here.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
@@ -426,32 +366,20 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     positive("uav.v_min_mps", u.v_min_mps)?;
     positive("uav.v_max_mps", u.v_max_mps)?;
     if u.v_max_mps <= u.v_min_mps {
-        return Err((
-            "uav.v_max_mps",
-            format!("must exceed v_min_mps = {}", u.v_min_mps),
-        ));
+        return Err(("uav.v_max_mps", format!("must exceed v_min_mps = {}", u.v_min_mps)));
     }
     positive("uav.a_max_mps2", u.a_max_mps2)?;
     positive("uav.omega_max_radps", u.omega_max_radps)?;
     non_negative("uav.tangent_weight", u.tangent_weight)?;
     let f = &c.fleet;
     if !(1..=10_000).contains(&f.n_uavs) {
-        return Err((
-            "fleet.n_uavs",
-            format!("must be between 1 and 10000, got {}", f.n_uavs),
-        ));
+        return Err(("fleet.n_uavs", format!("must be between 1 and 10000, got {}", f.n_uavs)));
     }
     let grid = fire.grid();
-    if !f.start_x_m.is_finite()
-        || !f.start_y_m.is_finite()
-        || !grid.contains(f.start_x_m, f.start_y_m)
-    {
+    if !f.start_x_m.is_finite() || !f.start_y_m.is_finite() || !grid.contains(f.start_x_m, f.start_y_m) {
         return Err((
             "fleet.start_x_m",
-            format!(
-                "start ({}, {}) is outside the fire grid",
-                f.start_x_m, f.start_y_m
-            ),
+            format!("start ({}, {}) is outside the fire grid", f.start_x_m, f.start_y_m),
         ));
     }
     if !f.heading_deg.is_finite() {
@@ -480,12 +408,9 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
     let r = &c.reward;
-    for (k, v) in [
-        ("reward.g1", r.g1),
-        ("reward.g2", r.g2),
-        ("reward.g3", r.g3),
-        ("reward.c_burned", r.c_burned),
-    ] {
+    for (k, v) in
+        [("reward.g1", r.g1), ("reward.g2", r.g2), ("reward.g3", r.g3), ("reward.c_burned", r.c_burned)]
+    {
         non_negative(k, v)?;
     }
     let ev = &c.eval;
@@ -493,10 +418,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
         return Err(("eval.episodes", "must be >= 1".into()));
     }
     if !(ev.window_fraction > 0.0 && ev.window_fraction <= 1.0) {
-        return Err((
-            "eval.window_fraction",
-            format!("must be in (0, 1], got {}", ev.window_fraction),
-        ));
+        return Err(("eval.window_fraction", format!("must be in (0, 1], got {}", ev.window_fraction)));
     }
     non_negative("eval.coverage_radius_m", ev.coverage_radius_m)?;
     positive("geometric.track_scale_m", c.geometric.track_scale_m)?;
@@ -520,41 +442,23 @@ mod tests {
 
     #[test]
     fn errors_name_file_key_and_reason() {
-        let err = |text: &str| {
-            Scenario::from_toml(text, "s.toml", "s", Path::new("."))
-                .unwrap_err()
-                .to_string()
-        };
+        let err =
+            |text: &str| Scenario::from_toml(text, "s.toml", "s", Path::new(".")).unwrap_err().to_string();
         let e = err("[fire]\ncell_m = -1.0");
-        assert!(
-            e.starts_with("s.toml: key `fire.cell_m`") && e.contains("> 0"),
-            "{e}"
-        );
+        assert!(e.starts_with("s.toml: key `fire.cell_m`") && e.contains("> 0"), "{e}");
         let e = err("[env]\ndt = 1.0");
-        assert!(
-            e.contains("`env.dt`") && e.contains("unknown field `dt`"),
-            "{e}"
-        );
+        assert!(e.contains("`env.dt`") && e.contains("unknown field `dt`"), "{e}");
         let e = err("[fleet]\nn_uavs = \"five\"");
-        assert!(
-            e.contains("fleet.n_uavs") && e.contains("invalid type"),
-            "{e}"
-        );
+        assert!(e.contains("fleet.n_uavs") && e.contains("invalid type"), "{e}");
         let e = err("[fire]\nignition = { x_m = -5.0, y_m = 10.0 }");
-        assert!(
-            e.contains("fire.ignition.x_m") && e.contains("outside"),
-            "{e}"
-        );
+        assert!(e.contains("fire.ignition.x_m") && e.contains("outside"), "{e}");
         let e = err("[fire]\narrival = \"nope.asc\"");
         assert!(e.contains("fire.arrival") && e.contains("nope.asc"), "{e}");
         let e = err("[uav]\nv_min_mps = 30.0");
         assert!(e.contains("uav.v_max_mps"), "{e}");
         let e = err("[env\n");
         assert!(e.contains("(syntax)"), "{e}");
-        assert!(Scenario::load("no-such-scenario", &[])
-            .unwrap_err()
-            .to_string()
-            .contains("paper-3uav"));
+        assert!(Scenario::load("no-such-scenario", &[]).unwrap_err().to_string().contains("paper-3uav"));
     }
 
     #[test]
@@ -563,17 +467,9 @@ mod tests {
             let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
             Scenario::load("paper-3uav", &o)
         };
-        let s = set(&[
-            "fleet.n_uavs=4",
-            "env.d_des=coverage",
-            "fire.spread.wind_deg=90",
-        ])
-        .unwrap();
+        let s = set(&["fleet.n_uavs=4", "env.d_des=coverage", "fire.spread.wind_deg=90"]).unwrap();
         assert_eq!(s.config.fleet.n_uavs, 4);
-        assert_eq!(
-            s.config.env.d_des,
-            DesiredSpacing::Rule(SpacingRule::Coverage)
-        );
+        assert_eq!(s.config.env.d_des, DesiredSpacing::Rule(SpacingRule::Coverage));
         let wind = match s.config.fire.spread {
             Some(fireswarm_fire::SpreadConfig::Elliptical { wind_deg, .. }) => wind_deg,
             other => panic!("{other:?}"),
@@ -583,24 +479,14 @@ mod tests {
         assert!(e.contains("env.dt_s") && e.contains("> 0"), "{e}");
         let e = set(&["fleet.n_uavs=4.5"]).unwrap_err().to_string();
         assert!(e.contains("fleet.n_uavs"), "{e}");
-        assert!(set(&["env.dt_s.x=1"])
-            .unwrap_err()
-            .to_string()
-            .contains("not a section"));
-        assert!(set(&["nonsense"])
-            .unwrap_err()
-            .to_string()
-            .contains("KEY=VALUE"));
+        assert!(set(&["env.dt_s.x=1"]).unwrap_err().to_string().contains("not a section"));
+        assert!(set(&["nonsense"]).unwrap_err().to_string().contains("KEY=VALUE"));
     }
 
     #[test]
     fn coverage_spacing_parses_by_name() {
-        let s =
-            Scenario::from_toml("[env]\nd_des = \"coverage\"", "s", "s", Path::new(".")).unwrap();
-        assert_eq!(
-            s.config.env.d_des,
-            DesiredSpacing::Rule(SpacingRule::Coverage)
-        );
+        let s = Scenario::from_toml("[env]\nd_des = \"coverage\"", "s", "s", Path::new(".")).unwrap();
+        assert_eq!(s.config.env.d_des, DesiredSpacing::Rule(SpacingRule::Coverage));
         assert!(Scenario::from_toml("[env]\nd_des = \"even\"", "s", "s", Path::new(".")).is_err());
     }
 }

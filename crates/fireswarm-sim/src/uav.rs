@@ -23,13 +23,7 @@ pub struct UavConfig {
 
 impl Default for UavConfig {
     fn default() -> Self {
-        Self {
-            v_min_mps: 12.0,
-            v_max_mps: 25.0,
-            a_max_mps2: 2.0,
-            omega_max_radps: 0.5,
-            tangent_weight: 1.33,
-        }
+        Self { v_min_mps: 12.0, v_max_mps: 25.0, a_max_mps2: 2.0, omega_max_radps: 0.5, tangent_weight: 1.33 }
     }
 }
 
@@ -81,8 +75,7 @@ impl UavState {
     pub fn advance(&mut self, cmd: &Command, limits: &UavConfig, dt_s: f64) {
         let omega = (cmd.k_phi * wrap_angle(cmd.heading_rad - self.heading_rad))
             .clamp(-limits.omega_max_radps, limits.omega_max_radps);
-        let accel = (cmd.k_v * (cmd.speed_mps - self.speed_mps))
-            .clamp(-limits.a_max_mps2, limits.a_max_mps2);
+        let accel = (cmd.k_v * (cmd.speed_mps - self.speed_mps)).clamp(-limits.a_max_mps2, limits.a_max_mps2);
         let v_new = (self.speed_mps + accel * dt_s).clamp(limits.v_min_mps, limits.v_max_mps);
         let v_mean = 0.5 * (self.speed_mps + v_new);
         let turn = omega * dt_s;
@@ -113,23 +106,13 @@ mod tests {
     };
 
     fn state(heading: f64, speed: f64) -> UavState {
-        UavState {
-            x_m: 0.0,
-            y_m: 0.0,
-            heading_rad: heading,
-            speed_mps: speed,
-        }
+        UavState { x_m: 0.0, y_m: 0.0, heading_rad: heading, speed_mps: speed }
     }
 
     #[test]
     fn straight_flight_covers_speed_times_time() {
         let mut s = state(0.5, 20.0);
-        let cmd = Command {
-            heading_rad: 0.5,
-            speed_mps: 20.0,
-            k_phi: 1.0,
-            k_v: 1.0,
-        };
+        let cmd = Command { heading_rad: 0.5, speed_mps: 20.0, k_phi: 1.0, k_v: 1.0 };
         for _ in 0..100 {
             s.advance(&cmd, &LIMITS, 0.1);
         }
@@ -143,12 +126,7 @@ mod tests {
         let mut s = state(0.0, 20.0);
         let r = 20.0 / 0.3;
         for _ in 0..50 {
-            let cmd = Command {
-                heading_rad: s.heading_rad + 3.0,
-                speed_mps: 20.0,
-                k_phi: 1.0,
-                k_v: 1.0,
-            };
+            let cmd = Command { heading_rad: s.heading_rad + 3.0, speed_mps: 20.0, k_phi: 1.0, k_v: 1.0 };
             s.advance(&cmd, &LIMITS, 0.1);
             // The centre of the circle is at (0, r).
             assert!((s.x_m.hypot(s.y_m - r) - r).abs() < 1e-9);
@@ -159,12 +137,7 @@ mod tests {
     #[test]
     fn acceleration_and_speed_saturate() {
         let mut s = state(0.0, 20.0);
-        let cmd = Command {
-            heading_rad: 0.0,
-            speed_mps: 100.0,
-            k_phi: 1.0,
-            k_v: 1.0,
-        };
+        let cmd = Command { heading_rad: 0.0, speed_mps: 100.0, k_phi: 1.0, k_v: 1.0 };
         s.advance(&cmd, &LIMITS, 1.0);
         assert!((s.speed_mps - 22.0).abs() < 1e-12, "limited by a_max");
         assert!((s.x_m - 21.0).abs() < 1e-12, "mean speed over the step");
@@ -172,10 +145,7 @@ mod tests {
             s.advance(&cmd, &LIMITS, 1.0);
         }
         assert_eq!(s.speed_mps, 30.0);
-        let slow = Command {
-            speed_mps: 0.0,
-            ..cmd
-        };
+        let slow = Command { speed_mps: 0.0, ..cmd };
         for _ in 0..20 {
             s.advance(&slow, &LIMITS, 1.0);
         }
@@ -186,16 +156,7 @@ mod tests {
     fn proportional_heading_control_below_saturation() {
         // K_phi = 0.2, error 0.5 rad: omega = 0.1 rad/s < 0.3, so after 1 s the heading is 0.1.
         let mut s = state(0.0, 20.0);
-        s.advance(
-            &Command {
-                heading_rad: 0.5,
-                speed_mps: 20.0,
-                k_phi: 0.2,
-                k_v: 0.0,
-            },
-            &LIMITS,
-            1.0,
-        );
+        s.advance(&Command { heading_rad: 0.5, speed_mps: 20.0, k_phi: 0.2, k_v: 0.0 }, &LIMITS, 1.0);
         assert!((s.heading_rad - 0.1).abs() < 1e-12);
         assert!((wrap_angle(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
         assert!((wrap_angle(-std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);

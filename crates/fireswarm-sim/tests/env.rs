@@ -27,8 +27,7 @@ d_des = 150.0
 "#;
 
 fn small(extra: &str) -> (Scenario, Arc<fireswarm_fire::FireHistory>) {
-    let s =
-        Scenario::from_toml(&format!("{SMALL}{extra}"), "small", "small", Path::new(".")).unwrap();
+    let s = Scenario::from_toml(&format!("{SMALL}{extra}"), "small", "small", Path::new(".")).unwrap();
     let fire = Arc::new(s.fire_history(&mut |_| {}));
     (s, fire)
 }
@@ -40,13 +39,8 @@ fn same_seed_gives_bit_identical_trajectories() {
         let mut env = FireSwarmEnv::new(&s, fire.clone());
         let mut rows = Vec::new();
         let mut policy = Geometric::new(s.config.geometric);
-        play_episode(&mut env, &mut policy, seed, s.config.eval, 0, &mut |r| {
-            rows.push(r)
-        })
-        .unwrap();
-        rows.iter()
-            .map(|r| (r.x_m.to_bits(), r.y_m.to_bits(), r.reward.to_bits()))
-            .collect::<Vec<_>>()
+        play_episode(&mut env, &mut policy, seed, s.config.eval, 0, &mut |r| rows.push(r)).unwrap();
+        rows.iter().map(|r| (r.x_m.to_bits(), r.y_m.to_bits(), r.reward.to_bits())).collect::<Vec<_>>()
     };
     assert_eq!(run(7), run(7));
     assert_ne!(run(7), run(8));
@@ -61,18 +55,10 @@ fn geometric_controller_reaches_the_front_and_spreads_out() {
     assert_eq!(m.event, None, "no crash");
     assert_eq!(m.steps, 300);
     // The fleet starts 300 m from the front; by the end it flies on it.
-    assert!(
-        m.tracking_error_m < 15.0,
-        "tracking error {} m",
-        m.tracking_error_m
-    );
+    assert!(m.tracking_error_m < 15.0, "tracking error {} m", m.tracking_error_m);
     // Three UAVs are all neighbours; on a 400 m-radius front they cannot all be 150 m apart,
     // but the spacing error must be far below that of the tight starting line (60 m).
-    assert!(
-        m.spacing_mean_m > 100.0,
-        "mean spacing {}",
-        m.spacing_mean_m
-    );
+    assert!(m.spacing_mean_m > 100.0, "mean spacing {}", m.spacing_mean_m);
     assert!(m.coverage > 0.0);
 }
 
@@ -102,10 +88,7 @@ fn reward_is_paper_eq_10_on_the_new_state() {
     for i in 0..3 {
         let u = env.uavs()[i];
         let info = infos[i];
-        let spacing: f64 = env
-            .neighbours(i)
-            .map(|j| (env.distance(i, j) / 150.0 - 1.0).abs())
-            .sum();
+        let spacing: f64 = env.neighbours(i).map(|j| (env.distance(i, j) / 150.0 - 1.0).abs()).sum();
         let e = fireswarm_sim::uav::wrap_angle(info.heading_setpoint_rad - u.heading_rad).abs()
             / std::f64::consts::PI
             + (info.speed_setpoint_mps - u.speed_mps).abs() / 25.0;
@@ -125,24 +108,8 @@ fn bad_actions_are_refused_and_episodes_end_properly() {
     let mut a = vec![[0.0; 5]; 3];
     a[1][3] = f64::NAN;
     let e = env.step(&a).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            SimError::NonFiniteAction {
-                agent: 1,
-                component: 3,
-                ..
-            }
-        ),
-        "{e}"
-    );
-    assert!(matches!(
-        env.step(&a[..2]),
-        Err(SimError::ActionCount {
-            expected: 3,
-            got: 2
-        })
-    ));
+    assert!(matches!(e, SimError::NonFiniteAction { agent: 1, component: 3, .. }), "{e}");
+    assert!(matches!(env.step(&a[..2]), Err(SimError::ActionCount { expected: 3, got: 2 })));
 
     // Truncation at the time limit, not termination.
     let mut env = FireSwarmEnv::new(&s, fire.clone());
@@ -178,10 +145,7 @@ fn bad_actions_are_refused_and_episodes_end_properly() {
 
     // Two UAVs started on top of each other collide at once.
     let crowded = Scenario::from_toml(
-        &SMALL.replace(
-            "start_y_m = 1000.0",
-            "start_y_m = 1000.0\nspacing_m = 0.0\njitter_m = 0.0",
-        ),
+        &SMALL.replace("start_y_m = 1000.0", "start_y_m = 1000.0\nspacing_m = 0.0\njitter_m = 0.0"),
         "c",
         "c",
         Path::new("."),
@@ -191,10 +155,7 @@ fn bad_actions_are_refused_and_episodes_end_properly() {
     env.reset(0);
     let out = env.step(&[[0.0; 5]; 3]).unwrap();
     assert!(out.terminated.iter().all(|&t| t));
-    assert!(matches!(
-        out.event,
-        Some(Event::Collision { a: 0, b: 1, .. })
-    ));
+    assert!(matches!(out.event, Some(Event::Collision { a: 0, b: 1, .. })));
 }
 
 #[test]
@@ -206,9 +167,5 @@ fn coverage_spacing_follows_the_growing_front() {
     env.reset(0);
     // At t = 100 s the front is a 200 m circle: R_eq = 200, d_des = 2 * 200 * sin(π/3).
     let want = 2.0 * 200.0 * (std::f64::consts::PI / 3.0).sin();
-    assert!(
-        (env.d_des_m() / want - 1.0).abs() < 0.01,
-        "{} vs {want}",
-        env.d_des_m()
-    );
+    assert!((env.d_des_m() / want - 1.0).abs() < 0.01, "{} vs {want}", env.d_des_m());
 }

@@ -37,11 +37,7 @@ fn register_fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans, embedded by the `dejavu` crate: PNG text needs no system fonts.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     });
 }
 
@@ -60,22 +56,15 @@ macro_rules! png_and_svg {
 
 /// Reads fronts from a GeoJSON file written by `fireswarm_fire::export::fronts_geojson`.
 pub fn read_fronts(path: &Path) -> anyhow::Result<Fronts> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    let features = v["features"]
-        .as_array()
-        .ok_or_else(|| anyhow!("{}: no features", path.display()))?;
+    let features = v["features"].as_array().ok_or_else(|| anyhow!("{}: no features", path.display()))?;
     let mut out = Vec::new();
     for f in features {
         let t = f["properties"]["t_s"].as_f64().unwrap_or(0.0);
         let mut lines = Vec::new();
-        for line in f["geometry"]["coordinates"]
-            .as_array()
-            .into_iter()
-            .flatten()
-        {
+        for line in f["geometry"]["coordinates"].as_array().into_iter().flatten() {
             let pts = line
                 .as_array()
                 .into_iter()
@@ -91,8 +80,7 @@ pub fn read_fronts(path: &Path) -> anyhow::Result<Fronts> {
 
 /// Reads `trajectories.csv`.
 pub fn read_trajectories(path: &Path) -> anyhow::Result<Vec<TrajectoryRow>> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut reader = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     reader
         .deserialize()
         .collect::<Result<Vec<TrajectoryRow>, _>>()
@@ -106,18 +94,8 @@ pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
     let rows = read_trajectories(&dir.join("trajectories.csv"))?;
     let first: Vec<TrajectoryRow> = rows.into_iter().filter(|r| r.episode == 0).collect();
     let n = first.iter().map(|r| r.agent + 1).max().unwrap_or(0);
-    png_and_svg!(
-        dir,
-        "trajectories",
-        (900, 900),
-        draw_map(&fronts, &first, n, title)
-    );
-    png_and_svg!(
-        dir,
-        "profiles",
-        (1000, 700),
-        draw_profiles(&first, n, title)
-    );
+    png_and_svg!(dir, "trajectories", (900, 900), draw_map(&fronts, &first, n, title));
+    png_and_svg!(dir, "profiles", (1000, 700), draw_profiles(&first, n, title));
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
     Ok(())
 }
@@ -177,12 +155,9 @@ fn draw_map<DB: DrawingBackend>(
     for (m, (t, lines)) in fronts.iter().enumerate() {
         // Older fronts lighter, the latest dark red.
         let shade = 0.25 + 0.75 * (m as f64 + 1.0) / k;
-        let c =
-            RGBColor(180 + (75.0 * shade) as u8, (150.0 * (1.0 - shade)) as u8, 0).stroke_width(2);
+        let c = RGBColor(180 + (75.0 * shade) as u8, (150.0 * (1.0 - shade)) as u8, 0).stroke_width(2);
         for (l, line) in lines.iter().enumerate() {
-            let s = chart
-                .draw_series(LineSeries::new(line.iter().copied(), c))
-                .map_err(plot_err)?;
+            let s = chart.draw_series(LineSeries::new(line.iter().copied(), c)).map_err(plot_err)?;
             if l == 0 {
                 s.label(format!("front t = {t:.0} s"))
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
@@ -191,20 +166,15 @@ fn draw_map<DB: DrawingBackend>(
     }
     for agent in 0..n {
         let c = colour(agent).stroke_width(2);
-        let path: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.agent == agent)
-            .map(|r| (r.x_m, r.y_m))
-            .collect();
+        let path: Vec<(f64, f64)> =
+            rows.iter().filter(|r| r.agent == agent).map(|r| (r.x_m, r.y_m)).collect();
         chart
             .draw_series(LineSeries::new(path.iter().copied(), c))
             .map_err(plot_err)?
             .label(format!("UAV {}", agent + 1))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
         if let Some(&end) = path.last() {
-            chart
-                .draw_series([Circle::new(end, 5, colour(agent).filled())])
-                .map_err(plot_err)?;
+            chart.draw_series([Circle::new(end, 5, colour(agent).filled())]).map_err(plot_err)?;
         }
     }
     chart
@@ -220,15 +190,8 @@ fn draw_map<DB: DrawingBackend>(
 }
 
 /// Per-agent series of `value` against fire time.
-fn series(
-    rows: &[TrajectoryRow],
-    agent: usize,
-    value: impl Fn(&TrajectoryRow) -> f64,
-) -> Vec<(f64, f64)> {
-    rows.iter()
-        .filter(|r| r.agent == agent)
-        .map(|r| (r.t_s, value(r)))
-        .collect()
+fn series(rows: &[TrajectoryRow], agent: usize, value: impl Fn(&TrajectoryRow) -> f64) -> Vec<(f64, f64)> {
+    rows.iter().filter(|r| r.agent == agent).map(|r| (r.t_s, value(r))).collect()
 }
 
 fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
@@ -295,15 +258,8 @@ fn draw_profiles<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
     let panels = root.split_evenly((2, 1));
-    let speed: Vec<_> = (0..n)
-        .map(|a| {
-            (
-                format!("UAV {}", a + 1),
-                colour(a),
-                series(rows, a, |r| r.speed_mps),
-            )
-        })
-        .collect();
+    let speed: Vec<_> =
+        (0..n).map(|a| (format!("UAV {}", a + 1), colour(a), series(rows, a, |r| r.speed_mps))).collect();
     draw_lines(&panels[0], "speed", "speed (m/s)", &speed)?;
     let heading: Vec<_> = (0..n)
         .map(|a| {
@@ -326,20 +282,12 @@ fn draw_profiles<DB: DrawingBackend>(
 /// of steps; a curve rises from 0 toward at most 1, faster when the rewards are better. The
 /// team curve does the same with the mean reward over agents.
 pub fn normalised_cumulative(rows: &[TrajectoryRow], n: usize) -> Vec<Vec<(f64, f64)>> {
-    let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| {
-        (lo.min(r.reward), hi.max(r.reward))
-    });
+    let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| (lo.min(r.reward), hi.max(r.reward)));
     let span = (hi - lo).max(1e-12);
-    let mut per_agent: Vec<Vec<(f64, f64)>> =
-        (0..n).map(|a| series(rows, a, |r| r.reward)).collect();
+    let mut per_agent: Vec<Vec<(f64, f64)>> = (0..n).map(|a| series(rows, a, |r| r.reward)).collect();
     let steps = per_agent.first().map_or(0, |s| s.len());
     let mut team: Vec<(f64, f64)> = (0..steps)
-        .map(|k| {
-            (
-                per_agent[0][k].0,
-                per_agent.iter().map(|s| s[k].1).sum::<f64>() / n as f64,
-            )
-        })
+        .map(|k| (per_agent[0][k].0, per_agent.iter().map(|s| s[k].1).sum::<f64>() / n as f64))
         .collect();
     for s in per_agent.iter_mut().chain(std::iter::once(&mut team)) {
         let mut acc = 0.0;
@@ -406,12 +354,7 @@ mod tests {
     #[test]
     fn normalised_cumulative_reward_ends_at_the_mean_normalised_reward() {
         // Agent 0 always gets the best reward, agent 1 the worst: they end at 1 and 0.
-        let rows = vec![
-            row(0, 1, -1.0),
-            row(1, 1, -3.0),
-            row(0, 2, -1.0),
-            row(1, 2, -3.0),
-        ];
+        let rows = vec![row(0, 1, -1.0), row(1, 1, -3.0), row(0, 2, -1.0), row(1, 2, -3.0)];
         let c = normalised_cumulative(&rows, 2);
         assert_eq!(c.len(), 3);
         assert_eq!(c[0].last().unwrap().1, 1.0);

@@ -26,10 +26,7 @@ impl Staging {
     pub fn begin(target: &Path, kind: &str) -> anyhow::Result<Self> {
         if target.exists() {
             if !target.is_dir() {
-                return Err(bad(format!(
-                    "--out {}: exists and is not a folder",
-                    target.display()
-                )));
+                return Err(bad(format!("--out {}: exists and is not a folder", target.display())));
             }
             let empty = std::fs::read_dir(target)
                 .with_context(|| format!("reading {}", target.display()))?
@@ -51,8 +48,7 @@ impl Staging {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&parent)
-            .with_context(|| format!("creating {}", parent.display()))?;
+        std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
         // Leftovers of killed runs of this target.
         if let Ok(entries) = std::fs::read_dir(&parent) {
             let prefix = format!(".{name}.partial-");
@@ -63,14 +59,9 @@ impl Staging {
             }
         }
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        std::fs::create_dir_all(&staging)
-            .with_context(|| format!("creating {}", staging.display()))?;
+        std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
         std::fs::write(staging.join(MARKER), format!("fireswarm {kind} folder\n"))?;
-        Ok(Self {
-            target: target.to_path_buf(),
-            staging,
-            committed: false,
-        })
+        Ok(Self { target: target.to_path_buf(), staging, committed: false })
     }
 
     /// Where to write.

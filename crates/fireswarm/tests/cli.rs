@@ -23,19 +23,11 @@ episodes = 2
 "#;
 
 fn fireswarm(args: &[&str], cwd: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(args).current_dir(cwd).output().unwrap()
 }
 
 fn text(o: &std::process::Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 #[test]
@@ -43,17 +35,7 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
     let o = fireswarm(
-        &[
-            "run",
-            "small.toml",
-            "--method",
-            "geometric",
-            "--seed",
-            "3",
-            "--out",
-            "a",
-            "--quiet",
-        ],
+        &["run", "small.toml", "--method", "geometric", "--seed", "3", "--out", "a", "--quiet"],
         tmp.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -96,10 +78,7 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
     assert!(o.status.success(), "{}", text(&o));
 
     // Same seed, same files; the folder is replaced in place.
-    let o = fireswarm(
-        &["run", "small.toml", "--seed", "3", "--out", "b", "--quiet"],
-        tmp.path(),
-    );
+    let o = fireswarm(&["run", "small.toml", "--seed", "3", "--out", "b", "--quiet"], tmp.path());
     assert!(o.status.success(), "{}", text(&o));
     for f in ["summary.json", "trajectories.csv"] {
         assert_eq!(
@@ -108,10 +87,7 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
             "{f}"
         );
     }
-    let o = fireswarm(
-        &["run", "small.toml", "--seed", "3", "--out", "a", "--quiet"],
-        tmp.path(),
-    );
+    let o = fireswarm(&["run", "small.toml", "--seed", "3", "--out", "a", "--quiet"], tmp.path());
     assert!(o.status.success(), "{}", text(&o));
 
     // Plots are redrawn from the files alone.
@@ -130,38 +106,20 @@ fn fire_prints_json_statistics_and_writes_contours() {
     )
     .unwrap();
     let o = fireswarm(
-        &[
-            "fire",
-            "fire.toml",
-            "--times",
-            "100,200",
-            "--json",
-            "--out",
-            "f",
-            "--quiet",
-        ],
+        &["fire", "fire.toml", "--times", "100,200", "--json", "--out", "f", "--quiet"],
         tmp.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
     let stats: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let stats = stats.as_array().unwrap();
     assert_eq!(stats.len(), 2);
-    for key in [
-        "t_s",
-        "burned_area_m2",
-        "perimeter_m",
-        "head_m",
-        "back_m",
-        "flank_m",
-    ] {
+    for key in ["t_s", "burned_area_m2", "perimeter_m", "head_m", "back_m", "flank_m"] {
         assert!(stats[1][key].is_number(), "{key}");
     }
     // 50 m ignition + 200 s at 1 m/s.
     assert!((stats[1]["head_m"].as_f64().unwrap() - 250.0).abs() < 3.0);
-    let geo: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(tmp.path().join("f/fronts.geojson")).unwrap(),
-    )
-    .unwrap();
+    let geo: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("f/fronts.geojson")).unwrap()).unwrap();
     assert_eq!(geo["type"], "FeatureCollection");
     assert_eq!(geo["features"].as_array().unwrap().len(), 2);
     assert_eq!(geo["features"][0]["geometry"]["type"], "MultiLineString");
@@ -175,16 +133,8 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
         ("unknown.toml", "[fire]\ncolour = 1\n", "fire.colour"),
         ("type.toml", "[fleet]\nn_uavs = \"five\"\n", "fleet.n_uavs"),
         ("cell.toml", "[fire]\ncell_m = -10.0\n", "fire.cell_m"),
-        (
-            "outside.toml",
-            "[fire]\nignition = { x_m = 99999.0, y_m = 10.0 }\n",
-            "fire.ignition.x_m",
-        ),
-        (
-            "raster.toml",
-            "[fire]\narrival = \"missing.asc\"\n",
-            "missing.asc",
-        ),
+        ("outside.toml", "[fire]\nignition = { x_m = 99999.0, y_m = 10.0 }\n", "fire.ignition.x_m"),
+        ("raster.toml", "[fire]\narrival = \"missing.asc\"\n", "missing.asc"),
     ];
     for (file, body, key) in cases {
         std::fs::write(tmp.path().join(file), body).unwrap();
@@ -195,24 +145,15 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
             );
             assert_eq!(o.status.code(), Some(2), "{cmd} {file}: {}", text(&o));
             let err = String::from_utf8_lossy(&o.stderr);
-            assert!(
-                err.contains(file) && err.contains(key),
-                "{cmd} {file}: {err}"
-            );
+            assert!(err.contains(file) && err.contains(key), "{cmd} {file}: {err}");
         }
     }
     let o = fireswarm(&["run", "no-such-builtin", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    let o = fireswarm(
-        &["run", "paper-3uav", "--set", "env.dt_s=-1", "--quiet"],
-        tmp.path(),
-    );
+    let o = fireswarm(&["run", "paper-3uav", "--set", "env.dt_s=-1", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("env.dt_s"));
-    let o = fireswarm(
-        &["fire", "paper-3uav", "--times", "100,-5", "--quiet"],
-        tmp.path(),
-    );
+    let o = fireswarm(&["fire", "paper-3uav", "--times", "100,-5", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     // A folder that is not a run folder is never replaced.
     std::fs::create_dir(tmp.path().join("mine")).unwrap();
@@ -228,18 +169,7 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
     names.sort();
     assert_eq!(
         names,
-        [
-            "cell.toml",
-            "mine",
-            "ok.toml",
-            "outside.toml",
-            "raster.toml",
-            "type.toml",
-            "unknown.toml"
-        ]
+        ["cell.toml", "mine", "ok.toml", "outside.toml", "raster.toml", "type.toml", "unknown.toml"]
     );
-    assert_eq!(
-        std::fs::read_dir(tmp.path().join("mine")).unwrap().count(),
-        1
-    );
+    assert_eq!(std::fs::read_dir(tmp.path().join("mine")).unwrap().count(), 1);
 }

@@ -11,22 +11,14 @@ pub fn run(args: FireArgs) -> anyhow::Result<()> {
         return Err(input::bad("--times: give at least one time"));
     }
     if let Some(t) = times.iter().find(|t| !t.is_finite() || **t < 0.0) {
-        return Err(input::bad(format!(
-            "--times: {t} is not a finite time >= 0 s"
-        )));
+        return Err(input::bad(format!("--times: {t} is not a finite time >= 0 s")));
     }
     times.sort_by(f64::total_cmp);
     times.dedup();
-    let staging = args
-        .out
-        .as_deref()
-        .map(|d| Staging::begin(d, "fire"))
-        .transpose()?;
+    let staging = args.out.as_deref().map(|d| Staging::begin(d, "fire")).transpose()?;
 
     let bar = progress::bar(1000, "fire", args.scenario.quiet);
-    let history = FireHistory::compute(&s.fire, &times, &mut |f| {
-        bar.set_position((f * 1000.0) as u64)
-    });
+    let history = FireHistory::compute(&s.fire, &times, &mut |f| bar.set_position((f * 1000.0) as u64));
     bar.finish_and_clear();
     let stats: Vec<_> = (0..times.len()).map(|k| history.stats(k)).collect();
 
@@ -54,15 +46,9 @@ pub fn run(args: FireArgs) -> anyhow::Result<()> {
     if let Some(staging) = staging {
         let dir = staging.path();
         let which: Vec<usize> = (0..times.len()).collect();
-        std::fs::write(
-            dir.join("fronts.geojson"),
-            serde_json::to_vec(&fronts_geojson(&history, &which))?,
-        )?;
+        std::fs::write(dir.join("fronts.geojson"), serde_json::to_vec(&fronts_geojson(&history, &which))?)?;
         std::fs::write(dir.join("stats.json"), serde_json::to_vec_pretty(&stats)?)?;
-        let fronts = which
-            .iter()
-            .map(|&k| (times[k], history.front(k)))
-            .collect();
+        let fronts = which.iter().map(|&k| (times[k], history.front(k))).collect();
         plots::draw_fronts(dir, &fronts, &format!("{}: fire fronts", s.name))?;
         let out = staging.commit()?;
         eprintln!("wrote {}", out.display());

@@ -7,14 +7,10 @@ use crate::{cli::PlotArgs, input::bad, plots};
 pub fn run(args: PlotArgs) -> anyhow::Result<()> {
     let summary = args.dir.join("summary.json");
     if !summary.exists() {
-        return Err(bad(format!(
-            "{}: not a run folder (no summary.json)",
-            args.dir.display()
-        )));
+        return Err(bad(format!("{}: not a run folder (no summary.json)", args.dir.display())));
     }
     let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&summary)
-            .with_context(|| format!("reading {}", summary.display()))?,
+        &std::fs::read_to_string(&summary).with_context(|| format!("reading {}", summary.display()))?,
     )
     .with_context(|| format!("parsing {}", summary.display()))?;
     let title = format!(

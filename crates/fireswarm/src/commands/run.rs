@@ -37,9 +37,8 @@ struct EvalSummary {
 }
 
 fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
-    let mean = |f: &dyn Fn(&EpisodeMetrics) -> f64| {
-        episodes.iter().map(f).sum::<f64>() / episodes.len() as f64
-    };
+    let mean =
+        |f: &dyn Fn(&EpisodeMetrics) -> f64| episodes.iter().map(f).sum::<f64>() / episodes.len() as f64;
     EvalSummary {
         spacing_mean_m: mean(&|m| m.spacing_mean_m),
         spacing_std_m: mean(&|m| m.spacing_std_m),
@@ -61,12 +60,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let scenario = input::scenario(&args.scenario.scenario, &set)?;
     let method = args.method;
     let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!(
-            "{}-{}-seed{}",
-            scenario.name,
-            method.name(),
-            args.seed
-        ))
+        PathBuf::from("runs").join(format!("{}-{}-seed{}", scenario.name, method.name(), args.seed))
     });
     let staging = Staging::begin(&out, "run")?;
     let dir = staging.path().to_path_buf();
@@ -113,10 +107,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    std::fs::write(
-        dir.join("fronts.geojson"),
-        serde_json::to_vec(&fronts_geojson(&fire, &which))?,
-    )?;
+    std::fs::write(dir.join("fronts.geojson"), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
 
     let n = scenario.config.fleet.n_uavs;
     let summary = json!({
@@ -128,10 +119,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         "eval": summarise(&episodes, n),
         "episodes": episodes,
     });
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_vec_pretty(&summary)?,
-    )?;
+    std::fs::write(dir.join("summary.json"), serde_json::to_vec_pretty(&summary)?)?;
     let agent_steps: usize = episodes.iter().map(|m| m.steps * n).sum();
     std::fs::write(
         dir.join("timing.json"),
@@ -142,10 +130,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             "agent_steps_per_s": agent_steps as f64 / eval_s.max(1e-9),
         }))?,
     )?;
-    plots::draw_run(
-        &dir,
-        &format!("{} — {} (seed {})", scenario.name, method.name(), args.seed),
-    )?;
+    plots::draw_run(&dir, &format!("{} — {} (seed {})", scenario.name, method.name(), args.seed))?;
     let out = staging.commit()?;
 
     let e = summarise(&episodes, n);
