@@ -3,9 +3,7 @@
 
 use serde::Serialize;
 
-use crate::{
-    config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet, spread::SpreadShape,
-};
+use crate::{config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet};
 
 /// `Phi`, its gradient and the front tangent at one point and time (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -269,12 +267,4 @@ fn ray_to_front(grid: &Grid, phi: &[f64], from: (f64, f64), dir: (f64, f64)) -> 
         }
     }
     Some(0.5 * (lo + hi))
-}
-
-/// The spread shape of a simulated model, if any (for reports).
-pub fn shape_of(model: &FireModel) -> Option<SpreadShape> {
-    match model {
-        FireModel::Simulated { shape, .. } => Some(*shape),
-        FireModel::Arrival { .. } => None,
-    }
 }

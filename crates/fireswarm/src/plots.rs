@@ -6,7 +6,10 @@ use std::{path::Path, sync::Once};
 
 use anyhow::{anyhow, Context};
 use fireswarm_sim::rollout::TrajectoryRow;
-use plotters::{coord::Shift, prelude::*};
+use plotters::{
+    coord::{types::RangedCoordf64, Shift},
+    prelude::*,
+};
 
 /// Colours of UAV 1, 2, ... as the paper draws them (blue, black, magenta, cyan, brown),
 /// then more.
@@ -107,22 +110,69 @@ pub fn draw_fronts(dir: &Path, fronts: &Fronts, title: &str) -> anyhow::Result<(
     Ok(())
 }
 
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A chart with a caption, labelled axes and a light grid over `(x0, x1, y0, y1)`.
+fn axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    caption_size: u32,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    x_desc: &str,
+    y_desc: &str,
+) -> anyhow::Result<Chart<'a, DB>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", caption_size))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(plot_err)?;
+    Ok(chart)
+}
+
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(plot_err)
+}
+
+/// Smallest box `(x0, x1, y0, y1)` holding every point; `None` when there is none.
+fn extent(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64, f64, f64)> {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    (x0 <= x1).then_some((x0, x1, y0, y1))
+}
+
 /// Square bounds around every point, with a margin.
 fn bounds(fronts: &Fronts, rows: &[TrajectoryRow]) -> (f64, f64, f64, f64) {
     let pts = fronts
         .iter()
         .flat_map(|(_, ls)| ls.iter().flatten().copied())
         .chain(rows.iter().map(|r| (r.x_m, r.y_m)));
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for (x, y) in pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if x0 > x1 {
+    let Some((x0, x1, y0, y1)) = extent(pts) else {
         return (0.0, 1.0, 0.0, 1.0);
-    }
+    };
     let half = 0.5 * (x1 - x0).max(y1 - y0).max(1.0) * 1.08;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
     (cx - half, cx + half, cy - half, cy + half)
@@ -137,25 +187,13 @@ fn draw_map<DB: DrawingBackend>(
 ) -> anyhow::Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let (x0, x1, y0, y1) = bounds(fronts, rows);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = axes(&root, title, 22, (x0, x1, y0, y1), "x (m)", "y (m)")?;
     let k = fronts.len().max(1) as f64;
     for (m, (t, lines)) in fronts.iter().enumerate() {
         // Older fronts lighter, the latest dark red.
-        let shade = 0.25 + 0.75 * (m as f64 + 1.0) / k;
-        let c = RGBColor(180 + (75.0 * shade) as u8, (150.0 * (1.0 - shade)) as u8, 0).stroke_width(2);
+        // From orange (oldest) to dark red (latest).
+        let s = if k > 1.0 { m as f64 / (k - 1.0) } else { 1.0 };
+        let c = RGBColor((250.0 - 110.0 * s) as u8, (170.0 * (1.0 - s)) as u8, 0).stroke_width(2);
         for (l, line) in lines.iter().enumerate() {
             let s = chart.draw_series(LineSeries::new(line.iter().copied(), c)).map_err(plot_err)?;
             if l == 0 {
@@ -177,14 +215,7 @@ fn draw_map<DB: DrawingBackend>(
             chart.draw_series([Circle::new(end, 5, colour(agent).filled())]).map_err(plot_err)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(plot_err)?;
     Ok(())
 }
@@ -195,16 +226,9 @@ fn series(rows: &[TrajectoryRow], agent: usize, value: impl Fn(&TrajectoryRow) -
 }
 
 fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in series.iter().flatten() {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if x0 > x1 {
+    let Some((x0, x1, y0, y1)) = extent(series.iter().flatten().copied()) else {
         return (0.0, 1.0, 0.0, 1.0);
-    }
+    };
     let pad = 0.05 * (y1 - y0).max(1e-6);
     (x0, x1.max(x0 + 1e-6), y0 - pad, y1 + pad)
 }
@@ -217,20 +241,7 @@ fn draw_lines<DB: DrawingBackend>(
 ) -> anyhow::Result<()> {
     let all: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| l.2.clone()).collect();
     let (x0, x1, y0, y1) = range(&all);
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("fire time (s)")
-        .y_desc(y_desc)
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = axes(area, caption, 18, (x0, x1, y0, y1), "fire time (s)", y_desc)?;
     for (label, c, pts) in lines {
         let style = c.stroke_width(2);
         chart
@@ -239,13 +250,7 @@ fn draw_lines<DB: DrawingBackend>(
             .label(label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(plot_err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 
