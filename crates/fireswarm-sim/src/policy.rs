@@ -21,6 +21,10 @@ pub trait Policy {
 ///   UAV's own tangent: `v_d = v_mid - spacing_gain * (v_max - v_min) / 2 *
 ///   sum_j (d_ij / d_des - 1) ((p_i - p_j) · T_i) / d_ij`, so a UAV too close behind its
 ///   neighbour slows down and one too far behind speeds up.
+/// - Separation: every other UAV `j` closer than `separation_m` adds
+///   `(1 - d_ij / separation_m) (p_i - p_j) / d_ij` to the heading correction and the same
+///   weight times `(p_i - p_j) · T_i / d_ij` to the speed command, so that UAVs that are not
+///   index neighbours do not collide either.
 /// - Gains: `K_phi = K_v = 1`.
 ///
 /// It uses the state (Phi and the neighbours' positions), not the observation: it is a
@@ -47,15 +51,28 @@ impl Policy for Geometric {
             let (nx, ny) = if norm > 1e-9 { (s.grad.0 / norm, s.grad.1 / norm) } else { (0.0, 0.0) };
             let pull = -(s.phi_m / self.cfg.track_scale_m).clamp(-1.0, 1.0);
             let (tx, ty) = s.tangent;
+            let away = |j: usize| {
+                let d = env.distance(i, j).max(1e-6);
+                ((uavs[i].x_m - uavs[j].x_m) / d, (uavs[i].y_m - uavs[j].y_m) / d, d)
+            };
             let mut push = 0.0;
             for j in env.neighbours(i) {
-                let d = env.distance(i, j).max(1e-6);
-                let along = ((uavs[i].x_m - uavs[j].x_m) * tx + (uavs[i].y_m - uavs[j].y_m) * ty) / d;
-                push += (d / d_des - 1.0) * along;
+                let (ux, uy, d) = away(j);
+                push += (d / d_des - 1.0) * (ux * tx + uy * ty);
+            }
+            let (mut rx, mut ry, mut speed_up) = (0.0, 0.0, 0.0);
+            for j in (0..uavs.len()).filter(|&j| j != i && env.distance(i, j) < self.cfg.separation_m) {
+                let (ux, uy, d) = away(j);
+                let w = 1.0 - d / self.cfg.separation_m;
+                rx += w * ux;
+                ry += w * uy;
+                speed_up += w * (ux * tx + uy * ty);
             }
             // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
-            let v = (-self.cfg.spacing_gain * push).clamp(-1.0, 1.0);
-            *action = [pull * nx, pull * ny, v, 1.0, 1.0];
+            let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
+            let a0 = (pull * nx + rx).clamp(-1.0, 1.0);
+            let a1 = (pull * ny + ry).clamp(-1.0, 1.0);
+            *action = [a0, a1, v, 1.0, 1.0];
         }
     }
 }

@@ -169,11 +169,15 @@ pub struct GeometricConfig {
     pub track_scale_m: f64,
     /// Speed change per unit of spacing error, as a fraction of the speed range. Default 1.
     pub spacing_gain: f64,
+    /// Any other UAV closer than this repels (heading and speed), whether a neighbour or not:
+    /// the spacing term alone only keeps index neighbours apart, and a large fleet arriving at
+    /// one point of the front would collide. Metres. Default 40.
+    pub separation_m: f64,
 }
 
 impl Default for GeometricConfig {
     fn default() -> Self {
-        Self { track_scale_m: 50.0, spacing_gain: 1.0 }
+        Self { track_scale_m: 50.0, spacing_gain: 1.0, separation_m: 40.0 }
     }
 }
 
@@ -423,6 +427,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     non_negative("eval.coverage_radius_m", ev.coverage_radius_m)?;
     positive("geometric.track_scale_m", c.geometric.track_scale_m)?;
     non_negative("geometric.spacing_gain", c.geometric.spacing_gain)?;
+    non_negative("geometric.separation_m", c.geometric.separation_m)?;
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
     Ok(())
 }

@@ -169,3 +169,25 @@ fn coverage_spacing_follows_the_growing_front() {
     let want = 2.0 * 200.0 * (std::f64::consts::PI / 3.0).sin();
     assert!((env.d_des_m() / want - 1.0).abs() < 0.01, "{} vs {want}", env.d_des_m());
 }
+
+#[test]
+fn geometric_controller_keeps_a_large_fleet_from_colliding() {
+    let set = ["fleet.n_uavs=12".to_string(), "env.d_des=coverage".to_string()];
+    let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&s, fire);
+    let mut policy = Geometric::new(s.config.geometric);
+    for seed in 0..3 {
+        let m = play_episode(&mut env, &mut policy, seed, s.config.eval, 0, &mut |_| {}).unwrap();
+        assert_eq!(m.event, None, "seed {seed}: {:?} after {} steps", m.event, m.steps);
+    }
+    // Without the separation term the same fleet collides on its way to the front.
+    let mut policy =
+        Geometric::new(fireswarm_sim::scenario::GeometricConfig { separation_m: 0.0, ..s.config.geometric });
+    let crashed = (0..3)
+        .filter(|&seed| {
+            play_episode(&mut env, &mut policy, seed, s.config.eval, 0, &mut |_| {}).unwrap().event.is_some()
+        })
+        .count();
+    assert!(crashed > 0, "the test should exercise the separation term");
+}
