@@ -1,0 +1,127 @@
+//! Hyper-parameters of DDPG (SPEC §5), every one with its default.
+
+use serde::{Deserialize, Serialize};
+
+/// Ornstein–Uhlenbeck exploration noise whose scale decays linearly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseConfig {
+    /// Mean reversion rate per step. Default 0.15.
+    pub theta: f64,
+    /// Initial scale, as a fraction of each component's half-range. Default 0.3.
+    pub sigma_start: f64,
+    /// Final scale, same units. Default 0.05.
+    pub sigma_end: f64,
+    /// Environment steps over which the scale goes from start to end. Default 50 000.
+    pub decay_steps: usize,
+}
+
+impl Default for NoiseConfig {
+    fn default() -> Self {
+        Self { theta: 0.15, sigma_start: 0.3, sigma_end: 0.05, decay_steps: 50_000 }
+    }
+}
+
+impl NoiseConfig {
+    /// Noise scale after `step` environment steps.
+    pub fn sigma_at(&self, step: usize) -> f64 {
+        let f = (step as f64 / self.decay_steps.max(1) as f64).min(1.0);
+        self.sigma_start + f * (self.sigma_end - self.sigma_start)
+    }
+}
+
+/// DDPG hyper-parameters. Paper values (§4): gamma 0.99, tau 0.01, learning rates 3e-4,
+/// replay 1e5, batch 64; the rest are ours (README "DDPG").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DdpgConfig {
+    /// Width of the actor's and critic's two hidden layers. Default 64.
+    pub hidden: usize,
+    /// Discount. Default 0.99.
+    pub gamma: f64,
+    /// Soft-update rate of the target networks. Default 0.01.
+    pub tau: f64,
+    /// Actor learning rate (Adam). Default 3e-4.
+    pub actor_lr: f64,
+    /// Critic learning rate (Adam). Default 3e-4.
+    pub critic_lr: f64,
+    /// Replay capacity, transitions per agent. Default 100 000.
+    pub buffer: usize,
+    /// Minibatch size per agent. Default 64.
+    pub batch: usize,
+    /// Environment steps of uniformly random actions before learning starts. Default 1000.
+    pub warmup_steps: usize,
+    /// Gradient updates per environment step once learning has started. Default 1.
+    pub updates_per_step: usize,
+    /// Rewards are multiplied by this before they are stored (learning only; reported rewards
+    /// are never scaled). Default 1.
+    pub reward_scale: f64,
+    /// Exploration noise.
+    pub noise: NoiseConfig,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 64,
+            gamma: 0.99,
+            tau: 0.01,
+            actor_lr: 3e-4,
+            critic_lr: 3e-4,
+            buffer: 100_000,
+            batch: 64,
+            warmup_steps: 1000,
+            updates_per_step: 1,
+            reward_scale: 1.0,
+            noise: NoiseConfig::default(),
+        }
+    }
+}
+
+impl DdpgConfig {
+    /// Checks every value; the error names the key under `prefix` (e.g. `ddpg`).
+    pub fn validate(&self, prefix: &str) -> Result<(), (String, String)> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let unit = |k: &str, v: f64| {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err((key(k), format!("must be in [0, 1], got {v}")))
+            }
+        };
+        let positive = |k: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((key(k), format!("must be a finite number > 0, got {v}")))
+            }
+        };
+        unit("gamma", self.gamma)?;
+        unit("tau", self.tau)?;
+        positive("actor_lr", self.actor_lr)?;
+        positive("critic_lr", self.critic_lr)?;
+        positive("reward_scale", self.reward_scale)?;
+        for (k, v) in [
+            ("hidden", self.hidden),
+            ("buffer", self.buffer),
+            ("batch", self.batch),
+            ("updates_per_step", self.updates_per_step),
+        ] {
+            if v == 0 {
+                return Err((key(k), "must be >= 1".into()));
+            }
+        }
+        if self.batch > self.buffer {
+            return Err((key("batch"), format!("must not exceed buffer = {}", self.buffer)));
+        }
+        unit("noise.theta", self.noise.theta)?;
+        for (k, v) in
+            [("noise.sigma_start", self.noise.sigma_start), ("noise.sigma_end", self.noise.sigma_end)]
+        {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((key(k), format!("must be a finite number >= 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,26 @@
+//! What a learner needs of an environment: a fixed team of agents stepping together.
+
+/// The result of one step, for every agent (agent-major flat arrays).
+#[derive(Debug, Clone, Default)]
+pub struct Transition {
+    /// Next observations, `n_agents * obs_dim`.
+    pub next_obs: Vec<f32>,
+    /// Rewards as reported (unscaled).
+    pub rewards: Vec<f64>,
+    /// The episode ended in a terminal state (no bootstrap).
+    pub terminated: bool,
+    /// The episode was cut by a time limit (bootstrap).
+    pub truncated: bool,
+}
+
+/// A multi-agent environment in which all agents act at every step.
+pub trait MultiAgentEnv {
+    /// Number of agents.
+    fn n_agents(&self) -> usize;
+    /// Observation length per agent.
+    fn obs_dim(&self) -> usize;
+    /// Starts an episode; writes the observations (`n_agents * obs_dim`).
+    fn reset(&mut self, seed: u64, obs: &mut Vec<f32>);
+    /// Steps with `actions` (`n_agents * act_dim`) and fills `out`.
+    fn step(&mut self, actions: &[f32], out: &mut Transition) -> Result<(), String>;
+}

@@ -1,0 +1,30 @@
+//! Errors of the learning crate.
+
+/// What can go wrong in a learner.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// The tensor backend failed.
+    #[error("tensor backend: {0}")]
+    Backend(#[from] candle_core::Error),
+    /// A restored tensor is missing, of the wrong shape, or not finite.
+    #[error("tensor `{name}`: {reason}")]
+    BadTensor {
+        /// Its name.
+        name: String,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// Inputs of the wrong length.
+    #[error("{what}: expected {expected} values, got {got}")]
+    Length {
+        /// Which input.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// The environment refused a step.
+    #[error("environment: {0}")]
+    Env(String),
+}

@@ -1,0 +1,37 @@
+//! # fireswarm-learn
+//!
+//! DDPG (SPEC §5) for a team of agents whose networks are stacked on a leading agent axis,
+//! behind a small [`DdpgLearner`] trait so that the tensor backend (candle today) can change
+//! without touching the algorithm. The learners know nothing of UAVs: they train on any
+//! [`MultiAgentEnv`], Pendulum included ([`pendulum`]).
+
+pub mod candle_ddpg;
+pub mod config;
+pub mod env;
+pub mod error;
+pub mod learner;
+pub mod noise;
+pub mod pendulum;
+pub mod replay;
+pub mod spec;
+pub mod trainer;
+
+pub use candle_ddpg::CandleDdpg;
+pub use config::{DdpgConfig, NoiseConfig};
+pub use env::{MultiAgentEnv, Transition};
+pub use error::LearnError;
+pub use learner::{Batch, DdpgLearner, Losses, NamedTensor};
+pub use spec::{ActionSpec, Head, Squash};
+pub use trainer::{EpisodeLog, Trainer};
+
+/// Runs tensor work on one thread: candle spreads even tiny matmuls over the global rayon
+/// pool, which was measured to slow a DDPG update 2× (issue 3). Parallelism comes from one
+/// run per core instead. candle picks its matmul parallelism from `RAYON_NUM_THREADS`, so that
+/// is set as well as the global pool. Call once at the start of `main`, before other threads
+/// exist (setting the environment is not thread-safe); later calls change nothing.
+pub fn use_one_thread() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        std::env::set_var("RAYON_NUM_THREADS", "1");
+    }
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(1).build_global();
+}

@@ -1,0 +1,123 @@
+//! A replay buffer for a team: one ring of transitions, each holding every agent's part, and
+//! an independent minibatch per agent (as N separate buffers would give).
+
+use rand::RngExt;
+
+use crate::learner::Batch;
+
+/// Transitions of `n` agents, up to `capacity` steps.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    capacity: usize,
+    n: usize,
+    obs_dim: usize,
+    act_dim: usize,
+    len: usize,
+    head: usize,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    actions: Vec<f32>,
+    rewards: Vec<f32>,
+    not_done: Vec<f32>,
+}
+
+impl Replay {
+    /// An empty buffer.
+    pub fn new(capacity: usize, n: usize, obs_dim: usize, act_dim: usize) -> Self {
+        Self {
+            capacity,
+            n,
+            obs_dim,
+            act_dim,
+            len: 0,
+            head: 0,
+            obs: vec![0.0; capacity * n * obs_dim],
+            next_obs: vec![0.0; capacity * n * obs_dim],
+            actions: vec![0.0; capacity * n * act_dim],
+            rewards: vec![0.0; capacity * n],
+            not_done: vec![0.0; capacity],
+        }
+    }
+
+    /// Stored transitions (per agent).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Stores one step of every agent; `terminated` cuts the bootstrap.
+    pub fn push(
+        &mut self,
+        obs: &[f32],
+        actions: &[f32],
+        rewards: &[f32],
+        next_obs: &[f32],
+        terminated: bool,
+    ) {
+        let (n, o, a, h) = (self.n, self.obs_dim, self.act_dim, self.head);
+        self.obs[h * n * o..(h + 1) * n * o].copy_from_slice(obs);
+        self.next_obs[h * n * o..(h + 1) * n * o].copy_from_slice(next_obs);
+        self.actions[h * n * a..(h + 1) * n * a].copy_from_slice(actions);
+        self.rewards[h * n..(h + 1) * n].copy_from_slice(rewards);
+        self.not_done[h] = if terminated { 0.0 } else { 1.0 };
+        self.head = (h + 1) % self.capacity;
+        self.len = (self.len + 1).min(self.capacity);
+    }
+
+    /// Fills `batch` with `size` transitions per agent, drawn independently for each agent.
+    pub fn sample(&self, rng: &mut impl rand::Rng, size: usize, batch: &mut Batch) {
+        let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
+        batch.size = size;
+        batch.obs.resize(n * size * o, 0.0);
+        batch.next_obs.resize(n * size * o, 0.0);
+        batch.actions.resize(n * size * a, 0.0);
+        batch.rewards.resize(n * size, 0.0);
+        batch.not_done.resize(n * size, 0.0);
+        for i in 0..n {
+            for k in 0..size {
+                let t = rng.random_range(0..self.len);
+                let dst = i * size + k;
+                let src = t * n + i;
+                batch.obs[dst * o..(dst + 1) * o].copy_from_slice(&self.obs[src * o..(src + 1) * o]);
+                batch.next_obs[dst * o..(dst + 1) * o]
+                    .copy_from_slice(&self.next_obs[src * o..(src + 1) * o]);
+                batch.actions[dst * a..(dst + 1) * a].copy_from_slice(&self.actions[src * a..(src + 1) * a]);
+                batch.rewards[dst] = self.rewards[src];
+                batch.not_done[dst] = self.not_done[t];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    #[test]
+    fn keeps_the_newest_transitions_and_each_agent_its_own() {
+        let mut r = Replay::new(3, 2, 1, 1);
+        for step in 0..5 {
+            let s = step as f32;
+            // Agent 0 sees s, agent 1 sees 100 + s.
+            r.push(&[s, 100.0 + s], &[s, -s], &[s, 10.0 * s], &[s + 1.0, 101.0 + s], step == 4);
+        }
+        assert_eq!(r.len(), 3);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut b = Batch::default();
+        r.sample(&mut rng, 50, &mut b);
+        for k in 0..50 {
+            let s0 = b.obs[k];
+            assert!((2.0..=4.0).contains(&s0), "only the newest three steps remain");
+            assert_eq!(b.next_obs[k], s0 + 1.0);
+            assert_eq!(b.not_done[k], if s0 == 4.0 { 0.0 } else { 1.0 });
+            let s1 = b.obs[50 + k] - 100.0;
+            assert_eq!(b.rewards[50 + k], 10.0 * s1, "agent 1 gets its own reward");
+        }
+    }
+}
