@@ -1,0 +1,168 @@
+//! The stacked learner against its definition: N agents updated together equal N agents
+//! updated one at a time; soft updates, state round trips and refusals; and it learns Pendulum.
+
+use fireswarm_learn::{
+    candle_ddpg::agent_slice, pendulum::Pendulum, ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner,
+    NamedTensor, NoiseConfig, Trainer,
+};
+use rand::{RngExt, SeedableRng};
+
+const OBS: usize = 4;
+
+fn cfg() -> DdpgConfig {
+    DdpgConfig { hidden: 16, batch: 8, ..DdpgConfig::default() }
+}
+
+fn random_batch(n: usize, size: usize, seed: u64) -> Batch {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut v =
+        |len: usize, lo: f32, hi: f32| (0..len).map(|_| rng.random_range(lo..hi)).collect::<Vec<f32>>();
+    let a = ActionSpec::fireswarm().dim();
+    Batch {
+        size,
+        obs: v(n * size * OBS, -1.0, 1.0),
+        actions: v(n * size * a, 0.0, 1.0),
+        rewards: v(n * size, -2.0, 0.0),
+        next_obs: v(n * size * OBS, -1.0, 1.0),
+        not_done: (0..n * size).map(|k| if k % 5 == 0 { 0.0 } else { 1.0 }).collect(),
+    }
+}
+
+/// The part of a batch that belongs to agent `i`.
+fn agent_batch(b: &Batch, n: usize, i: usize) -> Batch {
+    let part = |v: &[f32]| {
+        let per = v.len() / n;
+        v[i * per..(i + 1) * per].to_vec()
+    };
+    Batch {
+        size: b.size,
+        obs: part(&b.obs),
+        actions: part(&b.actions),
+        rewards: part(&b.rewards),
+        next_obs: part(&b.next_obs),
+        not_done: part(&b.not_done),
+    }
+}
+
+fn max_abs_diff(a: &NamedTensor, b: &NamedTensor) -> f32 {
+    a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+#[test]
+fn stacked_agents_update_exactly_like_separate_agents() {
+    let n = 3;
+    let spec = ActionSpec::fireswarm();
+    let mut stacked = CandleDdpg::new(n, OBS, spec.clone(), cfg(), 7).unwrap();
+    let initial = stacked.state().unwrap();
+    let mut singles: Vec<CandleDdpg> = (0..n)
+        .map(|i| {
+            let mut l = CandleDdpg::new(1, OBS, spec.clone(), cfg(), 100 + i as u64).unwrap();
+            l.load_state(&agent_slice(&initial, i)).unwrap();
+            l
+        })
+        .collect();
+    for step in 0..5 {
+        let batch = random_batch(n, 8, step);
+        let losses = stacked.update(&batch).unwrap();
+        for (i, single) in singles.iter_mut().enumerate() {
+            let own = single.update(&agent_batch(&batch, n, i)).unwrap();
+            assert!((own.critic[0] - losses.critic[i]).abs() <= 1e-5 * (1.0 + own.critic[0].abs()));
+            assert!((own.actor[0] - losses.actor[i]).abs() <= 1e-5 * (1.0 + own.actor[0].abs()));
+        }
+    }
+    let state = stacked.state().unwrap();
+    for (i, single) in singles.iter().enumerate() {
+        let expect = agent_slice(&state, i);
+        for (a, b) in single.state().unwrap().iter().zip(&expect) {
+            assert_eq!(a.name, b.name);
+            assert!(max_abs_diff(a, b) < 1e-5, "agent {i}, {}: differs by {}", a.name, max_abs_diff(a, b));
+        }
+    }
+    // The agents started different and stayed different: the test compares something.
+    let w = state.iter().find(|t| t.name == "actor.l1.weight").unwrap();
+    let per = w.data.len() / n;
+    assert_ne!(w.data[..per], w.data[per..2 * per]);
+}
+
+#[test]
+fn soft_update_with_tau_one_copies_the_online_networks() {
+    let mut l =
+        CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), DdpgConfig { tau: 1.0, ..cfg() }, 3).unwrap();
+    l.update(&random_batch(2, 8, 1)).unwrap();
+    let state = l.state().unwrap();
+    for t in state.iter().filter(|t| t.name.starts_with("actor.") || t.name.starts_with("critic.")) {
+        let target = state.iter().find(|u| u.name == format!("target.{}", t.name)).unwrap();
+        assert_eq!(t.data, target.data, "{}", t.name);
+    }
+    // With tau = 0.01 (the default) they separate.
+    let mut l = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 3).unwrap();
+    l.update(&random_batch(2, 8, 1)).unwrap();
+    let state = l.state().unwrap();
+    let w = state.iter().find(|t| t.name == "critic.l1.weight").unwrap();
+    let target = state.iter().find(|t| t.name == "target.critic.l1.weight").unwrap();
+    assert!(max_abs_diff(w, target) > 0.0);
+}
+
+#[test]
+fn actions_respect_each_heads_range() {
+    let n = 4;
+    let l = CandleDdpg::new(n, OBS, ActionSpec::fireswarm(), cfg(), 5).unwrap();
+    let obs: Vec<f32> = (0..n * OBS).map(|k| (k as f32 * 0.37).sin() * 5.0).collect();
+    let mut out = vec![0.0; n * 5];
+    l.act(&obs, &mut out).unwrap();
+    for a in out.chunks(5) {
+        assert!(a[..3].iter().all(|v| (-1.0..=1.0).contains(v)), "{a:?}");
+        assert!(a[3..].iter().all(|v| (0.0..=1.0).contains(v)), "{a:?}");
+    }
+    assert!(l.act(&obs[1..], &mut out).is_err());
+}
+
+#[test]
+fn state_round_trips_and_bad_state_is_refused_without_change() {
+    let mut a = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 1).unwrap();
+    a.update(&random_batch(2, 8, 9)).unwrap();
+    let saved = a.state().unwrap();
+    let mut b = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 2).unwrap();
+    b.load_state(&saved).unwrap();
+    assert_eq!(b.state().unwrap(), saved);
+    // Both continue identically.
+    let batch = random_batch(2, 8, 10);
+    assert_eq!(a.update(&batch).unwrap(), b.update(&batch).unwrap());
+
+    let before = b.state().unwrap();
+    let mut wrong_shape = before.clone();
+    wrong_shape[0].shape[1] += 1;
+    let e = b.load_state(&wrong_shape).unwrap_err().to_string();
+    assert!(e.contains(&before[0].name) && e.contains("shape"), "{e}");
+    let mut nan = before.clone();
+    let last = nan.len() - 3;
+    nan[last].data[0] = f32::NAN;
+    let e = b.load_state(&nan).unwrap_err().to_string();
+    assert!(e.contains("non-finite"), "{e}");
+    let e = b.load_state(&before[1..]).unwrap_err().to_string();
+    assert!(e.contains("missing"), "{e}");
+    assert_eq!(b.state().unwrap(), before, "a refused state changes nothing");
+}
+
+#[test]
+fn learns_pendulum() {
+    fireswarm_learn::use_one_thread();
+    let steps = 20_000;
+    let cfg = DdpgConfig {
+        warmup_steps: 1000,
+        noise: NoiseConfig { decay_steps: steps, ..NoiseConfig::default() },
+        ..DdpgConfig::default()
+    };
+    let spec = Pendulum::action_spec();
+    let learner = CandleDdpg::new(1, 3, spec.clone(), cfg, 1000).unwrap();
+    let mut trainer = Trainer::new(learner, 3, &spec, cfg, 2000, 3000);
+    let mut env = Pendulum::default();
+    let mut returns = Vec::new();
+    while trainer.env_steps() < steps {
+        returns.push(trainer.train_episode(&mut env, returns.len() as u64).unwrap().returns[0]);
+    }
+    let last10 = returns[returns.len() - 10..].iter().sum::<f64>() / 10.0;
+    let first10 = returns[..10].iter().sum::<f64>() / 10.0;
+    // Random torques score about -1200; DDPG usually reaches -150 to -200 in 20 000 steps.
+    assert!(last10 > -250.0, "mean return of the last 10 episodes {last10} (first 10: {first10})");
+}
