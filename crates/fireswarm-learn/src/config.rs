@@ -56,6 +56,10 @@ pub struct DdpgConfig {
     /// Rewards are multiplied by this before they are stored (learning only; reported rewards
     /// are never scaled). Default 1.
     pub reward_scale: f64,
+    /// Reward added to every agent's reward of a step that terminates the episode (a crash),
+    /// for learning only, before scaling. Where all rewards are negative, a terminal state is
+    /// otherwise worth more than living on, and agents learn to crash early. Default 0.
+    pub terminal_reward: f64,
     /// Exploration noise.
     pub noise: NoiseConfig,
 }
@@ -73,6 +77,7 @@ impl Default for DdpgConfig {
             warmup_steps: 1000,
             updates_per_step: 1,
             reward_scale: 1.0,
+            terminal_reward: 0.0,
             noise: NoiseConfig::default(),
         }
     }
@@ -101,6 +106,9 @@ impl DdpgConfig {
         positive("actor_lr", self.actor_lr)?;
         positive("critic_lr", self.critic_lr)?;
         positive("reward_scale", self.reward_scale)?;
+        if !self.terminal_reward.is_finite() {
+            return Err((key("terminal_reward"), format!("must be finite, got {}", self.terminal_reward)));
+        }
         for (k, v) in [
             ("hidden", self.hidden),
             ("buffer", self.buffer),

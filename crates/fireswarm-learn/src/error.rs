@@ -24,6 +24,14 @@ pub enum LearnError {
         /// Given length.
         got: usize,
     },
+    /// A checkpoint file could not be written or read.
+    #[error("checkpoint {}: {reason}", path.display())]
+    Checkpoint {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// The environment refused a step.
     #[error("environment: {0}")]
     Env(String),

@@ -6,6 +6,7 @@
 //! [`MultiAgentEnv`], Pendulum included ([`pendulum`]).
 
 pub mod candle_ddpg;
+pub mod checkpoint;
 pub mod config;
 pub mod env;
 pub mod error;

@@ -209,6 +209,13 @@ pub struct ScenarioConfig {
     /// Geometric controller.
     #[serde(default)]
     pub geometric: GeometricConfig,
+    /// Learner sections (`[ddpg]`, `[train]`, ...), kept as written: this crate does not
+    /// learn, the programs that do read and validate them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ddpg: Option<toml::Table>,
+    /// See `ddpg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train: Option<toml::Table>,
 }
 
 /// A validated scenario, ready to build a fire history and environments from.

@@ -45,6 +45,8 @@ pub struct ScenarioArgs {
 pub enum Method {
     /// The non-learning geometric controller (tangent tracking + spacing regulation).
     Geometric,
+    /// Independent DDPG learners, one per UAV (no federation).
+    Ddpg,
 }
 
 impl Method {
@@ -52,6 +54,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::Geometric => "geometric",
+            Method::Ddpg => "ddpg",
         }
     }
 }
@@ -68,9 +71,12 @@ pub struct RunArgs {
     /// Run seed: every random stream of the run derives from it.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Evaluation episodes (overrides `eval.episodes`).
+    /// Training episodes of a learning method (overrides `train.episodes`).
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// Evaluation episodes (overrides `eval.episodes`).
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
     /// Run folder. Default: runs/<scenario>-<method>-seed<seed>. An existing run folder is
     /// replaced; any other existing, non-empty folder is refused.
     #[arg(long)]

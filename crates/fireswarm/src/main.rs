@@ -6,6 +6,7 @@
 mod cli;
 mod commands;
 mod input;
+mod learning;
 mod plots;
 mod progress;
 mod rundir;
@@ -15,6 +16,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Before any thread exists: tensor work runs on one thread (see fireswarm_learn).
+    fireswarm_learn::use_one_thread();
     let args = cli::Cli::parse();
     match commands::run(args) {
         Ok(code) => code,

@@ -100,6 +100,54 @@ pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
     png_and_svg!(dir, "trajectories", (900, 900), draw_map(&fronts, &first, n, title));
     png_and_svg!(dir, "profiles", (1000, 700), draw_profiles(&first, n, title));
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
+    let metrics = dir.join("metrics.csv");
+    if metrics.exists() {
+        let curves = read_learning_curves(&metrics)?;
+        png_and_svg!(dir, "learning", (1000, 500), draw_learning(&curves, title));
+    }
+    Ok(())
+}
+
+/// Per-UAV returns and the mean over UAVs against the training episode, from `metrics.csv`.
+fn read_learning_curves(path: &Path) -> anyhow::Result<Vec<Line>> {
+    let mut reader = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let headers = reader.headers()?.clone();
+    let column = |name: &str| headers.iter().position(|h| h == name);
+    let episode = column("episode").ok_or_else(|| anyhow!("{}: no `episode` column", path.display()))?;
+    let uavs: Vec<usize> = (1..).map_while(|i| column(&format!("return_uav{i}"))).collect();
+    let mut lines: Vec<Line> =
+        (0..uavs.len()).map(|a| (format!("UAV {}", a + 1), colour(a), Vec::new())).collect();
+    let mut mean = Vec::new();
+    for record in reader.records() {
+        let record = record?;
+        let x: f64 = record[episode].parse()?;
+        let mut sum = 0.0;
+        for (a, &c) in uavs.iter().enumerate() {
+            let y: f64 = record[c].parse()?;
+            lines[a].2.push((x, y));
+            sum += y;
+        }
+        mean.push((x, sum / uavs.len().max(1) as f64));
+    }
+    lines.push(("mean over UAVs".to_string(), RGBColor(220, 20, 20), mean));
+    Ok(lines)
+}
+
+fn draw_learning<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    lines: &[Line],
+    title: &str,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let caption = format!("{title}: learning curve");
+    draw_lines(
+        &root,
+        &caption,
+        ("training episode", "episode return"),
+        lines,
+        SeriesLabelPosition::LowerRight,
+    )?;
+    root.present().map_err(plot_err)?;
     Ok(())
 }
 
@@ -125,7 +173,7 @@ fn axes<'a, DB: DrawingBackend>(
         .caption(caption, ("sans-serif", caption_size))
         .margin(10)
         .x_label_area_size(40)
-        .y_label_area_size(60)
+        .y_label_area_size(85)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(plot_err)?;
     chart
@@ -233,15 +281,16 @@ fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
     (x0, x1.max(x0 + 1e-6), y0 - pad, y1 + pad)
 }
 
+/// Labelled lines on one chart; `x_desc` names the horizontal axis.
 fn draw_lines<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     caption: &str,
-    y_desc: &str,
+    (x_desc, y_desc): (&str, &str),
     lines: &[Line],
+    legend_at: SeriesLabelPosition,
 ) -> anyhow::Result<()> {
     let all: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| l.2.clone()).collect();
-    let (x0, x1, y0, y1) = range(&all);
-    let mut chart = axes(area, caption, 18, (x0, x1, y0, y1), "fire time (s)", y_desc)?;
+    let mut chart = axes(area, caption, 18, range(&all), x_desc, y_desc)?;
     for (label, c, pts) in lines {
         let style = c.stroke_width(2);
         chart
@@ -250,8 +299,7 @@ fn draw_lines<DB: DrawingBackend>(
             .label(label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    legend(&mut chart, legend_at)
 }
 
 fn draw_profiles<DB: DrawingBackend>(
@@ -265,7 +313,13 @@ fn draw_profiles<DB: DrawingBackend>(
     let panels = root.split_evenly((2, 1));
     let speed: Vec<_> =
         (0..n).map(|a| (format!("UAV {}", a + 1), colour(a), series(rows, a, |r| r.speed_mps))).collect();
-    draw_lines(&panels[0], "speed", "speed (m/s)", &speed)?;
+    draw_lines(
+        &panels[0],
+        "speed",
+        ("fire time (s)", "speed (m/s)"),
+        &speed,
+        SeriesLabelPosition::UpperRight,
+    )?;
     let heading: Vec<_> = (0..n)
         .map(|a| {
             // Unwrapped, so that circling the fire reads as a steady climb, not a saw-tooth.
@@ -277,7 +331,8 @@ fn draw_profiles<DB: DrawingBackend>(
             (format!("UAV {}", a + 1), colour(a), pts)
         })
         .collect();
-    draw_lines(&panels[1], "heading", "heading (rad, unwrapped)", &heading)?;
+    let axes_desc = ("fire time (s)", "heading (rad, unwrapped)");
+    draw_lines(&panels[1], "heading", axes_desc, &heading, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(plot_err)?;
     Ok(())
 }
@@ -324,12 +379,9 @@ fn draw_rewards<DB: DrawingBackend>(
             }
         })
         .collect();
-    draw_lines(
-        &root,
-        &format!("{title}: normalised cumulative reward"),
-        "normalised cumulative reward",
-        &lines,
-    )?;
+    let caption = format!("{title}: normalised cumulative reward");
+    let axes_desc = ("fire time (s)", "normalised cumulative reward");
+    draw_lines(&root, &caption, axes_desc, &lines, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(plot_err)?;
     Ok(())
 }

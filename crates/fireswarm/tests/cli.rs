@@ -173,3 +173,83 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
     );
     assert_eq!(std::fs::read_dir(tmp.path().join("mine")).unwrap().count(), 1);
 }
+
+#[test]
+fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let args = |out: &str| {
+        vec![
+            "run".to_string(),
+            "small.toml".into(),
+            "--method".into(),
+            "ddpg".into(),
+            "--seed".into(),
+            "5".into(),
+            "--episodes".into(),
+            "3".into(),
+            "--set".into(),
+            "ddpg.warmup_steps=100".into(),
+            "--set".into(),
+            "ddpg.batch=16".into(),
+            "--set".into(),
+            "train.checkpoint_every=2".into(),
+            "--out".into(),
+            out.into(),
+            "--quiet".into(),
+        ]
+    };
+    let run = |out: &str| {
+        let a = args(out);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        fireswarm(&a, tmp.path())
+    };
+    let o = run("a");
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = tmp.path().join("a");
+    for f in
+        ["metrics.csv", "checkpoints/latest.safetensors", "summary.json", "trajectories.png", "config.toml"]
+    {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let lines: Vec<&str> = metrics.lines().collect();
+    assert_eq!(lines.len(), 4, "a header and one row per training episode");
+    assert!(lines[0]
+        .starts_with("episode,steps,env_steps,return_uav1,return_uav2,return_uav3,return_uav4,team_return"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["method"], "ddpg");
+    assert!(summary["eval"]["spacing_cv"].as_f64().unwrap().is_finite());
+    let resolved = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(resolved.contains("[ddpg]") && resolved.contains("warmup_steps = 100"), "{resolved}");
+
+    // Same seed, same summary, same learning curve (but for the wall-time column).
+    let o = run("b");
+    assert!(o.status.success(), "{}", text(&o));
+    let b = tmp.path().join("b");
+    assert_eq!(
+        std::fs::read(dir.join("summary.json")).unwrap(),
+        std::fs::read(b.join("summary.json")).unwrap()
+    );
+    let strip = |p: &Path| {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip(&dir.join("metrics.csv")), strip(&b.join("metrics.csv")));
+
+    // A bad learner setting is bad input.
+    let o =
+        fireswarm(&["run", "small.toml", "--method", "ddpg", "--set", "ddpg.gamma=2", "--quiet"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ddpg.gamma"));
+    let o = fireswarm(
+        &["run", "small.toml", "--method", "ddpg", "--set", "ddpg.batchsize=2", "--quiet"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ddpg.batchsize"), "{}", text(&o));
+}

@@ -16,7 +16,9 @@ use serde_json::json;
 
 use crate::{
     cli::{Method, RunArgs},
-    input, plots, progress,
+    input,
+    learning::{train_ddpg, LearnConfig, LearnedPolicy},
+    plots, progress,
     rundir::Staging,
 };
 
@@ -55,10 +57,20 @@ fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut set = args.scenario.set.clone();
     if let Some(k) = args.episodes {
+        set.push(format!("train.episodes={k}"));
+    }
+    if let Some(k) = args.eval_episodes {
         set.push(format!("eval.episodes={k}"));
     }
-    let scenario = input::scenario(&args.scenario.scenario, &set)?;
+    let mut scenario = input::scenario(&args.scenario.scenario, &set)?;
     let method = args.method;
+    let learn = match method {
+        Method::Geometric => None,
+        Method::Ddpg => Some(LearnConfig::from_scenario(&scenario)?),
+    };
+    if let Some(l) = &learn {
+        l.resolve_into(&mut scenario)?;
+    }
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-{}-seed{}", scenario.name, method.name(), args.seed))
     });
@@ -73,9 +85,26 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let fire_s = started.elapsed().as_secs_f64();
 
+    let n = scenario.config.fleet.n_uavs;
+    let train_started = Instant::now();
+    let learner = match (method, &learn) {
+        (Method::Ddpg, Some(cfg)) => {
+            let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
+            let env = FireSwarmEnv::new(&scenario, fire.clone());
+            let learner = train_ddpg(&scenario, env, cfg, args.seed, &dir, &mut |log| {
+                bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
+                bar.inc(1);
+            })?;
+            bar.finish_and_clear();
+            Some(learner)
+        }
+        _ => None,
+    };
+    let train_s = train_started.elapsed().as_secs_f64();
     let mut env = FireSwarmEnv::new(&scenario, fire.clone());
-    let mut policy: Box<dyn Policy> = match method {
-        Method::Geometric => Box::new(Geometric::new(scenario.config.geometric)),
+    let mut policy: Box<dyn Policy + '_> = match &learner {
+        Some(l) => Box::new(LearnedPolicy::new(l, n)),
+        None => Box::new(Geometric::new(scenario.config.geometric)),
     };
     let eval = scenario.config.eval;
     let bar = progress::bar(eval.episodes as u64, "evaluating", quiet);
@@ -109,7 +138,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .collect();
     std::fs::write(dir.join("fronts.geojson"), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
 
-    let n = scenario.config.fleet.n_uavs;
     let summary = json!({
         "scenario": scenario.name,
         "method": method.name(),
@@ -125,6 +153,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         dir.join("timing.json"),
         serde_json::to_vec_pretty(&json!({
             "fire_history_s": fire_s,
+            "training_s": train_s,
             "evaluation_s": eval_s,
             "agent_steps": agent_steps,
             "agent_steps_per_s": agent_steps as f64 / eval_s.max(1e-9),

@@ -1,0 +1,275 @@
+//! Training learners on the fireswarm environment: the `[ddpg]` and `[train]` sections, the
+//! adapter between `FireSwarmEnv` and the learners' `MultiAgentEnv`, the policy that flies a
+//! trained actor, and the training loop that writes `metrics.csv` and checkpoints.
+
+use std::{io::Write, path::Path, time::Instant};
+
+use anyhow::Context;
+use fireswarm_learn::{
+    checkpoint, ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, EpisodeLog, MultiAgentEnv, NamedTensor,
+    Trainer, Transition,
+};
+use fireswarm_sim::{
+    metrics::EpisodeMetrics, policy::Policy, scenario::EvalConfig, seeds, Action, EpisodeRecorder,
+    FireSwarmEnv, Scenario,
+};
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
+use crate::input::bad;
+
+/// The training budget.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Training episodes (`--episodes` overrides). Default 150.
+    pub episodes: usize,
+    /// Episodes between two checkpoints (one is always written at the end). Default 25.
+    pub checkpoint_every: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self { episodes: 150, checkpoint_every: 25 }
+    }
+}
+
+/// The learner settings of a scenario, with defaults where it has none.
+#[derive(Debug, Clone, Copy)]
+pub struct LearnConfig {
+    /// DDPG hyper-parameters.
+    pub ddpg: DdpgConfig,
+    /// Budget.
+    pub train: TrainConfig,
+}
+
+/// The `[ddpg]` defaults for fireswarm: those of `DdpgConfig` (the paper's), except two
+/// learning-only reward settings. The paper's rewards are tens to hundreds per step, so
+/// discounted returns reach thousands: scaled by 0.01 they stay near the unit range the networks
+/// start in. A crash (collision, leaving the domain) ends the episode, and with rewards that are
+/// all negative that would be the best thing to do: a crash step gets -10 000 more, the
+/// discounted value of every remaining step spent over burned ground (C / (1 - gamma) with the
+/// paper's C = 100, gamma = 0.99). Reported rewards are never changed.
+pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
+    DdpgConfig { reward_scale: 0.01, terminal_reward: -10_000.0, ..DdpgConfig::default() }
+}
+
+/// Reads section `name` as `T`, keys given in the scenario over `base`.
+fn section<T: DeserializeOwned + Serialize>(
+    scenario: &Scenario,
+    name: &str,
+    base: T,
+    table: &Option<toml::Table>,
+) -> anyhow::Result<T> {
+    let Some(table) = table else { return Ok(base) };
+    let mut merged = toml::Table::try_from(&base)?;
+    merge(&mut merged, table);
+    serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
+        let path = e.path().to_string();
+        let key = if path == "." { name.to_string() } else { format!("{name}.{path}") };
+        bad(format!("{}: key `{key}`: {}", scenario.origin, e.into_inner().message().trim()))
+    })
+}
+
+/// Overlays `top` on `base`, recursing into tables.
+fn merge(base: &mut toml::Table, top: &toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => merge(b, t),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+impl LearnConfig {
+    /// Reads and validates `[ddpg]` and `[train]` (bad input names file and key).
+    pub fn from_scenario(scenario: &Scenario) -> anyhow::Result<Self> {
+        let ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
+        let train = section(scenario, "train", TrainConfig::default(), &scenario.config.train)?;
+        ddpg.validate("ddpg")
+            .map_err(|(key, reason)| bad(format!("{}: key `{key}`: {reason}", scenario.origin)))?;
+        if train.episodes == 0 || train.checkpoint_every == 0 {
+            return Err(bad(format!(
+                "{}: key `train`: episodes and checkpoint_every must be >= 1",
+                scenario.origin
+            )));
+        }
+        Ok(Self { ddpg, train })
+    }
+
+    /// Writes the resolved sections back into the scenario, for `config.toml`.
+    pub fn resolve_into(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
+        scenario.config.ddpg = Some(toml::Table::try_from(self.ddpg)?);
+        scenario.config.train = Some(toml::Table::try_from(self.train)?);
+        Ok(())
+    }
+}
+
+/// `FireSwarmEnv` as a learner's environment, recording each episode's metrics as it goes.
+pub struct FleetEnv {
+    /// The environment.
+    pub env: FireSwarmEnv,
+    eval: EvalConfig,
+    actions: Vec<Action>,
+    recorder: Option<EpisodeRecorder>,
+    /// Metrics of the last finished episode.
+    pub last: Option<EpisodeMetrics>,
+}
+
+impl FleetEnv {
+    /// Wraps `env`.
+    pub fn new(env: FireSwarmEnv, eval: EvalConfig) -> Self {
+        let n = env.n_agents();
+        Self { env, eval, actions: vec![[0.0; 5]; n], recorder: None, last: None }
+    }
+}
+
+impl MultiAgentEnv for FleetEnv {
+    fn n_agents(&self) -> usize {
+        self.env.n_agents()
+    }
+
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut Vec<f32>) {
+        obs.clear();
+        obs.extend_from_slice(self.env.reset(seed));
+        self.recorder = Some(EpisodeRecorder::new(&self.env, self.eval));
+    }
+
+    fn step(&mut self, actions: &[f32], out: &mut Transition) -> Result<(), String> {
+        for (a, src) in self.actions.iter_mut().zip(actions.chunks(5)) {
+            for (x, &v) in a.iter_mut().zip(src) {
+                *x = v as f64;
+            }
+        }
+        self.env.step(&self.actions).map_err(|e| e.to_string())?;
+        let o = self.env.output();
+        out.next_obs.clear();
+        out.next_obs.extend_from_slice(o.observations);
+        out.rewards.clear();
+        out.rewards.extend_from_slice(o.rewards);
+        out.terminated = o.terminated[0];
+        out.truncated = o.truncated[0];
+        if let Some(r) = self.recorder.as_mut() {
+            r.record(&self.env, &o);
+        }
+        if out.terminated || out.truncated {
+            self.last = self.recorder.take().map(|r| r.finish(&self.env));
+        }
+        Ok(())
+    }
+}
+
+/// Flies a trained actor: each UAV acts on its own observation only.
+pub struct LearnedPolicy<'a, L> {
+    learner: &'a L,
+    buffer: Vec<f32>,
+}
+
+impl<'a, L: DdpgLearner> LearnedPolicy<'a, L> {
+    /// The deterministic policy of `learner`.
+    pub fn new(learner: &'a L, n_agents: usize) -> Self {
+        Self { learner, buffer: vec![0.0; n_agents * 5] }
+    }
+}
+
+impl<L: DdpgLearner> Policy for LearnedPolicy<'_, L> {
+    fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]) {
+        self.learner
+            .act(env.observations(), &mut self.buffer)
+            .expect("observation and action sizes match the learner");
+        for (a, src) in actions.iter_mut().zip(self.buffer.chunks(5)) {
+            for (x, &v) in a.iter_mut().zip(src) {
+                *x = v as f64;
+            }
+        }
+    }
+}
+
+/// Trains independent DDPG agents for `cfg.train.episodes` episodes, writing `metrics.csv`
+/// and `checkpoints/latest.safetensors` into `dir`; returns the trained learner.
+pub fn train_ddpg(
+    scenario: &Scenario,
+    env: FireSwarmEnv,
+    cfg: &LearnConfig,
+    seed: u64,
+    dir: &Path,
+    on_episode: &mut dyn FnMut(&EpisodeLog),
+) -> anyhow::Result<CandleDdpg> {
+    let n = env.n_agents();
+    let obs_dim = env.obs_dim();
+    let spec = ActionSpec::fireswarm();
+    let learner = CandleDdpg::new(n, obs_dim, spec.clone(), cfg.ddpg, seeds::derive(seed, "init"))?;
+    let mut trainer = Trainer::new(
+        learner,
+        obs_dim,
+        &spec,
+        cfg.ddpg,
+        seeds::derive(seed, "noise"),
+        seeds::derive(seed, "replay"),
+    );
+    let mut fleet = FleetEnv::new(env, scenario.config.eval);
+    std::fs::create_dir_all(dir.join("checkpoints"))?;
+    let mut metrics = std::fs::File::create(dir.join("metrics.csv")).context("creating metrics.csv")?;
+    let header: Vec<String> = ["episode", "steps", "env_steps"]
+        .into_iter()
+        .map(String::from)
+        .chain((1..=n).map(|i| format!("return_uav{i}")))
+        .chain(
+            [
+                "team_return",
+                "spacing_mean_m",
+                "spacing_std_m",
+                "spacing_cv",
+                "d_des_m",
+                "tracking_error_m",
+                "burned_fraction",
+                "critic_loss",
+                "actor_loss",
+                "noise_sigma",
+                "terminated",
+                "wall_s",
+            ]
+            .map(String::from),
+        )
+        .collect();
+    writeln!(metrics, "{}", header.join(","))?;
+    let started = Instant::now();
+    for episode in 0..cfg.train.episodes {
+        let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
+        let m = fleet.last.take().context("the episode ended without metrics")?;
+        let mut row = vec![log.episode.to_string(), log.steps.to_string(), log.env_steps.to_string()];
+        row.extend(log.returns.iter().map(|r| format!("{r}")));
+        row.extend([
+            format!("{}", m.team_return),
+            format!("{}", m.spacing_mean_m),
+            format!("{}", m.spacing_std_m),
+            format!("{}", m.spacing_cv),
+            format!("{}", m.d_des_m),
+            format!("{}", m.tracking_error_m),
+            format!("{}", m.burned_fraction),
+            format!("{}", log.critic_loss),
+            format!("{}", log.actor_loss),
+            format!("{}", log.sigma),
+            format!("{}", log.terminated),
+            format!("{:.3}", started.elapsed().as_secs_f64()),
+        ]);
+        writeln!(metrics, "{}", row.join(","))?;
+        on_episode(&log);
+        if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
+            let mut state = trainer.learner.state()?;
+            state.push(NamedTensor {
+                name: "train.episodes".into(),
+                shape: vec![1],
+                data: vec![(episode + 1) as f32],
+            });
+            checkpoint::save(&dir.join("checkpoints/latest.safetensors"), &state)?;
+        }
+    }
+    metrics.flush()?;
+    Ok(trainer.learner)
+}
