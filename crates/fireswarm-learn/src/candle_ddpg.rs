@@ -22,50 +22,169 @@ use crate::{
     spec::{ActionSpec, Squash},
 };
 
-/// Adam (Kingma & Ba 2015) over a list of variables, with state we can save.
+/// The parameters of one network (actor or critic) for all agents: the candle variables that
+/// autodiff sees, with a host copy of each, their targets, and Adam's moments.
+///
+/// Adam (Kingma & Ba 2015) and the soft target update run on the host copies in one fused
+/// loop per tensor, instead of a dozen candle operations each (each allocating a tensor):
+/// measured, that was most of an update's time for tensors this small.
 #[derive(Debug)]
-struct Adam {
-    lr: f64,
-    beta1: f64,
-    beta2: f64,
-    eps: f64,
+struct Group {
+    names: Vec<String>,
+    shapes: Vec<Vec<usize>>,
+    vars: Vec<Var>,
+    theta: Vec<Vec<f32>>,
+    target: Vec<Vec<f32>>,
+    target_tensors: Vec<Tensor>,
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
     step: usize,
-    m: Vec<Tensor>,
-    v: Vec<Tensor>,
+    lr: f64,
 }
 
-impl Adam {
-    fn new(vars: &[Var], lr: f64) -> Result<Self, LearnError> {
-        let zeros = |v: &Var| v.as_tensor().zeros_like();
+const BETA1: f64 = 0.9;
+const BETA2: f64 = 0.999;
+const ADAM_EPS: f32 = 1e-8;
+
+/// `[online, target, m, v]` of each parameter, checked, and the step count.
+type Staged = (Vec<[Vec<f32>; 4]>, usize);
+
+impl Group {
+    fn new(
+        names: Vec<String>,
+        shapes: Vec<Vec<usize>>,
+        theta: Vec<Vec<f32>>,
+        lr: f64,
+    ) -> Result<Self, LearnError> {
+        let tensor = |d: &Vec<f32>, s: &Vec<usize>| Tensor::from_slice(d, s.as_slice(), &Device::Cpu);
+        let vars = theta
+            .iter()
+            .zip(&shapes)
+            .map(|(d, s)| Var::from_tensor(&tensor(d, s)?))
+            .collect::<Result<_, _>>()?;
+        let target_tensors =
+            theta.iter().zip(&shapes).map(|(d, s)| tensor(d, s)).collect::<Result<_, _>>()?;
+        let zeros: Vec<Vec<f32>> = theta.iter().map(|d| vec![0.0; d.len()]).collect();
         Ok(Self {
-            lr,
-            beta1: 0.9,
-            beta2: 0.999,
-            eps: 1e-8,
+            names,
+            shapes,
+            vars,
+            target: theta.clone(),
+            theta,
+            target_tensors,
+            m: zeros.clone(),
+            v: zeros,
             step: 0,
-            m: vars.iter().map(zeros).collect::<Result<_, _>>()?,
-            v: vars.iter().map(zeros).collect::<Result<_, _>>()?,
+            lr,
         })
     }
 
-    fn step(&mut self, vars: &[Var], grads: &GradStore) -> Result<(), LearnError> {
+    /// Tensors of the online parameters, tracked by autodiff.
+    fn tracked(&self) -> Vec<Tensor> {
+        self.vars.iter().map(|v| v.as_tensor().clone()).collect()
+    }
+
+    /// Tensors of the online parameters, outside the autodiff graph.
+    fn frozen(&self) -> Vec<Tensor> {
+        self.vars.iter().map(|v| v.as_tensor().detach()).collect()
+    }
+
+    fn adam_step(&mut self, grads: &GradStore) -> Result<(), LearnError> {
         self.step += 1;
-        let (b1, b2) = (self.beta1, self.beta2);
-        let bias1 = 1.0 - b1.powi(self.step as i32);
-        let bias2 = 1.0 - b2.powi(self.step as i32);
-        for (k, var) in vars.iter().enumerate() {
-            let Some(g) = grads.get(var.as_tensor()) else { continue };
-            // Detached: otherwise every moment would keep the graph of all earlier ones alive
-            // (measured: gigabytes after a few thousand updates).
-            let g = g.detach();
-            let m = ((&self.m[k] * b1)? + (&g * (1.0 - b1))?)?.detach();
-            let v = ((&self.v[k] * b2)? + (g.sqr()? * (1.0 - b2))?)?.detach();
-            let denom = ((&v / bias2)?.sqrt()? + self.eps)?;
-            let update = ((&m / denom)? * (self.lr / bias1))?;
-            var.set(&(var.as_tensor() - update)?)?;
-            self.m[k] = m;
-            self.v[k] = v;
+        let step_size = (self.lr / (1.0 - BETA1.powi(self.step as i32))) as f32;
+        let bias2 = (1.0 - BETA2.powi(self.step as i32)) as f32;
+        let (b1, b2) = (BETA1 as f32, BETA2 as f32);
+        for k in 0..self.vars.len() {
+            let Some(g) = grads.get(self.vars[k].as_tensor()) else { continue };
+            let g = g.flatten_all()?.to_vec1::<f32>()?;
+            let (theta, m, v) = (&mut self.theta[k], &mut self.m[k], &mut self.v[k]);
+            for j in 0..g.len() {
+                m[j] = b1 * m[j] + (1.0 - b1) * g[j];
+                v[j] = b2 * v[j] + (1.0 - b2) * g[j] * g[j];
+                theta[j] -= step_size * m[j] / ((v[j] / bias2).sqrt() + ADAM_EPS);
+            }
+            self.vars[k].set(&Tensor::from_slice(theta, self.shapes[k].as_slice(), &Device::Cpu)?)?;
         }
+        Ok(())
+    }
+
+    fn soft_update(&mut self, tau: f64) -> Result<(), LearnError> {
+        let tau = tau as f32;
+        for k in 0..self.theta.len() {
+            for (t, p) in self.target[k].iter_mut().zip(&self.theta[k]) {
+                *t = (1.0 - tau) * *t + tau * p;
+            }
+            self.target_tensors[k] =
+                Tensor::from_slice(&self.target[k], self.shapes[k].as_slice(), &Device::Cpu)?;
+        }
+        Ok(())
+    }
+
+    fn state(&self, group: &str, out: &mut Vec<NamedTensor>) {
+        for (k, name) in self.names.iter().enumerate() {
+            let shape = &self.shapes[k];
+            let parts = [
+                ("", &self.theta[k]),
+                ("target.", &self.target[k]),
+                ("adam.m.", &self.m[k]),
+                ("adam.v.", &self.v[k]),
+            ];
+            for (prefix, data) in parts {
+                out.push(NamedTensor {
+                    name: format!("{prefix}{name}"),
+                    shape: shape.clone(),
+                    data: data.clone(),
+                });
+            }
+        }
+        out.push(NamedTensor {
+            name: format!("adam.step.{group}"),
+            shape: vec![1],
+            data: vec![self.step as f32],
+        });
+    }
+
+    /// Finds and checks every tensor of this group in `state`.
+    fn staged(&self, group: &str, state: &[NamedTensor]) -> Result<Staged, LearnError> {
+        let find = |name: &str, shape: &[usize]| -> Result<Vec<f32>, LearnError> {
+            let t = state
+                .iter()
+                .find(|t| t.name == name)
+                .ok_or_else(|| LearnError::BadTensor { name: name.to_string(), reason: "missing".into() })?;
+            if t.shape != shape || t.data.len() != shape.iter().product::<usize>() {
+                return Err(LearnError::BadTensor {
+                    name: name.to_string(),
+                    reason: format!("shape {:?}, expected {:?}", t.shape, shape),
+                });
+            }
+            if let Some(bad) = t.data.iter().find(|v| !v.is_finite()) {
+                return Err(LearnError::BadTensor {
+                    name: name.to_string(),
+                    reason: format!("holds a non-finite value ({bad})"),
+                });
+            }
+            Ok(t.data.clone())
+        };
+        let mut staged = Vec::with_capacity(self.names.len());
+        for (name, shape) in self.names.iter().zip(&self.shapes) {
+            staged.push([
+                find(name, shape)?,
+                find(&format!("target.{name}"), shape)?,
+                find(&format!("adam.m.{name}"), shape)?,
+                find(&format!("adam.v.{name}"), shape)?,
+            ]);
+        }
+        let step = find(&format!("adam.step.{group}"), &[1])?[0] as usize;
+        Ok((staged, step))
+    }
+
+    fn apply(&mut self, (staged, step): Staged) -> Result<(), LearnError> {
+        for (k, [online, target, m, v]) in staged.into_iter().enumerate() {
+            self.vars[k].set(&Tensor::from_slice(&online, self.shapes[k].as_slice(), &Device::Cpu)?)?;
+            self.target_tensors[k] = Tensor::from_slice(&target, self.shapes[k].as_slice(), &Device::Cpu)?;
+            (self.theta[k], self.target[k], self.m[k], self.v[k]) = (online, target, m, v);
+        }
+        self.step = step;
         Ok(())
     }
 }
@@ -78,14 +197,8 @@ pub struct CandleDdpg {
     spec: ActionSpec,
     cfg: DdpgConfig,
     device: Device,
-    actor_names: Vec<String>,
-    critic_names: Vec<String>,
-    actor: Vec<Var>,
-    critic: Vec<Var>,
-    actor_target: Vec<Tensor>,
-    critic_target: Vec<Tensor>,
-    actor_opt: Adam,
-    critic_opt: Adam,
+    actor: Group,
+    critic: Group,
 }
 
 fn linear(x: &Tensor, w: &Tensor, b: &Tensor) -> candle_core::Result<Tensor> {
@@ -117,42 +230,26 @@ impl CandleDdpg {
         cfg: DdpgConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
-        let device = Device::Cpu;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (actor_layers, critic_layers) = layers(obs_dim, &spec, cfg.hidden);
-        let mut init = |specs: &[LayerShape]| -> Result<(Vec<String>, Vec<Var>), LearnError> {
-            let mut names = Vec::new();
-            let mut vars = Vec::new();
+        let mut init = |specs: &[LayerShape], lr: f64| -> Result<Group, LearnError> {
+            let (mut names, mut shapes, mut theta) = (Vec::new(), Vec::new(), Vec::new());
             for (name, fan_in, fan_out) in specs {
                 let bound = 1.0 / (*fan_in as f32).sqrt();
-                for (suffix, shape) in [("weight", (n, *fan_in, *fan_out)), ("bias", (n, 1, *fan_out))] {
-                    let count = shape.0 * shape.1 * shape.2;
-                    let data: Vec<f32> = (0..count).map(|_| rng.random_range(-bound..bound)).collect();
-                    vars.push(Var::from_tensor(&Tensor::from_vec(data, shape, &device)?)?);
+                for (suffix, shape) in
+                    [("weight", vec![n, *fan_in, *fan_out]), ("bias", vec![n, 1, *fan_out])]
+                {
+                    let count: usize = shape.iter().product();
+                    theta.push((0..count).map(|_| rng.random_range(-bound..bound)).collect());
                     names.push(format!("{name}.{suffix}"));
+                    shapes.push(shape);
                 }
             }
-            Ok((names, vars))
+            Group::new(names, shapes, theta, lr)
         };
-        let (actor_names, actor) = init(&actor_layers)?;
-        let (critic_names, critic) = init(&critic_layers)?;
-        let copy =
-            |vars: &[Var]| vars.iter().map(|v| v.as_tensor().copy()).collect::<candle_core::Result<Vec<_>>>();
-        Ok(Self {
-            n,
-            obs_dim,
-            actor_target: copy(&actor)?,
-            critic_target: copy(&critic)?,
-            actor_opt: Adam::new(&actor, cfg.actor_lr)?,
-            critic_opt: Adam::new(&critic, cfg.critic_lr)?,
-            spec,
-            cfg,
-            device,
-            actor_names,
-            critic_names,
-            actor,
-            critic,
-        })
+        let actor = init(&actor_layers, cfg.actor_lr)?;
+        let critic = init(&critic_layers, cfg.critic_lr)?;
+        Ok(Self { n, obs_dim, spec, cfg, device: Device::Cpu, actor, critic })
     }
 
     fn actor_forward(&self, p: &[Tensor], obs: &Tensor) -> candle_core::Result<Tensor> {
@@ -178,24 +275,12 @@ impl CandleDdpg {
         linear(&h, &p[4], &p[5])
     }
 
-    fn tensors(vars: &[Var]) -> Vec<Tensor> {
-        vars.iter().map(|v| v.as_tensor().clone()).collect()
-    }
-
-    fn detached(vars: &[Var]) -> Vec<Tensor> {
-        vars.iter().map(|v| v.as_tensor().detach()).collect()
-    }
-
     fn check_len(what: &'static str, v: &[f32], expected: usize) -> Result<(), LearnError> {
         if v.len() != expected {
             return Err(LearnError::Length { what, expected, got: v.len() });
         }
         Ok(())
     }
-}
-
-fn named(name: String, t: &Tensor) -> Result<NamedTensor, LearnError> {
-    Ok(NamedTensor { name, shape: t.dims().to_vec(), data: t.flatten_all()?.to_vec1::<f32>()? })
 }
 
 impl DdpgLearner for CandleDdpg {
@@ -214,7 +299,7 @@ impl DdpgLearner for CandleDdpg {
             });
         }
         let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
-        let a = self.actor_forward(&Self::detached(&self.actor), &x)?;
+        let a = self.actor_forward(&self.actor.frozen(), &x)?;
         out.copy_from_slice(&a.flatten_all()?.to_vec1::<f32>()?);
         Ok(())
     }
@@ -234,31 +319,24 @@ impl DdpgLearner for CandleDdpg {
         let not_done = Tensor::from_slice(&batch.not_done, (n, b, 1), dev)?;
 
         // Critic: y = r + gamma * (1 - terminated) * Q'(s', mu'(s')).
-        let next_act = self.actor_forward(&self.actor_target, &next)?;
-        let q_next = Self::critic_forward(&self.critic_target, &next, &next_act)?;
+        let next_act = self.actor_forward(&self.actor.target_tensors, &next)?;
+        let q_next = Self::critic_forward(&self.critic.target_tensors, &next, &next_act)?;
         let y = (rew + ((q_next * not_done)? * self.cfg.gamma)?)?.detach();
-        let q = Self::critic_forward(&Self::tensors(&self.critic), &obs, &act)?;
+        let q = Self::critic_forward(&self.critic.tracked(), &obs, &act)?;
         let critic_per_agent = (q - y)?.sqr()?.mean(1)?; // [n, 1]
         let grads = critic_per_agent.sum_all()?.backward()?;
-        self.critic_opt.step(&self.critic, &grads)?;
+        self.critic.adam_step(&grads)?;
 
         // Actor: maximise Q(s, mu(s)) through the updated, frozen critic.
-        let pi = self.actor_forward(&Self::tensors(&self.actor), &obs)?;
-        let q_pi = Self::critic_forward(&Self::detached(&self.critic), &obs, &pi)?;
+        let pi = self.actor_forward(&self.actor.tracked(), &obs)?;
+        let q_pi = Self::critic_forward(&self.critic.frozen(), &obs, &pi)?;
         let actor_per_agent = q_pi.mean(1)?.neg()?; // [n, 1]
         let grads = actor_per_agent.sum_all()?.backward()?;
-        self.actor_opt.step(&self.actor, &grads)?;
+        self.actor.adam_step(&grads)?;
 
         // Soft target updates.
-        let tau = self.cfg.tau;
-        for (t, v) in self
-            .actor_target
-            .iter_mut()
-            .chain(self.critic_target.iter_mut())
-            .zip(self.actor.iter().chain(&self.critic))
-        {
-            *t = ((&*t * (1.0 - tau))? + (v.as_tensor() * tau)?)?.detach();
-        }
+        self.actor.soft_update(self.cfg.tau)?;
+        self.critic.soft_update(self.cfg.tau)?;
         Ok(Losses {
             critic: critic_per_agent.flatten_all()?.to_vec1::<f32>()?,
             actor: actor_per_agent.flatten_all()?.to_vec1::<f32>()?,
@@ -267,74 +345,17 @@ impl DdpgLearner for CandleDdpg {
 
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
         let mut out = Vec::new();
-        for (names, vars, targets, opt, group) in [
-            (&self.actor_names, &self.actor, &self.actor_target, &self.actor_opt, "actor"),
-            (&self.critic_names, &self.critic, &self.critic_target, &self.critic_opt, "critic"),
-        ] {
-            for (k, name) in names.iter().enumerate() {
-                out.push(named(name.clone(), vars[k].as_tensor())?);
-                out.push(named(format!("target.{name}"), &targets[k])?);
-                out.push(named(format!("adam.m.{name}"), &opt.m[k])?);
-                out.push(named(format!("adam.v.{name}"), &opt.v[k])?);
-            }
-            out.push(NamedTensor {
-                name: format!("adam.step.{group}"),
-                shape: vec![1],
-                data: vec![opt.step as f32],
-            });
-        }
+        self.actor.state("actor", &mut out);
+        self.critic.state("critic", &mut out);
         Ok(out)
     }
 
     fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
-        let find = |name: &str, shape: &[usize]| -> Result<Tensor, LearnError> {
-            let t = state
-                .iter()
-                .find(|t| t.name == name)
-                .ok_or_else(|| LearnError::BadTensor { name: name.to_string(), reason: "missing".into() })?;
-            if t.shape != shape || t.data.len() != shape.iter().product::<usize>() {
-                return Err(LearnError::BadTensor {
-                    name: name.to_string(),
-                    reason: format!("shape {:?}, expected {:?}", t.shape, shape),
-                });
-            }
-            if let Some(bad) = t.data.iter().find(|v| !v.is_finite()) {
-                return Err(LearnError::BadTensor {
-                    name: name.to_string(),
-                    reason: format!("holds a non-finite value ({bad})"),
-                });
-            }
-            Ok(Tensor::from_slice(&t.data, shape, &Device::Cpu)?)
-        };
         // Check everything before changing anything.
-        let mut staged = Vec::new();
-        for (names, vars) in [(&self.actor_names, &self.actor), (&self.critic_names, &self.critic)] {
-            for (k, name) in names.iter().enumerate() {
-                let shape = vars[k].as_tensor().dims().to_vec();
-                staged.push([
-                    find(name, &shape)?,
-                    find(&format!("target.{name}"), &shape)?,
-                    find(&format!("adam.m.{name}"), &shape)?,
-                    find(&format!("adam.v.{name}"), &shape)?,
-                ]);
-            }
-        }
-        let steps = [find("adam.step.actor", &[1])?, find("adam.step.critic", &[1])?];
-        let n_actor = self.actor.len();
-        for (k, [online, target, m, v]) in staged.into_iter().enumerate() {
-            let (vars, targets, opt, j) = if k < n_actor {
-                (&self.actor, &mut self.actor_target, &mut self.actor_opt, k)
-            } else {
-                (&self.critic, &mut self.critic_target, &mut self.critic_opt, k - n_actor)
-            };
-            vars[j].set(&online)?;
-            targets[j] = target;
-            opt.m[j] = m;
-            opt.v[j] = v;
-        }
-        self.actor_opt.step = steps[0].to_vec1::<f32>()?[0] as usize;
-        self.critic_opt.step = steps[1].to_vec1::<f32>()?[0] as usize;
-        Ok(())
+        let actor = self.actor.staged("actor", state)?;
+        let critic = self.critic.staged("critic", state)?;
+        self.actor.apply(actor)?;
+        self.critic.apply(critic)
     }
 }
 
