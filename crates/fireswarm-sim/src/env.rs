@@ -35,6 +35,21 @@ pub const ACTION_NAMES: [&str; ACTION_DIM] = ["a0", "a1", "v_d", "K_phi", "K_v"]
 /// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
 pub type Action = [f64; ACTION_DIM];
 
+/// Length of one agent's observation for `n` agents: `x, y, v, Phi_x, Phi_y`, the `n - 1`
+/// distances, and the opt-in extras.
+pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
+    let extra: usize = env
+        .extra_obs
+        .iter()
+        .map(|f| match f {
+            ObsFeature::Phi => 1,
+            ObsFeature::Heading => 2,
+            ObsFeature::Bearings => 2 * (n - 1),
+        })
+        .sum();
+    5 + (n - 1) + extra
+}
+
 /// Why an episode was terminated.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
@@ -118,17 +133,7 @@ impl FireSwarmEnv {
     pub fn new(scenario: &Scenario, fire: Arc<FireHistory>) -> Self {
         let c = &scenario.config;
         let n = c.fleet.n_uavs;
-        let extra: usize = c
-            .env
-            .extra_obs
-            .iter()
-            .map(|f| match f {
-                ObsFeature::Phi => 1,
-                ObsFeature::Heading => 2,
-                ObsFeature::Bearings => 2 * (n - 1),
-            })
-            .sum();
-        let obs_dim = 5 + (n - 1) + extra;
+        let obs_dim = observation_dim(&c.env, n);
         Self {
             fire,
             env: c.env.clone(),

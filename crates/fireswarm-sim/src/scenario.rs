@@ -301,6 +301,10 @@ impl Scenario {
             other => bad("fire.arrival", other.to_string()),
         })?;
         config.fire = config.fire.with_defaults();
+        if let FireModel::Arrival { path, .. } = &fire {
+            // The resolved file must find the raster from wherever it is written.
+            config.fire.arrival = Some(std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()));
+        }
         validate_rest(&config, &fire).map_err(|(key, reason)| bad(key, reason))?;
         let name = config.name.clone().unwrap_or_else(|| default_name.to_string());
         config.name = Some(name.clone());

@@ -24,6 +24,8 @@ pub enum Command {
     Check(CheckArgs),
     /// Redraw the plots of a run folder from its files.
     Plot(PlotArgs),
+    /// Re-evaluate a saved run (its scenario and last checkpoint); writes DIR/eval.json.
+    Eval(EvalArgs),
 }
 
 /// Options shared by commands that read a scenario.
@@ -106,6 +108,22 @@ pub struct CheckArgs {
     /// Scenario and overrides.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
+}
+
+/// `fireswarm eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A run folder written by `fireswarm run`.
+    pub dir: PathBuf,
+    /// Evaluation seed. Default: the run's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Evaluation episodes. Default: the run's `eval.episodes`.
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `fireswarm plot`.

@@ -90,6 +90,12 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
     let o = fireswarm(&["run", "small.toml", "--seed", "3", "--out", "a", "--quiet"], tmp.path());
     assert!(o.status.success(), "{}", text(&o));
 
+    // `eval` reproduces the run's evaluation.
+    let o = fireswarm(&["eval", "a", "--quiet"], tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let eval: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(eval["eval"], summary["eval"]);
+
     // Plots are redrawn from the files alone.
     std::fs::remove_file(dir.join("reward.png")).unwrap();
     let o = fireswarm(&["plot", "a"], tmp.path());
@@ -240,6 +246,18 @@ fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
             .collect::<Vec<_>>()
     };
     assert_eq!(strip(&dir.join("metrics.csv")), strip(&b.join("metrics.csv")));
+
+    // `eval` restores the checkpoint and reproduces the run's evaluation exactly.
+    let o = fireswarm(&["eval", "a", "--quiet"], tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
+    assert_eq!(eval["eval"], summary["eval"]);
+    // A corrupt checkpoint is refused with its path.
+    std::fs::write(dir.join("checkpoints/latest.safetensors"), b"garbage").unwrap();
+    let o = fireswarm(&["eval", "a", "--quiet"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("latest.safetensors"), "{}", text(&o));
 
     // A bad learner setting is bad input.
     let o =

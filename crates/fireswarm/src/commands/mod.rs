@@ -1,6 +1,7 @@
 //! One module per command; each validates all of its input before any work.
 
 mod check;
+mod eval;
 mod fire;
 mod plot;
 mod run;
@@ -16,6 +17,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fire(a) => fire::run(a),
         Command::Check(a) => check::run(a),
         Command::Plot(a) => plot::run(a),
+        Command::Eval(a) => eval::run(a),
     }?;
     Ok(ExitCode::SUCCESS)
 }

@@ -6,53 +6,19 @@ use std::{path::PathBuf, sync::Arc, time::Instant};
 
 use fireswarm_fire::export::fronts_geojson;
 use fireswarm_sim::{
-    metrics::EpisodeMetrics,
     policy::{Geometric, Policy},
-    rollout::play_episode,
-    seeds, FireSwarmEnv,
+    FireSwarmEnv,
 };
-use serde::Serialize;
 use serde_json::json;
 
 use crate::{
     cli::{Method, RunArgs},
+    evaluation::{evaluate, summarise},
     input,
     learning::{train_ddpg, LearnConfig, LearnedPolicy},
     plots, progress,
     rundir::Staging,
 };
-
-/// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
-#[derive(Debug, Serialize)]
-struct EvalSummary {
-    spacing_mean_m: f64,
-    spacing_std_m: f64,
-    spacing_cv: f64,
-    tracking_error_m: f64,
-    burned_fraction: f64,
-    coverage: f64,
-    /// Mean over episodes and agents of the per-agent episode return.
-    avg_episode_reward: f64,
-    /// Mean over episodes of the team return (sum over agents).
-    avg_team_return: f64,
-    episodes: usize,
-}
-
-fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
-    let mean =
-        |f: &dyn Fn(&EpisodeMetrics) -> f64| episodes.iter().map(f).sum::<f64>() / episodes.len() as f64;
-    EvalSummary {
-        spacing_mean_m: mean(&|m| m.spacing_mean_m),
-        spacing_std_m: mean(&|m| m.spacing_std_m),
-        spacing_cv: mean(&|m| m.spacing_cv),
-        tracking_error_m: mean(&|m| m.tracking_error_m),
-        burned_fraction: mean(&|m| m.burned_fraction),
-        coverage: mean(&|m| m.coverage),
-        avg_episode_reward: mean(&|m| m.team_return / n as f64),
-        avg_team_return: mean(&|m| m.team_return),
-        episodes: episodes.len(),
-    }
-}
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut set = args.scenario.set.clone();
@@ -106,23 +72,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         Some(l) => Box::new(LearnedPolicy::new(l, n)),
         None => Box::new(Geometric::new(scenario.config.geometric)),
     };
-    let eval = scenario.config.eval;
-    let bar = progress::bar(eval.episodes as u64, "evaluating", quiet);
     let mut writer = csv::Writer::from_path(dir.join("trajectories.csv"))?;
-    let mut episodes = Vec::with_capacity(eval.episodes);
     let mut csv_error = None;
     let eval_started = Instant::now();
-    for k in 0..eval.episodes {
-        let seed = seeds::derive(args.seed, &format!("eval/{k}"));
-        let m = play_episode(&mut env, policy.as_mut(), seed, eval, k, &mut |row| {
-            if let Err(e) = writer.serialize(row) {
-                csv_error.get_or_insert(e);
-            }
-        })?;
-        episodes.push(m);
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
+    let episodes = evaluate(&mut env, policy.as_mut(), &scenario, args.seed, quiet, &mut |row| {
+        if let Err(e) = writer.serialize(row) {
+            csv_error.get_or_insert(e);
+        }
+    })?;
     if let Some(e) = csv_error {
         return Err(e.into());
     }

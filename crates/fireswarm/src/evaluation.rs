@@ -1,0 +1,71 @@
+//! Evaluation episodes (no exploration) and their summary, shared by `run` and `eval`.
+
+use fireswarm_sim::{
+    metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow, seeds,
+    FireSwarmEnv, Scenario,
+};
+use serde::Serialize;
+
+use crate::progress;
+
+/// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
+#[derive(Debug, Serialize)]
+pub struct EvalSummary {
+    /// Mean neighbour spacing, metres.
+    pub spacing_mean_m: f64,
+    /// Standard deviation of the neighbour spacings, metres.
+    pub spacing_std_m: f64,
+    /// `spacing_std_m / spacing_mean_m`, averaged per episode.
+    pub spacing_cv: f64,
+    /// Mean `|Phi|` at the UAVs, metres.
+    pub tracking_error_m: f64,
+    /// Fraction of agent-steps over burned ground.
+    pub burned_fraction: f64,
+    /// Fraction of the front within reach of a UAV at the end.
+    pub coverage: f64,
+    /// Mean over episodes and agents of the per-agent episode return.
+    pub avg_episode_reward: f64,
+    /// Mean over episodes of the team return (sum over agents).
+    pub avg_team_return: f64,
+    /// Episodes averaged.
+    pub episodes: usize,
+}
+
+/// Means over `episodes` of `n` agents.
+pub fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
+    let mean =
+        |f: &dyn Fn(&EpisodeMetrics) -> f64| episodes.iter().map(f).sum::<f64>() / episodes.len() as f64;
+    EvalSummary {
+        spacing_mean_m: mean(&|m| m.spacing_mean_m),
+        spacing_std_m: mean(&|m| m.spacing_std_m),
+        spacing_cv: mean(&|m| m.spacing_cv),
+        tracking_error_m: mean(&|m| m.tracking_error_m),
+        burned_fraction: mean(&|m| m.burned_fraction),
+        coverage: mean(&|m| m.coverage),
+        avg_episode_reward: mean(&|m| m.team_return / n as f64),
+        avg_team_return: mean(&|m| m.team_return),
+        episodes: episodes.len(),
+    }
+}
+
+/// Plays `eval.episodes` episodes with `policy`, episode `k` from the seed stream `eval/k` of
+/// `seed`, calling `on_row` for every agent and step.
+pub fn evaluate(
+    env: &mut FireSwarmEnv,
+    policy: &mut dyn Policy,
+    scenario: &Scenario,
+    seed: u64,
+    quiet: bool,
+    on_row: &mut dyn FnMut(TrajectoryRow),
+) -> anyhow::Result<Vec<EpisodeMetrics>> {
+    let eval = scenario.config.eval;
+    let bar = progress::bar(eval.episodes as u64, "evaluating", quiet);
+    let mut episodes = Vec::with_capacity(eval.episodes);
+    for k in 0..eval.episodes {
+        let m = play_episode(env, policy, seeds::derive(seed, &format!("eval/{k}")), eval, k, on_row)?;
+        episodes.push(m);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(episodes)
+}
