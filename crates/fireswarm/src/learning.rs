@@ -15,7 +15,7 @@ use fireswarm_sim::{
 };
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-use crate::input::bad;
+use crate::{input::bad, tensorboard::EventWriter};
 
 /// The training budget.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -191,7 +191,8 @@ impl<L: DdpgLearner> Policy for LearnedPolicy<'_, L> {
 }
 
 /// Trains independent DDPG agents for `cfg.train.episodes` episodes, writing `metrics.csv`
-/// and `checkpoints/latest.safetensors` into `dir`; returns the trained learner.
+/// (one row per episode), the same scalars as a TensorBoard event file, and
+/// `checkpoints/latest.safetensors` into `dir`; returns the trained learner.
 pub fn train_ddpg(
     scenario: &Scenario,
     env: FireSwarmEnv,
@@ -238,6 +239,7 @@ pub fn train_ddpg(
         )
         .collect();
     writeln!(metrics, "{}", header.join(","))?;
+    let mut events = EventWriter::create(dir)?;
     let started = Instant::now();
     for episode in 0..cfg.train.episodes {
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
@@ -259,6 +261,23 @@ pub fn train_ddpg(
             format!("{:.3}", started.elapsed().as_secs_f64()),
         ]);
         writeln!(metrics, "{}", row.join(","))?;
+        let team = log.returns.iter().sum::<f64>();
+        events.scalars(
+            episode as i64,
+            &[
+                ("train/return_mean", team / n as f64),
+                ("train/team_return", team),
+                ("train/spacing_mean_m", m.spacing_mean_m),
+                ("train/spacing_std_m", m.spacing_std_m),
+                ("train/spacing_cv", m.spacing_cv),
+                ("train/tracking_error_m", m.tracking_error_m),
+                ("train/burned_fraction", m.burned_fraction),
+                ("train/critic_loss", log.critic_loss),
+                ("train/actor_loss", log.actor_loss),
+                ("train/noise_sigma", log.sigma),
+                ("train/steps", log.steps as f64),
+            ],
+        )?;
         on_episode(&log);
         if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
             let mut state = trainer.learner.state()?;
@@ -271,5 +290,6 @@ pub fn train_ddpg(
         }
     }
     metrics.flush()?;
+    events.flush()?;
     Ok(trainer.learner)
 }

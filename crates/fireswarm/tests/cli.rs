@@ -247,6 +247,37 @@ fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
     };
     assert_eq!(strip(&dir.join("metrics.csv")), strip(&b.join("metrics.csv")));
 
+    // The TensorBoard event file holds the same per-episode scalars. CI installs the
+    // `tensorboard` package and points FIRESWARM_TB_PYTHON at its interpreter (see .ci/run).
+    let events = dir.join("events.out.tfevents.fireswarm");
+    assert!(events.is_file());
+    match std::env::var("FIRESWARM_TB_PYTHON") {
+        Ok(python) => {
+            let script = "import sys\n\
+                from tensorboard.backend.event_processing.event_accumulator import EventAccumulator\n\
+                ea = EventAccumulator(sys.argv[1]); ea.Reload()\n\
+                print(' '.join(f'{s.step}:{s.value!r}' for s in ea.Scalars('train/team_return')))\n";
+            let o = Command::new(python).args(["-c", script, events.to_str().unwrap()]).output().unwrap();
+            assert!(o.status.success(), "{}", text(&o));
+            let read: Vec<(i64, f32)> = String::from_utf8_lossy(&o.stdout)
+                .split_whitespace()
+                .map(|p| {
+                    let (s, v) = p.split_once(':').unwrap();
+                    (s.parse().unwrap(), v.parse().unwrap())
+                })
+                .collect();
+            let expected: Vec<(i64, f32)> = lines[1..]
+                .iter()
+                .map(|l| {
+                    let cols: Vec<&str> = l.split(',').collect();
+                    (cols[0].parse().unwrap(), cols[7].parse::<f64>().unwrap() as f32)
+                })
+                .collect();
+            assert_eq!(read, expected, "TensorBoard reads back what metrics.csv says");
+        }
+        Err(_) => eprintln!("FIRESWARM_TB_PYTHON not set: the TensorBoard read-back check ran in CI only"),
+    }
+
     // `eval` restores the checkpoint and reproduces the run's evaluation exactly.
     let o = fireswarm(&["eval", "a", "--quiet"], tmp.path());
     assert!(o.status.success(), "{}", text(&o));
