@@ -39,6 +39,50 @@ pub struct NamedTensor {
     pub data: Vec<f32>,
 }
 
+impl NamedTensor {
+    /// Integers stored exactly as 16-bit pieces in f32 (checkpoints hold only f32 tensors).
+    pub fn from_u64s(name: &str, values: &[u64]) -> Self {
+        let data: Vec<f32> =
+            values.iter().flat_map(|v| (0..4).map(move |k| ((v >> (16 * k)) & 0xffff) as f32)).collect();
+        Self { name: name.to_string(), shape: vec![values.len(), 4], data }
+    }
+
+    /// The integers of [`NamedTensor::from_u64s`]; `None` if this tensor is not such a list.
+    pub fn to_u64s(&self) -> Option<Vec<u64>> {
+        if self.shape.len() != 2 || self.shape[1] != 4 || self.data.len() != self.shape[0] * 4 {
+            return None;
+        }
+        self.data
+            .chunks(4)
+            .map(|c| {
+                c.iter().enumerate().try_fold(0u64, |acc, (k, &x)| {
+                    (x >= 0.0 && x <= 65535.0 && x.fract() == 0.0).then(|| acc | ((x as u64) << (16 * k)))
+                })
+            })
+            .collect()
+    }
+}
+
+/// Finds tensor `name` in `state`, or says it is missing.
+pub fn find<'a>(state: &'a [NamedTensor], name: &str) -> Result<&'a NamedTensor, LearnError> {
+    state
+        .iter()
+        .find(|t| t.name == name)
+        .ok_or_else(|| LearnError::BadTensor { name: name.into(), reason: "missing".into() })
+}
+
+/// The integers stored in tensor `name` (see [`NamedTensor::from_u64s`]), `count` of them.
+pub fn find_u64s(state: &[NamedTensor], name: &str, count: usize) -> Result<Vec<u64>, LearnError> {
+    let t = find(state, name)?;
+    match t.to_u64s() {
+        Some(v) if v.len() == count => Ok(v),
+        _ => Err(LearnError::BadTensor {
+            name: name.into(),
+            reason: format!("expected {count} stored integers"),
+        }),
+    }
+}
+
 /// DDPG learners for `n_agents` agents updated together.
 pub trait DdpgLearner {
     /// Number of agents.

@@ -21,6 +21,16 @@ impl OuNoise {
         self.state.fill(0.0);
     }
 
+    /// The processes' current values.
+    pub fn values(&self) -> &[f64] {
+        &self.state
+    }
+
+    /// Sets the processes' values (same length).
+    pub fn set_values(&mut self, values: &[f64]) {
+        self.state.copy_from_slice(values);
+    }
+
     /// Advances every process with scale `sigma` and adds it to `actions`, scaled by the
     /// half-range of each component and clamped into `bounds` (per component, repeated per
     /// agent).

@@ -3,7 +3,10 @@
 
 use rand::RngExt;
 
-use crate::learner::Batch;
+use crate::{
+    error::LearnError,
+    learner::{find, find_u64s, Batch, NamedTensor},
+};
 
 /// Transitions of `n` agents, up to `capacity` steps.
 #[derive(Debug, Clone)]
@@ -66,6 +69,67 @@ impl Replay {
         self.not_done[h] = if terminated { 0.0 } else { 1.0 };
         self.head = (h + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
+    }
+
+    /// The stored transitions as tensors (`replay.*`), for resuming a run.
+    pub fn state(&self) -> Vec<NamedTensor> {
+        let rows = self.len;
+        let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
+        let t = |name: &str, data: &[f32], shape: Vec<usize>| NamedTensor {
+            name: format!("replay.{name}"),
+            data: data[..shape.iter().product::<usize>()].to_vec(),
+            shape,
+        };
+        vec![
+            NamedTensor::from_u64s("replay.len_head", &[self.len as u64, self.head as u64]),
+            t("obs", &self.obs, vec![rows, n, o]),
+            t("next_obs", &self.next_obs, vec![rows, n, o]),
+            t("actions", &self.actions, vec![rows, n, a]),
+            t("rewards", &self.rewards, vec![rows, n]),
+            t("not_done", &self.not_done, vec![rows]),
+        ]
+    }
+
+    /// Restores [`Replay::state`]; refuses anything that does not fit this buffer.
+    pub fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
+        let lh = find_u64s(state, "replay.len_head", 2)?;
+        let (len, head) = (lh[0] as usize, lh[1] as usize);
+        if len > self.capacity
+            || head >= self.capacity.max(1)
+            || (len < self.capacity && head != len % self.capacity)
+        {
+            return Err(LearnError::BadTensor {
+                name: "replay.len_head".into(),
+                reason: format!("len {len}, head {head} do not fit a buffer of {}", self.capacity),
+            });
+        }
+        let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
+        let mut staged = Vec::new();
+        for (name, shape) in [
+            ("obs", vec![len, n, o]),
+            ("next_obs", vec![len, n, o]),
+            ("actions", vec![len, n, a]),
+            ("rewards", vec![len, n]),
+            ("not_done", vec![len]),
+        ] {
+            let t = find(state, &format!("replay.{name}"))?;
+            if t.shape != shape || t.data.iter().any(|v| !v.is_finite()) {
+                return Err(LearnError::BadTensor {
+                    name: t.name.clone(),
+                    reason: format!("shape {:?} (expected {shape:?}) or non-finite values", t.shape),
+                });
+            }
+            staged.push(t.data.clone());
+        }
+        for (dst, src) in
+            [&mut self.obs, &mut self.next_obs, &mut self.actions, &mut self.rewards, &mut self.not_done]
+                .into_iter()
+                .zip(staged)
+        {
+            dst[..src.len()].copy_from_slice(&src);
+        }
+        (self.len, self.head) = (len, head);
+        Ok(())
     }
 
     /// Fills `batch` with `size` transitions per agent, drawn independently for each agent.

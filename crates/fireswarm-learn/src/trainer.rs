@@ -13,7 +13,7 @@ use crate::{
     config::DdpgConfig,
     env::{MultiAgentEnv, Transition},
     error::LearnError,
-    learner::{Batch, DdpgLearner},
+    learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
     noise::OuNoise,
     replay::Replay,
     spec::ActionSpec,
@@ -58,6 +58,25 @@ pub struct Trainer<L> {
     batch: Batch,
 }
 
+/// A ChaCha generator as seven words: its seed, stream and position.
+fn rng_words(rng: &ChaCha8Rng) -> [u64; 7] {
+    let seed = rng.get_seed();
+    let word = |k: usize| u64::from_le_bytes(seed[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+    let pos = rng.get_word_pos();
+    [word(0), word(1), word(2), word(3), rng.get_stream(), pos as u64, (pos >> 64) as u64]
+}
+
+fn rng_from_words(w: &[u64]) -> ChaCha8Rng {
+    let mut seed = [0u8; 32];
+    for k in 0..4 {
+        seed[8 * k..8 * k + 8].copy_from_slice(&w[k].to_le_bytes());
+    }
+    let mut rng = ChaCha8Rng::from_seed(seed);
+    rng.set_stream(w[4]);
+    rng.set_word_pos(w[5] as u128 | ((w[6] as u128) << 64));
+    rng
+}
+
 impl<L: DdpgLearner> Trainer<L> {
     /// A trainer for `learner`, whose agents observe `obs_dim` values and act with `spec`;
     /// `noise_seed` and `replay_seed` drive exploration and minibatch sampling.
@@ -90,6 +109,41 @@ impl<L: DdpgLearner> Trainer<L> {
     /// Environment steps taken so far.
     pub fn env_steps(&self) -> usize {
         self.env_steps
+    }
+
+    /// Episodes trained so far.
+    pub fn episodes(&self) -> usize {
+        self.episodes
+    }
+
+    /// Everything needed to continue training exactly where it stands (between episodes):
+    /// the learner's state, the replay buffer, the noise processes, both random generators
+    /// and the counters.
+    pub fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
+        let mut out = self.learner.state()?;
+        out.extend(self.replay.state());
+        let noise: Vec<u64> = self.noise.values().iter().map(|v| v.to_bits()).collect();
+        out.push(NamedTensor::from_u64s("trainer.noise", &noise));
+        out.push(NamedTensor::from_u64s("trainer.explore_rng", &rng_words(&self.explore_rng)));
+        out.push(NamedTensor::from_u64s("trainer.replay_rng", &rng_words(&self.replay_rng)));
+        out.push(NamedTensor::from_u64s("trainer.counters", &[self.env_steps as u64, self.episodes as u64]));
+        Ok(out)
+    }
+
+    /// Restores [`Trainer::state`]; checks everything first and changes nothing on refusal.
+    pub fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
+        let noise = find_u64s(state, "trainer.noise", self.noise.values().len())?;
+        let explore = rng_from_words(&find_u64s(state, "trainer.explore_rng", 7)?);
+        let replay_rng = rng_from_words(&find_u64s(state, "trainer.replay_rng", 7)?);
+        let counters = find_u64s(state, "trainer.counters", 2)?;
+        let mut replay = self.replay.clone();
+        replay.load_state(state)?;
+        self.learner.load_state(state)?;
+        self.replay = replay;
+        self.noise.set_values(&noise.iter().map(|&b| f64::from_bits(b)).collect::<Vec<_>>());
+        (self.explore_rng, self.replay_rng) = (explore, replay_rng);
+        (self.env_steps, self.episodes) = (counters[0] as usize, counters[1] as usize);
+        Ok(())
     }
 
     /// Plays and learns from one episode started with `reset_seed`.

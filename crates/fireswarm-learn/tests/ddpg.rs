@@ -166,3 +166,40 @@ fn learns_pendulum() {
     // Random torques score about -1200; DDPG usually reaches -150 to -200 in 20 000 steps.
     assert!(last10 > -250.0, "mean return of the last 10 episodes {last10} (first 10: {first10})");
 }
+
+#[test]
+fn a_trainer_restored_between_episodes_continues_bit_for_bit() {
+    let cfg = DdpgConfig { warmup_steps: 150, buffer: 1000, batch: 32, ..DdpgConfig::default() };
+    let spec = Pendulum::action_spec();
+    let make = || Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
+    let mut env = Pendulum::default();
+    let mut straight = make();
+    let logs: Vec<_> = (0..4).map(|k| straight.train_episode(&mut env, k).unwrap()).collect();
+
+    let mut first = make();
+    for k in 0..2 {
+        first.train_episode(&mut env, k).unwrap();
+    }
+    // Through a checkpoint file, as a resumed run does.
+    let dir = std::env::temp_dir().join(format!("fireswarm-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    fireswarm_learn::checkpoint::save(&dir.join("t.safetensors"), &first.state().unwrap()).unwrap();
+    let saved = fireswarm_learn::checkpoint::load(&dir.join("t.safetensors")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    drop(first);
+    let mut resumed = make();
+    resumed.load_state(&saved).unwrap();
+    assert_eq!(resumed.episodes(), 2);
+    for k in 2..4 {
+        assert_eq!(resumed.train_episode(&mut env, k).unwrap(), logs[k as usize]);
+    }
+    assert_eq!(resumed.state().unwrap(), straight.state().unwrap());
+
+    // A state from another configuration is refused and changes nothing.
+    let mut other = Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
+    let before = other.state().unwrap();
+    let mut bad = saved.clone();
+    bad.retain(|t| t.name != "trainer.replay_rng");
+    assert!(other.load_state(&bad).unwrap_err().to_string().contains("trainer.replay_rng"));
+    assert_eq!(other.state().unwrap(), before);
+}

@@ -79,6 +79,10 @@ pub struct RunArgs {
     /// Evaluation episodes (overrides `eval.episodes`).
     #[arg(long)]
     pub eval_episodes: Option<usize>,
+    /// Continue a killed training run of the same folder from its last checkpoint (the
+    /// configuration must be the same).
+    #[arg(long)]
+    pub resume: bool,
     /// Run folder. Default: runs/<scenario>-<method>-seed<seed>. An existing run folder is
     /// replaced; any other existing, non-empty folder is refused.
     #[arg(long)]

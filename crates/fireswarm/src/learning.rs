@@ -199,6 +199,7 @@ pub fn train_ddpg(
     cfg: &LearnConfig,
     seed: u64,
     dir: &Path,
+    resume: Option<Vec<NamedTensor>>,
     on_episode: &mut dyn FnMut(&EpisodeLog),
 ) -> anyhow::Result<CandleDdpg> {
     let n = env.n_agents();
@@ -215,7 +216,6 @@ pub fn train_ddpg(
     );
     let mut fleet = FleetEnv::new(env, scenario.config.eval);
     std::fs::create_dir_all(dir.join("checkpoints"))?;
-    let mut metrics = std::fs::File::create(dir.join("metrics.csv")).context("creating metrics.csv")?;
     let header: Vec<String> = ["episode", "steps", "env_steps"]
         .into_iter()
         .map(String::from)
@@ -238,10 +238,24 @@ pub fn train_ddpg(
             .map(String::from),
         )
         .collect();
-    writeln!(metrics, "{}", header.join(","))?;
-    let mut events = EventWriter::create(dir)?;
+    // On resume: the rows up to the checkpoint stay, later ones (from the killed attempt) go.
+    let mut kept = header.join(",") + "\n";
+    let mut events = match resume {
+        Some(state) => {
+            trainer.load_state(&state)?;
+            let old = std::fs::read_to_string(dir.join("metrics.csv")).unwrap_or_default();
+            for line in old.lines().skip(1).take(trainer.episodes()) {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+            EventWriter::create_next(dir)?
+        }
+        None => EventWriter::create(dir)?,
+    };
+    let mut metrics = std::fs::File::create(dir.join("metrics.csv")).context("creating metrics.csv")?;
+    metrics.write_all(kept.as_bytes())?;
     let started = Instant::now();
-    for episode in 0..cfg.train.episodes {
+    for episode in trainer.episodes()..cfg.train.episodes {
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
         let m = fleet.last.take().context("the episode ended without metrics")?;
         let mut row = vec![log.episode.to_string(), log.steps.to_string(), log.env_steps.to_string()];
@@ -280,13 +294,11 @@ pub fn train_ddpg(
         )?;
         on_episode(&log);
         if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
-            let mut state = trainer.learner.state()?;
-            state.push(NamedTensor {
-                name: "train.episodes".into(),
-                shape: vec![1],
-                data: vec![(episode + 1) as f32],
-            });
-            checkpoint::save(&dir.join("checkpoints/latest.safetensors"), &state)?;
+            // metrics.csv first: a kill between the two leaves rows the resume drops, never a
+            // checkpoint ahead of its rows.
+            metrics.flush()?;
+            events.flush()?;
+            checkpoint::save(&dir.join("checkpoints/latest.safetensors"), &trainer.state()?)?;
         }
     }
     metrics.flush()?;

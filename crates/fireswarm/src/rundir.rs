@@ -18,12 +18,19 @@ pub struct Staging {
     target: PathBuf,
     staging: PathBuf,
     committed: bool,
+    keep_on_failure: bool,
 }
 
 impl Staging {
     /// Checks that `target` may be (re)written and creates the staging folder. Refuses (as bad
     /// input) a target that is a file, or a non-empty folder that fireswarm did not write.
     pub fn begin(target: &Path, kind: &str) -> anyhow::Result<Self> {
+        Self::begin_or_resume(target, kind, false).map(|(s, _)| s)
+    }
+
+    /// Like [`Staging::begin`]; with `resume`, the staging folder a killed run of this
+    /// target left behind is taken over with its contents, and `true` says so.
+    pub fn begin_or_resume(target: &Path, kind: &str, resume: bool) -> anyhow::Result<(Self, bool)> {
         if target.exists() {
             if !target.is_dir() {
                 return Err(bad(format!("--out {}: exists and is not a folder", target.display())));
@@ -49,19 +56,50 @@ impl Staging {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
-        // Leftovers of killed runs of this target.
-        if let Ok(entries) = std::fs::read_dir(&parent) {
-            let prefix = format!(".{name}.partial-");
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(&prefix) {
-                    let _ = std::fs::remove_dir_all(e.path());
-                }
-            }
-        }
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
-        std::fs::write(staging.join(MARKER), format!("fireswarm {kind} folder\n"))?;
-        Ok(Self { target: target.to_path_buf(), staging, committed: false })
+        // Leftovers of killed runs of this target: the newest is resumed if asked, the rest go.
+        let prefix = format!(".{name}.partial-");
+        let mut leftovers: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(&parent)
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix) && e.path().is_dir())
+                    .map(|e| {
+                        (e.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH), e.path())
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        leftovers.sort();
+        let resumed = match leftovers.pop() {
+            Some((_, newest)) if resume => {
+                std::fs::rename(&newest, &staging)
+                    .with_context(|| format!("taking over {}", newest.display()))?;
+                true
+            }
+            Some((_, newest)) => {
+                leftovers.push((std::time::UNIX_EPOCH, newest));
+                false
+            }
+            None => false,
+        };
+        for (_, old) in leftovers {
+            let _ = std::fs::remove_dir_all(old);
+        }
+        if !resumed {
+            std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
+            std::fs::write(staging.join(MARKER), format!("fireswarm {kind} folder\n"))?;
+        }
+        Ok((
+            Self { target: target.to_path_buf(), staging, committed: false, keep_on_failure: false },
+            resumed,
+        ))
+    }
+
+    /// Keeps the staging folder if the command fails before [`Staging::commit`], so that a
+    /// training run can be resumed from its checkpoints.
+    pub fn keep_on_failure(&mut self) {
+        self.keep_on_failure = true;
     }
 
     /// Where to write.
@@ -89,7 +127,12 @@ impl Staging {
 
 impl Drop for Staging {
     fn drop(&mut self) {
-        if !self.committed {
+        if self.committed {
+            return;
+        }
+        if self.keep_on_failure {
+            eprintln!("kept {} for `--resume`", self.staging.display());
+        } else {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }

@@ -67,7 +67,11 @@ fn now() -> f64 {
 impl EventWriter {
     /// Creates `dir/events.out.tfevents.fireswarm` and writes its version record.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
-        let file = File::create(dir.join("events.out.tfevents.fireswarm"))?;
+        Self::create_file(&dir.join("events.out.tfevents.fireswarm"))
+    }
+
+    fn create_file(path: &Path) -> std::io::Result<Self> {
+        let file = File::create(path)?;
         let mut w = Self { out: BufWriter::new(file) };
         w.write(&Event {
             wall_time: now(),
@@ -76,6 +80,21 @@ impl EventWriter {
             summary: None,
         })?;
         Ok(w)
+    }
+
+    /// A new event file for a resumed run: `events.out.tfevents.fireswarm.K`, the first K not
+    /// taken. A killed run may have left a half-written record at the end of the old file, so
+    /// it is not appended to; TensorBoard reads the files in order and drops the steps that the
+    /// resumed run writes again, as it does after any restart.
+    pub fn create_next(dir: &Path) -> std::io::Result<Self> {
+        let first = dir.join("events.out.tfevents.fireswarm");
+        if !first.exists() {
+            return Self::create(dir);
+        }
+        let k = (1..)
+            .find(|k| !dir.join(format!("events.out.tfevents.fireswarm.{k}")).exists())
+            .expect("a free name");
+        Self::create_file(&dir.join(format!("events.out.tfevents.fireswarm.{k}")))
     }
 
     fn write(&mut self, event: &Event) -> std::io::Result<()> {

@@ -302,3 +302,100 @@ fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("ddpg.batchsize"), "{}", text(&o));
 }
+
+#[test]
+fn a_killed_training_run_resumes_to_the_same_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let args = |out: &str, resume: bool| {
+        let mut a: Vec<String> = [
+            "run",
+            "small.toml",
+            "--method",
+            "ddpg",
+            "--seed",
+            "9",
+            "--episodes",
+            "8",
+            "--set",
+            "ddpg.warmup_steps=100",
+            "--set",
+            "ddpg.batch=16",
+            "--set",
+            "train.checkpoint_every=1",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.push(out.into());
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("whole", false))
+        .current_dir(tmp.path())
+        .output();
+    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+
+    // Start, wait until a few episodes are checkpointed, and kill -9 in the middle.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("cut", false))
+        .current_dir(tmp.path())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let partial = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .flatten()
+            .find(|e| e.file_name().to_string_lossy().starts_with(".cut.partial-"));
+        let rows = partial
+            .map(|p| {
+                std::fs::read_to_string(p.path().join("metrics.csv")).unwrap_or_default().lines().count()
+            })
+            .unwrap_or(0);
+        if rows >= 4 {
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "training never got going");
+        assert!(child.try_wait().unwrap().is_none(), "the run finished before it could be killed");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(!tmp.path().join("cut").exists(), "a killed run leaves no run folder");
+
+    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("cut", true))
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let read = |d: &str, f: &str| std::fs::read(tmp.path().join(d).join(f)).unwrap();
+    assert_eq!(read("whole", "summary.json"), read("cut", "summary.json"));
+    assert_eq!(read("whole", "trajectories.csv"), read("cut", "trajectories.csv"));
+    let strip = |d: &str| {
+        String::from_utf8(read(d, "metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip("whole"), strip("cut"), "every episode once, as in the uninterrupted run");
+
+    // Resuming a run that was started with another configuration is refused.
+    let other = tmp.path().join(".other.partial-1");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("config.toml"), "name = \"something else\"\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("other", true))
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different configuration"), "{}", text(&o));
+}

@@ -40,9 +40,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-{}-seed{}", scenario.name, method.name(), args.seed))
     });
-    let staging = Staging::begin(&out, "run")?;
+    let (mut staging, resumed) = Staging::begin_or_resume(&out, "run", args.resume && learn.is_some())?;
     let dir = staging.path().to_path_buf();
-    std::fs::write(dir.join("config.toml"), scenario.to_toml())?;
+    let resolved = scenario.to_toml();
+    let mut resume_from = None;
+    if resumed {
+        if std::fs::read_to_string(dir.join("config.toml")).ok().as_deref() != Some(resolved.as_str()) {
+            staging.keep_on_failure();
+            return Err(input::bad(format!(
+                "--resume: {} was started with a different configuration (see its config.toml)",
+                dir.display()
+            )));
+        }
+        let ckpt = dir.join("checkpoints/latest.safetensors");
+        if ckpt.is_file() {
+            resume_from = Some(fireswarm_learn::checkpoint::load(&ckpt)?);
+        }
+    } else {
+        if args.resume && learn.is_some() {
+            eprintln!("--resume: no interrupted run of {} found; starting afresh", out.display());
+        }
+        std::fs::write(dir.join("config.toml"), &resolved)?;
+    }
+    if learn.is_some() {
+        staging.keep_on_failure();
+    }
 
     let quiet = args.scenario.quiet;
     let started = Instant::now();
@@ -57,7 +79,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         (Method::Ddpg, Some(cfg)) => {
             let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
             let env = FireSwarmEnv::new(&scenario, fire.clone());
-            let learner = train_ddpg(&scenario, env, cfg, args.seed, &dir, &mut |log| {
+            let learner = train_ddpg(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
                 bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
                 bar.inc(1);
             })?;
