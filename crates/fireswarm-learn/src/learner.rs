@@ -56,7 +56,7 @@ impl NamedTensor {
             .chunks(4)
             .map(|c| {
                 c.iter().enumerate().try_fold(0u64, |acc, (k, &x)| {
-                    (x >= 0.0 && x <= 65535.0 && x.fract() == 0.0).then(|| acc | ((x as u64) << (16 * k)))
+                    ((0.0..=65535.0).contains(&x) && x.fract() == 0.0).then(|| acc | ((x as u64) << (16 * k)))
                 })
             })
             .collect()
