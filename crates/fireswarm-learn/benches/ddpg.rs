@@ -23,7 +23,7 @@ fn ddpg(c: &mut Criterion) {
     fireswarm_learn::use_one_thread();
     let cfg = DdpgConfig::default();
     let mut group = c.benchmark_group("ddpg");
-    for n in [3usize, 5] {
+    for n in [1usize, 3, 5] {
         let obs = 5 + n - 1;
         let mut learner = CandleDdpg::new(n, obs, ActionSpec::fireswarm(), cfg, 1).unwrap();
         let b = batch(n, cfg.batch, obs);

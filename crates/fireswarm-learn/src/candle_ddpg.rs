@@ -98,10 +98,12 @@ impl Group {
             let Some(g) = grads.get(self.vars[k].as_tensor()) else { continue };
             let g = g.flatten_all()?.to_vec1::<f32>()?;
             let (theta, m, v) = (&mut self.theta[k], &mut self.m[k], &mut self.v[k]);
-            for j in 0..g.len() {
-                m[j] = b1 * m[j] + (1.0 - b1) * g[j];
-                v[j] = b2 * v[j] + (1.0 - b2) * g[j] * g[j];
-                theta[j] -= step_size * m[j] / ((v[j] / bias2).sqrt() + ADAM_EPS);
+            let inv_sqrt_bias2 = 1.0 / bias2.sqrt();
+            // Zipped iterators, no indexing: the loop vectorises.
+            for (((t, m), v), &g) in theta.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(&g) {
+                *m = b1 * *m + (1.0 - b1) * g;
+                *v = b2 * *v + (1.0 - b2) * g * g;
+                *t -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + ADAM_EPS);
             }
             self.vars[k].set(&Tensor::from_slice(theta, self.shapes[k].as_slice(), &Device::Cpu)?)?;
         }
@@ -201,8 +203,19 @@ pub struct CandleDdpg {
     critic: Group,
 }
 
-fn linear(x: &Tensor, w: &Tensor, b: &Tensor) -> candle_core::Result<Tensor> {
-    x.matmul(w)?.broadcast_add(b)
+/// `x W + b` for every agent: `x` `[N, B, in]`, `w` `[N, in, out]`, `b` `[N, 1, out]`.
+///
+/// The bias enters as `ones[N, B, 1] b`, a matmul, rather than a broadcast add: the backward
+/// pass of a broadcast add sums over the batch axis with a strided reduction that was measured
+/// at a tenth of an update's time, where the matmul's backward is one small gemm.
+/// Without `grad`, nothing will be differentiated and the plain broadcast add is faster.
+fn linear(x: &Tensor, w: &Tensor, b: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
+    if !grad {
+        return x.matmul(w)?.broadcast_add(b);
+    }
+    let (n, batch, _) = x.dims3()?;
+    let ones = Tensor::ones((n, batch, 1), x.dtype(), x.device())?;
+    x.matmul(w)? + ones.matmul(b)?
 }
 
 /// A layer's name, fan-in and fan-out.
@@ -252,12 +265,13 @@ impl CandleDdpg {
         Ok(Self { n, obs_dim, spec, cfg, device: Device::Cpu, actor, critic })
     }
 
-    fn actor_forward(&self, p: &[Tensor], obs: &Tensor) -> candle_core::Result<Tensor> {
-        let h = linear(obs, &p[0], &p[1])?.relu()?;
-        let h = linear(&h, &p[2], &p[3])?.relu()?;
+    /// `grad`: whether a backward pass will follow (see [`linear`]).
+    fn actor_forward(&self, p: &[Tensor], obs: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
+        let h = linear(obs, &p[0], &p[1], grad)?.relu()?;
+        let h = linear(&h, &p[2], &p[3], grad)?.relu()?;
         let mut outs = Vec::with_capacity(self.spec.heads.len());
         for (k, head) in self.spec.heads.iter().enumerate() {
-            let z = linear(&h, &p[4 + 2 * k], &p[5 + 2 * k])?;
+            let z = linear(&h, &p[4 + 2 * k], &p[5 + 2 * k], grad)?;
             let a = match head.squash {
                 Squash::Tanh => z.tanh()?,
                 // sigmoid(z) = (tanh(z / 2) + 1) / 2, built from differentiable primitives.
@@ -268,11 +282,11 @@ impl CandleDdpg {
         Tensor::cat(&outs, 2)
     }
 
-    fn critic_forward(p: &[Tensor], obs: &Tensor, act: &Tensor) -> candle_core::Result<Tensor> {
+    fn critic_forward(p: &[Tensor], obs: &Tensor, act: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
         let x = Tensor::cat(&[obs, act], 2)?;
-        let h = linear(&x, &p[0], &p[1])?.relu()?;
-        let h = linear(&h, &p[2], &p[3])?.relu()?;
-        linear(&h, &p[4], &p[5])
+        let h = linear(&x, &p[0], &p[1], grad)?.relu()?;
+        let h = linear(&h, &p[2], &p[3], grad)?.relu()?;
+        linear(&h, &p[4], &p[5], grad)
     }
 
     fn check_len(what: &'static str, v: &[f32], expected: usize) -> Result<(), LearnError> {
@@ -299,7 +313,7 @@ impl DdpgLearner for CandleDdpg {
             });
         }
         let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
-        let a = self.actor_forward(&self.actor.frozen(), &x)?;
+        let a = self.actor_forward(&self.actor.frozen(), &x, false)?;
         out.copy_from_slice(&a.flatten_all()?.to_vec1::<f32>()?);
         Ok(())
     }
@@ -319,17 +333,17 @@ impl DdpgLearner for CandleDdpg {
         let not_done = Tensor::from_slice(&batch.not_done, (n, b, 1), dev)?;
 
         // Critic: y = r + gamma * (1 - terminated) * Q'(s', mu'(s')).
-        let next_act = self.actor_forward(&self.actor.target_tensors, &next)?;
-        let q_next = Self::critic_forward(&self.critic.target_tensors, &next, &next_act)?;
+        let next_act = self.actor_forward(&self.actor.target_tensors, &next, false)?;
+        let q_next = Self::critic_forward(&self.critic.target_tensors, &next, &next_act, false)?;
         let y = (rew + ((q_next * not_done)? * self.cfg.gamma)?)?.detach();
-        let q = Self::critic_forward(&self.critic.tracked(), &obs, &act)?;
+        let q = Self::critic_forward(&self.critic.tracked(), &obs, &act, true)?;
         let critic_per_agent = (q - y)?.sqr()?.mean(1)?; // [n, 1]
         let grads = critic_per_agent.sum_all()?.backward()?;
         self.critic.adam_step(&grads)?;
 
         // Actor: maximise Q(s, mu(s)) through the updated, frozen critic.
-        let pi = self.actor_forward(&self.actor.tracked(), &obs)?;
-        let q_pi = Self::critic_forward(&self.critic.frozen(), &obs, &pi)?;
+        let pi = self.actor_forward(&self.actor.tracked(), &obs, true)?;
+        let q_pi = Self::critic_forward(&self.critic.frozen(), &obs, &pi, true)?;
         let actor_per_agent = q_pi.mean(1)?.neg()?; // [n, 1]
         let grads = actor_per_agent.sum_all()?.backward()?;
         self.actor.adam_step(&grads)?;
