@@ -236,7 +236,9 @@ impl Scenario {
     /// `key=value` overrides applied (see [`Scenario::from_toml_with`]).
     pub fn load(spec: &str, overrides: &[String]) -> Result<Self, SimError> {
         let path = Path::new(spec);
-        if path.exists() {
+        // A folder of that name (a run folder called after its scenario, say) is not a file:
+        // fall through to the built-ins.
+        if path.is_file() {
             let text = std::fs::read_to_string(path)
                 .map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
             let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -475,6 +477,12 @@ mod tests {
         let e = err("[env\n");
         assert!(e.contains("(syntax)"), "{e}");
         assert!(Scenario::load("no-such-scenario", &[]).unwrap_err().to_string().contains("paper-3uav"));
+        // A folder named like a built-in does not hide it.
+        let dir = std::env::temp_dir().join(format!("fireswarm-scen-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("paper-3uav")).unwrap();
+        let cwd_spec = dir.join("paper-3uav");
+        assert!(Scenario::load(cwd_spec.to_str().unwrap(), &[]).is_err(), "a folder path is not a scenario");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

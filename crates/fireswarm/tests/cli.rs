@@ -154,6 +154,11 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
             assert!(err.contains(file) && err.contains(key), "{cmd} {file}: {err}");
         }
     }
+    // A folder named like a built-in (e.g. a run folder) does not hide the built-in.
+    std::fs::create_dir(tmp.path().join("paper-3uav")).unwrap();
+    let o = fireswarm(&["check", "paper-3uav"], tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::remove_dir(tmp.path().join("paper-3uav")).unwrap();
     let o = fireswarm(&["run", "no-such-builtin", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let o = fireswarm(&["run", "paper-3uav", "--set", "env.dt_s=-1", "--quiet"], tmp.path());
