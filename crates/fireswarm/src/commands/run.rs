@@ -41,12 +41,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         PathBuf::from("runs").join(format!("{}-{}-seed{}", scenario.name, method.name(), args.seed))
     });
     let (mut staging, resumed) = Staging::begin_or_resume(&out, "run", args.resume && learn.is_some())?;
+    if learn.is_some() && resumed {
+        // Whatever goes wrong from here, the interrupted run's checkpoints stay.
+        staging.keep_on_failure();
+    }
     let dir = staging.path().to_path_buf();
     let resolved = scenario.to_toml();
     let mut resume_from = None;
     if resumed {
         if std::fs::read_to_string(dir.join("config.toml")).ok().as_deref() != Some(resolved.as_str()) {
-            staging.keep_on_failure();
             return Err(input::bad(format!(
                 "--resume: {} was started with a different configuration (see its config.toml)",
                 dir.display()
@@ -81,7 +84,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             let env = FireSwarmEnv::new(&scenario, fire.clone());
             let learner = train_ddpg(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
                 bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
-                bar.inc(1);
+                bar.set_position(log.episode as u64 + 1);
             })?;
             bar.finish_and_clear();
             Some(learner)
