@@ -6,7 +6,19 @@ use fireswarm_sim::{
 };
 use serde::Serialize;
 
+use std::sync::Arc;
+
+use fireswarm_fire::FireHistory;
+
 use crate::progress;
+
+/// The scenario's fire history, computed once, with a progress bar.
+pub fn fire_history(scenario: &Scenario, quiet: bool) -> Arc<FireHistory> {
+    let bar = progress::bar(1000, "fire history", quiet);
+    let fire = scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64));
+    bar.finish_and_clear();
+    Arc::new(fire)
+}
 
 /// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
 #[derive(Debug, Serialize)]

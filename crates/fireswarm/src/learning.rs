@@ -106,6 +106,23 @@ impl LearnConfig {
     }
 }
 
+/// Learner actions (flat `f32`, five per agent) as environment actions.
+fn to_env_actions(src: &[f32], dst: &mut [Action]) {
+    for (a, chunk) in dst.iter_mut().zip(src.chunks(5)) {
+        for (x, &v) in a.iter_mut().zip(chunk) {
+            *x = v as f64;
+        }
+    }
+}
+
+/// The policy to evaluate: the trained actor if there is one, else the geometric controller.
+pub fn policy<'a>(scenario: &Scenario, learner: Option<&'a CandleDdpg>) -> Box<dyn Policy + 'a> {
+    match learner {
+        Some(l) => Box::new(LearnedPolicy::new(l, scenario.config.fleet.n_uavs)),
+        None => Box::new(fireswarm_sim::policy::Geometric::new(scenario.config.geometric)),
+    }
+}
+
 /// `FireSwarmEnv` as a learner's environment, recording each episode's metrics as it goes.
 pub struct FleetEnv {
     /// The environment.
@@ -141,11 +158,7 @@ impl MultiAgentEnv for FleetEnv {
     }
 
     fn step(&mut self, actions: &[f32], out: &mut Transition) -> Result<(), String> {
-        for (a, src) in self.actions.iter_mut().zip(actions.chunks(5)) {
-            for (x, &v) in a.iter_mut().zip(src) {
-                *x = v as f64;
-            }
-        }
+        to_env_actions(actions, &mut self.actions);
         self.env.step(&self.actions).map_err(|e| e.to_string())?;
         let o = self.env.output();
         out.next_obs.clear();
@@ -182,11 +195,7 @@ impl<L: DdpgLearner> Policy for LearnedPolicy<'_, L> {
         self.learner
             .act(env.observations(), &mut self.buffer)
             .expect("observation and action sizes match the learner");
-        for (a, src) in actions.iter_mut().zip(self.buffer.chunks(5)) {
-            for (x, &v) in a.iter_mut().zip(src) {
-                *x = v as f64;
-            }
-        }
+        to_env_actions(&self.buffer, actions);
     }
 }
 

@@ -110,7 +110,10 @@ impl Staging {
     /// Moves the staging folder onto the target, replacing an older fireswarm folder there.
     pub fn commit(mut self) -> anyhow::Result<PathBuf> {
         if self.target.exists() {
-            let old = self.staging.with_extension("old");
+            // Not `.NAME.partial-*`: a crash right here must not leave a folder that looks
+            // resumable.
+            let name = self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let old = self.staging.with_file_name(format!(".{name}.replaced-{}", std::process::id()));
             std::fs::rename(&self.target, &old)
                 .with_context(|| format!("moving the old {} aside", self.target.display()))?;
             std::fs::rename(&self.staging, &self.target)

@@ -154,6 +154,13 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
             assert!(err.contains(file) && err.contains(key), "{cmd} {file}: {err}");
         }
     }
+    // `check` validates the learner sections too.
+    std::fs::write(tmp.path().join("ddpg.toml"), "[ddpg]\nbatchsize = 2\n").unwrap();
+    let o = fireswarm(&["check", "ddpg.toml"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ddpg.batchsize"), "{}", text(&o));
+    std::fs::remove_file(tmp.path().join("ddpg.toml")).unwrap();
+
     // A folder named like a built-in (e.g. a run folder) does not hide the built-in.
     std::fs::create_dir(tmp.path().join("paper-3uav")).unwrap();
     let o = fireswarm(&["check", "paper-3uav"], tmp.path());

@@ -4,6 +4,8 @@ use crate::{cli::CheckArgs, input};
 
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
+    // The learner sections too, though only learning methods read them.
+    crate::learning::LearnConfig::from_scenario(&s)?;
     let c = &s.config;
     let g = s.fire.grid();
     println!(

@@ -1,22 +1,16 @@
 //! `fireswarm eval`: re-evaluate a saved run (its resolved scenario and, for a learner, its
 //! last checkpoint) and write `eval.json` next to its summary.
 
-use std::sync::Arc;
-
 use anyhow::Context;
 use fireswarm_learn::{checkpoint, ActionSpec, CandleDdpg, DdpgLearner};
-use fireswarm_sim::{
-    policy::{Geometric, Policy},
-    FireSwarmEnv,
-};
+use fireswarm_sim::FireSwarmEnv;
 use serde_json::json;
 
 use crate::{
     cli::EvalArgs,
-    evaluation::{evaluate, summarise},
+    evaluation::{evaluate, fire_history, summarise},
     input::{self, bad},
-    learning::{LearnConfig, LearnedPolicy},
-    progress,
+    learning::{self, LearnConfig},
 };
 
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
@@ -50,14 +44,8 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         other => return Err(bad(format!("{}: unknown method `{other}`", summary_path.display()))),
     };
 
-    let bar = progress::bar(1000, "fire history", args.quiet);
-    let fire = Arc::new(scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64)));
-    bar.finish_and_clear();
-    let mut env = FireSwarmEnv::new(&scenario, fire);
-    let mut policy: Box<dyn Policy + '_> = match &learner {
-        Some(l) => Box::new(LearnedPolicy::new(l, n)),
-        None => Box::new(Geometric::new(scenario.config.geometric)),
-    };
+    let mut env = FireSwarmEnv::new(&scenario, fire_history(&scenario, args.quiet));
+    let mut policy = learning::policy(&scenario, learner.as_ref());
     let episodes = evaluate(&mut env, policy.as_mut(), &scenario, seed, args.quiet, &mut |_| {})?;
     let out =
         json!({ "method": method, "seed": seed, "eval": summarise(&episodes, n), "episodes": episodes });

@@ -2,20 +2,17 @@
 //! `config.toml` (resolved, written first), `summary.json`, `trajectories.csv`,
 //! `fronts.geojson`, `timing.json` and the plots.
 
-use std::{path::PathBuf, sync::Arc, time::Instant};
+use std::{path::PathBuf, time::Instant};
 
 use fireswarm_fire::export::fronts_geojson;
-use fireswarm_sim::{
-    policy::{Geometric, Policy},
-    FireSwarmEnv,
-};
+use fireswarm_sim::FireSwarmEnv;
 use serde_json::json;
 
 use crate::{
     cli::{Method, RunArgs},
-    evaluation::{evaluate, summarise},
+    evaluation::{evaluate, fire_history, summarise},
     input,
-    learning::{train_ddpg, LearnConfig, LearnedPolicy},
+    learning::{self, train_ddpg, LearnConfig},
     plots, progress,
     rundir::Staging,
 };
@@ -71,9 +68,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let quiet = args.scenario.quiet;
     let started = Instant::now();
-    let bar = progress::bar(1000, "fire history", quiet);
-    let fire = Arc::new(scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64)));
-    bar.finish_and_clear();
+    let fire = fire_history(&scenario, quiet);
     let fire_s = started.elapsed().as_secs_f64();
 
     let n = scenario.config.fleet.n_uavs;
@@ -93,10 +88,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     let train_s = train_started.elapsed().as_secs_f64();
     let mut env = FireSwarmEnv::new(&scenario, fire.clone());
-    let mut policy: Box<dyn Policy + '_> = match &learner {
-        Some(l) => Box::new(LearnedPolicy::new(l, n)),
-        None => Box::new(Geometric::new(scenario.config.geometric)),
-    };
+    let mut policy = learning::policy(&scenario, learner.as_ref());
     let mut writer = csv::Writer::from_path(dir.join("trajectories.csv"))?;
     let mut csv_error = None;
     let eval_started = Instant::now();
