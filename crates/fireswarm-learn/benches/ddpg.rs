@@ -7,6 +7,10 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use fireswarm_learn::{ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner};
 
+/// The allocator the `fireswarm` binary uses (see its `main.rs`).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn batch(n: usize, b: usize, obs: usize) -> Batch {
     let v = |len: usize, k: f32| (0..len).map(|i| ((i as f32) * k).sin()).collect::<Vec<f32>>();
     Batch {

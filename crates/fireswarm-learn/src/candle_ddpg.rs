@@ -11,7 +11,7 @@
 //! action group with its squash; critic `[obs, action] -> hidden -> hidden -> 1` (ReLU).
 //! Weights and biases start uniform in `±1/sqrt(fan_in)` (PyTorch's default for `Linear`).
 
-use candle_core::{backprop::GradStore, Device, Tensor, Var};
+use candle_core::{Device, Tensor};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -19,35 +19,90 @@ use crate::{
     config::DdpgConfig,
     error::LearnError,
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
+    mlp,
     spec::{ActionSpec, Squash},
 };
 
-/// The parameters of one network (actor or critic) for all agents: the candle variables that
-/// autodiff sees, with a host copy of each, their targets, and Adam's moments.
+/// The parameters of one network (actor or critic) for all agents, on the host, with their
+/// targets and Adam's moments, and the candle tensors the forward passes use.
 ///
 /// Adam (Kingma & Ba 2015) and the soft target update run on the host copies in one fused
 /// loop per tensor, instead of a dozen candle operations each (each allocating a tensor):
 /// measured, that was most of an update's time for tensors this small.
+///
+/// Parameters from `heads_from` on are `(weight, bias)` pairs of output heads: they are kept
+/// (and named, checkpointed, federated) one head at a time, and run as one fused layer whose
+/// outputs are the heads' outputs side by side.
 #[derive(Debug)]
 struct Group {
     names: Vec<String>,
     shapes: Vec<Vec<usize>>,
-    vars: Vec<Var>,
     theta: Vec<Vec<f32>>,
     target: Vec<Vec<f32>>,
-    target_tensors: Vec<Tensor>,
     m: Vec<Vec<f32>>,
     v: Vec<Vec<f32>>,
     step: usize,
     lr: f64,
+    heads_from: usize,
+    /// The online parameters as forward passes take them (heads fused).
+    online_tensors: Vec<Tensor>,
+    /// The target parameters, likewise.
+    target_tensors: Vec<Tensor>,
 }
 
 const BETA1: f64 = 0.9;
 const BETA2: f64 = 0.999;
 const ADAM_EPS: f32 = 1e-8;
 
+/// `x`, or 0 where `x` is subnormal.
+///
+/// A parameter whose gradient is exactly 0 (a dead ReLU's weights) has its first moment decay
+/// by `BETA1` each step into the subnormal range, where `0.9 * m` rounds back to the smallest
+/// subnormal and stays there for good; x86 computes on subnormals about a hundred times more
+/// slowly, and that was measured at a fifth of an update's time. Values this small (below
+/// 1.2e-38) change nothing in Adam's step.
+#[inline(always)]
+fn flush_subnormal(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// `[online, target, m, v]` of each parameter, checked, and the step count.
 type Staged = (Vec<[Vec<f32>; 4]>, usize);
+
+/// Joins `[N, rows, cols_k]` arrays along their last axis.
+fn fuse_columns(parts: &[(&[f32], &[usize])]) -> (Vec<f32>, Vec<usize>) {
+    let (n, rows) = (parts[0].1[0], parts[0].1[1]);
+    let cols: usize = parts.iter().map(|(_, s)| s[2]).sum();
+    let mut out = Vec::with_capacity(n * rows * cols);
+    for a in 0..n {
+        for r in 0..rows {
+            for (data, shape) in parts {
+                let c = shape[2];
+                let at = (a * rows + r) * c;
+                out.extend_from_slice(&data[at..at + c]);
+            }
+        }
+    }
+    (out, vec![n, rows, cols])
+}
+
+/// The inverse of [`fuse_columns`]: splits `[N, rows, sum(cols)]` into `[N, rows, cols_k]`.
+fn split_columns(fused: &[f32], n: usize, rows: usize, cols: &[usize]) -> Vec<Vec<f32>> {
+    let total: usize = cols.iter().sum();
+    let mut out: Vec<Vec<f32>> = cols.iter().map(|c| Vec::with_capacity(n * rows * c)).collect();
+    for row in fused.chunks_exact(total).take(n * rows) {
+        let mut at = 0;
+        for (part, &c) in out.iter_mut().zip(cols) {
+            part.extend_from_slice(&row[at..at + c]);
+            at += c;
+        }
+    }
+    out
+}
 
 impl Group {
     fn new(
@@ -55,70 +110,97 @@ impl Group {
         shapes: Vec<Vec<usize>>,
         theta: Vec<Vec<f32>>,
         lr: f64,
+        heads_from: usize,
     ) -> Result<Self, LearnError> {
-        let tensor = |d: &Vec<f32>, s: &Vec<usize>| Tensor::from_slice(d, s.as_slice(), &Device::Cpu);
-        let vars = theta
-            .iter()
-            .zip(&shapes)
-            .map(|(d, s)| Var::from_tensor(&tensor(d, s)?))
-            .collect::<Result<_, _>>()?;
-        let target_tensors =
-            theta.iter().zip(&shapes).map(|(d, s)| tensor(d, s)).collect::<Result<_, _>>()?;
         let zeros: Vec<Vec<f32>> = theta.iter().map(|d| vec![0.0; d.len()]).collect();
-        Ok(Self {
+        let mut group = Self {
             names,
             shapes,
-            vars,
             target: theta.clone(),
             theta,
-            target_tensors,
             m: zeros.clone(),
             v: zeros,
             step: 0,
             lr,
-        })
+            heads_from,
+            online_tensors: Vec::new(),
+            target_tensors: Vec::new(),
+        };
+        group.online_tensors = group.tensors(&group.theta)?;
+        group.target_tensors = group.tensors(&group.target)?;
+        Ok(group)
     }
 
-    /// Tensors of the online parameters, tracked by autodiff.
-    fn tracked(&self) -> Vec<Tensor> {
-        self.vars.iter().map(|v| v.as_tensor().clone()).collect()
+    /// `data` (online or target values, one per parameter) laid out for the forward pass.
+    fn tensors(&self, data: &[Vec<f32>]) -> Result<Vec<Tensor>, LearnError> {
+        let tensor = |d: &[f32], s: &[usize]| Tensor::from_slice(d, s, &Device::Cpu);
+        let mut out = Vec::with_capacity(self.heads_from + 2);
+        for (d, shape) in data.iter().zip(&self.shapes).take(self.heads_from) {
+            out.push(tensor(d, shape)?);
+        }
+        if self.heads_from < data.len() {
+            for first in [self.heads_from, self.heads_from + 1] {
+                let parts: Vec<(&[f32], &[usize])> = (first..data.len())
+                    .step_by(2)
+                    .map(|k| (data[k].as_slice(), self.shapes[k].as_slice()))
+                    .collect();
+                let (fused, shape) = fuse_columns(&parts);
+                out.push(tensor(&fused, &shape)?);
+            }
+        }
+        Ok(out)
     }
 
-    /// Tensors of the online parameters, outside the autodiff graph.
-    fn frozen(&self) -> Vec<Tensor> {
-        self.vars.iter().map(|v| v.as_tensor().detach()).collect()
+    /// Gradients in the layout of [`Group::tensors`], back to one per parameter.
+    fn unfuse(&self, grads: &[Tensor]) -> Result<Vec<Vec<f32>>, LearnError> {
+        let host = |t: &Tensor| t.flatten_all().and_then(|t| t.to_vec1::<f32>());
+        let mut out = Vec::with_capacity(self.names.len());
+        for g in &grads[..self.heads_from] {
+            out.push(host(g)?);
+        }
+        if self.heads_from < self.names.len() {
+            let cols: Vec<usize> =
+                (self.heads_from..self.names.len()).step_by(2).map(|k| self.shapes[k][2]).collect();
+            let (w, b) = (&grads[self.heads_from], &grads[self.heads_from + 1]);
+            let (n, rows, _) = w.dims3()?;
+            let weights = split_columns(&host(w)?, n, rows, &cols);
+            let biases = split_columns(&host(b)?, n, 1, &cols);
+            for (w, b) in weights.into_iter().zip(biases) {
+                out.push(w);
+                out.push(b);
+            }
+        }
+        Ok(out)
     }
 
-    fn adam_step(&mut self, grads: &GradStore) -> Result<(), LearnError> {
+    fn adam_step(&mut self, grads: &[Tensor]) -> Result<(), LearnError> {
+        let grads = self.unfuse(grads)?;
         self.step += 1;
         let step_size = (self.lr / (1.0 - BETA1.powi(self.step as i32))) as f32;
         let bias2 = (1.0 - BETA2.powi(self.step as i32)) as f32;
         let (b1, b2) = (BETA1 as f32, BETA2 as f32);
-        for k in 0..self.vars.len() {
-            let Some(g) = grads.get(self.vars[k].as_tensor()) else { continue };
-            let g = g.flatten_all()?.to_vec1::<f32>()?;
+        let inv_sqrt_bias2 = 1.0 / bias2.sqrt();
+        for (k, g) in grads.iter().enumerate() {
             let (theta, m, v) = (&mut self.theta[k], &mut self.m[k], &mut self.v[k]);
-            let inv_sqrt_bias2 = 1.0 / bias2.sqrt();
             // Zipped iterators, no indexing: the loop vectorises.
-            for (((t, m), v), &g) in theta.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(&g) {
-                *m = b1 * *m + (1.0 - b1) * g;
-                *v = b2 * *v + (1.0 - b2) * g * g;
+            for (((t, m), v), &g) in theta.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(g) {
+                *m = flush_subnormal(b1 * *m + (1.0 - b1) * g);
+                *v = flush_subnormal(b2 * *v + (1.0 - b2) * g * g);
                 *t -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + ADAM_EPS);
             }
-            self.vars[k].set(&Tensor::from_slice(theta, self.shapes[k].as_slice(), &Device::Cpu)?)?;
         }
+        self.online_tensors = self.tensors(&self.theta)?;
         Ok(())
     }
 
     fn soft_update(&mut self, tau: f64) -> Result<(), LearnError> {
         let tau = tau as f32;
-        for k in 0..self.theta.len() {
-            for (t, p) in self.target[k].iter_mut().zip(&self.theta[k]) {
+        for (target, theta) in self.target.iter_mut().zip(&self.theta) {
+            for (t, p) in target.iter_mut().zip(theta) {
                 *t = (1.0 - tau) * *t + tau * p;
             }
-            self.target_tensors[k] =
-                Tensor::from_slice(&self.target[k], self.shapes[k].as_slice(), &Device::Cpu)?;
         }
+        self.target_tensors = self.tensors(&self.target)?;
         Ok(())
     }
 
@@ -182,11 +264,11 @@ impl Group {
 
     fn apply(&mut self, (staged, step): Staged) -> Result<(), LearnError> {
         for (k, [online, target, m, v]) in staged.into_iter().enumerate() {
-            self.vars[k].set(&Tensor::from_slice(&online, self.shapes[k].as_slice(), &Device::Cpu)?)?;
-            self.target_tensors[k] = Tensor::from_slice(&target, self.shapes[k].as_slice(), &Device::Cpu)?;
             (self.theta[k], self.target[k], self.m[k], self.v[k]) = (online, target, m, v);
         }
         self.step = step;
+        self.online_tensors = self.tensors(&self.theta)?;
+        self.target_tensors = self.tensors(&self.target)?;
         Ok(())
     }
 }
@@ -201,21 +283,45 @@ pub struct CandleDdpg {
     device: Device,
     actor: Group,
     critic: Group,
+    squash: SquashColumns,
 }
 
-/// `x W + b` for every agent: `x` `[N, B, in]`, `w` `[N, in, out]`, `b` `[N, 1, out]`.
-///
-/// The bias enters as `ones[N, B, 1] b`, a matmul, rather than a broadcast add: the backward
-/// pass of a broadcast add sums over the batch axis with a strided reduction that was measured
-/// at a tenth of an update's time, where the matmul's backward is one small gemm.
-/// Without `grad`, nothing will be differentiated and the plain broadcast add is faster.
-fn linear(x: &Tensor, w: &Tensor, b: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
-    if !grad {
-        return x.matmul(w)?.broadcast_add(b);
+/// Every head's squash and scale as one per-column map on the fused head output `z`:
+/// `a = out_scale * tanh(in_scale * z) + offset`, since `sigmoid(z) = (tanh(z / 2) + 1) / 2`.
+/// Each factor is `[1, 1, action_dim]`.
+#[derive(Debug)]
+struct SquashColumns {
+    in_scale: Tensor,
+    out_scale: Tensor,
+    offset: Tensor,
+    /// `in_scale * out_scale`, the chain-rule factor of the backward pass.
+    gain: Tensor,
+}
+
+impl SquashColumns {
+    fn new(spec: &ActionSpec, device: &Device) -> Result<Self, LearnError> {
+        let (mut ins, mut outs, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
+        for head in &spec.heads {
+            let (i, o, off) = match head.squash {
+                Squash::Tanh => (1.0, head.scale, 0.0),
+                Squash::Sigmoid => (0.5, head.scale / 2.0, head.scale / 2.0),
+            };
+            ins.extend(std::iter::repeat_n(i, head.size));
+            outs.extend(std::iter::repeat_n(o, head.size));
+            offsets.extend(std::iter::repeat_n(off, head.size));
+        }
+        let gain: Vec<f32> = ins.iter().zip(&outs).map(|(i, o)| i * o).collect();
+        let t = |v: &[f32]| Tensor::from_slice(v, (1, 1, v.len()), device);
+        Ok(Self { in_scale: t(&ins)?, out_scale: t(&outs)?, offset: t(&offsets)?, gain: t(&gain)? })
     }
-    let (n, batch, _) = x.dims3()?;
-    let ones = Tensor::ones((n, batch, 1), x.dtype(), x.device())?;
-    x.matmul(w)? + ones.matmul(b)?
+}
+
+/// An actor's forward pass: the actions, the `tanh` values behind them, and the trace of its
+/// MLP.
+struct ActorPass {
+    actions: Tensor,
+    tanh: Tensor,
+    trace: mlp::Trace,
 }
 
 /// A layer's name, fan-in and fan-out.
@@ -233,6 +339,9 @@ fn layers(obs_dim: usize, spec: &ActionSpec, hidden: usize) -> (Vec<LayerShape>,
     (actor, critic)
 }
 
+/// The actor's parameters before its heads: two hidden layers, a weight and a bias each.
+const ACTOR_TRUNK_PARAMS: usize = 4;
+
 impl CandleDdpg {
     /// `n` fresh agents for observations of `obs_dim` and actions `spec`, initialised from
     /// `seed`.
@@ -245,7 +354,7 @@ impl CandleDdpg {
     ) -> Result<Self, LearnError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (actor_layers, critic_layers) = layers(obs_dim, &spec, cfg.hidden);
-        let mut init = |specs: &[LayerShape], lr: f64| -> Result<Group, LearnError> {
+        let mut init = |specs: &[LayerShape], lr: f64, heads_from: usize| -> Result<Group, LearnError> {
             let (mut names, mut shapes, mut theta) = (Vec::new(), Vec::new(), Vec::new());
             for (name, fan_in, fan_out) in specs {
                 let bound = 1.0 / (*fan_in as f32).sqrt();
@@ -258,35 +367,66 @@ impl CandleDdpg {
                     shapes.push(shape);
                 }
             }
-            Group::new(names, shapes, theta, lr)
+            let heads_from = heads_from.min(names.len());
+            Group::new(names, shapes, theta, lr, heads_from)
         };
-        let actor = init(&actor_layers, cfg.actor_lr)?;
-        let critic = init(&critic_layers, cfg.critic_lr)?;
-        Ok(Self { n, obs_dim, spec, cfg, device: Device::Cpu, actor, critic })
+        let actor = init(&actor_layers, cfg.actor_lr, ACTOR_TRUNK_PARAMS)?;
+        let critic = init(&critic_layers, cfg.critic_lr, usize::MAX)?;
+        let device = Device::Cpu;
+        let squash = SquashColumns::new(&spec, &device)?;
+        Ok(Self { n, obs_dim, spec, cfg, device, actor, critic, squash })
     }
 
-    /// `grad`: whether a backward pass will follow (see [`linear`]).
-    fn actor_forward(&self, p: &[Tensor], obs: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
-        let h = linear(obs, &p[0], &p[1], grad)?.relu()?;
-        let h = linear(&h, &p[2], &p[3], grad)?.relu()?;
-        let mut outs = Vec::with_capacity(self.spec.heads.len());
-        for (k, head) in self.spec.heads.iter().enumerate() {
-            let z = linear(&h, &p[4 + 2 * k], &p[5 + 2 * k], grad)?;
-            let a = match head.squash {
-                Squash::Tanh => z.tanh()?,
-                // sigmoid(z) = (tanh(z / 2) + 1) / 2, built from differentiable primitives.
-                Squash::Sigmoid => z.affine(0.5, 0.0)?.tanh()?.affine(0.5, 0.5)?,
-            };
-            outs.push(if head.scale != 1.0 { a.affine(head.scale as f64, 0.0)? } else { a });
-        }
-        Tensor::cat(&outs, 2)
+    fn actor_forward(&self, params: &[Tensor], obs: &Tensor) -> candle_core::Result<ActorPass> {
+        let trace = mlp::forward(params, obs)?;
+        let tanh = trace.out.broadcast_mul(&self.squash.in_scale)?.tanh()?;
+        let actions = tanh.broadcast_mul(&self.squash.out_scale)?.broadcast_add(&self.squash.offset)?;
+        Ok(ActorPass { actions, tanh, trace })
     }
 
-    fn critic_forward(p: &[Tensor], obs: &Tensor, act: &Tensor, grad: bool) -> candle_core::Result<Tensor> {
-        let x = Tensor::cat(&[obs, act], 2)?;
-        let h = linear(&x, &p[0], &p[1], grad)?.relu()?;
-        let h = linear(&h, &p[2], &p[3], grad)?.relu()?;
-        linear(&h, &p[4], &p[5], grad)
+    /// The critic's gradients (in [`Group::tensors`] layout) for the loss
+    /// `sum over agents of mean((Q(s, a) - y)^2)`, `y = r + gamma * not_done * Q'(s', mu'(s'))`,
+    /// and the errors `Q - y`, `[N, B, 1]`. `ones` is `[N, 1, B]`.
+    fn critic_gradients(
+        &self,
+        obs: &Tensor,
+        act: &Tensor,
+        rew: &Tensor,
+        next: &Tensor,
+        not_done: &Tensor,
+        ones: &Tensor,
+    ) -> candle_core::Result<(Vec<Tensor>, Tensor)> {
+        let next_act = self.actor_forward(&self.actor.target_tensors, next)?.actions;
+        let next_input = Tensor::cat(&[next, &next_act], 2)?;
+        let q_next = mlp::forward(&self.critic.target_tensors, &next_input)?.out;
+        let y = (rew + ((q_next * not_done)? * self.cfg.gamma)?)?;
+        let input = Tensor::cat(&[obs, act], 2)?;
+        let trace = mlp::forward(&self.critic.online_tensors, &input)?;
+        let error = (&trace.out - y)?;
+        let d_q = error.affine(2.0 / obs.dim(1)? as f64, 0.0)?;
+        let wanted = mlp::Wanted { params: true, input: false };
+        let (grads, _) = mlp::backward(&self.critic.online_tensors, &trace, &d_q, ones, wanted)?;
+        Ok((grads, error))
+    }
+
+    /// The actor's gradients (in [`Group::tensors`] layout) for the loss
+    /// `-sum over agents of mean(Q(s, mu(s)))`, the critic's parameters held fixed, and
+    /// `Q(s, mu(s))`, `[N, B, 1]`.
+    fn actor_gradients(&self, obs: &Tensor, ones: &Tensor) -> candle_core::Result<(Vec<Tensor>, Tensor)> {
+        let (n, b, o) = obs.dims3()?;
+        let pass = self.actor_forward(&self.actor.online_tensors, obs)?;
+        let input = Tensor::cat(&[obs, &pass.actions], 2)?;
+        let trace = mlp::forward(&self.critic.online_tensors, &input)?;
+        let d_q = Tensor::full(-1.0 / b as f32, (n, b, 1), obs.device())?;
+        let wanted = mlp::Wanted { params: false, input: true };
+        let (_, d_input) = mlp::backward(&self.critic.online_tensors, &trace, &d_q, ones, wanted)?;
+        let Some(d_input) = d_input else { candle_core::bail!("no input gradient") };
+        let d_actions = d_input.narrow(2, o, self.spec.dim())?;
+        // a = out * tanh(in * z) + offset  =>  da/dz = in * out * (1 - tanh^2).
+        let d_z = (d_actions * pass.tanh.sqr()?.affine(-1.0, 1.0)?)?.broadcast_mul(&self.squash.gain)?;
+        let wanted = mlp::Wanted { params: true, input: false };
+        let (grads, _) = mlp::backward(&self.actor.online_tensors, &pass.trace, &d_z, ones, wanted)?;
+        Ok((grads, trace.out))
     }
 
     fn check_len(what: &'static str, v: &[f32], expected: usize) -> Result<(), LearnError> {
@@ -295,6 +435,11 @@ impl CandleDdpg {
         }
         Ok(())
     }
+}
+
+/// Sums `v`, `[N * B]` in agent-major order, over each agent's `B` entries after `f`, divided by `B`.
+fn per_agent_mean(v: &[f32], batch: usize, f: impl Fn(f32) -> f32) -> Vec<f32> {
+    v.chunks_exact(batch).map(|c| c.iter().map(|&x| f(x)).sum::<f32>() / batch as f32).collect()
 }
 
 impl DdpgLearner for CandleDdpg {
@@ -313,7 +458,7 @@ impl DdpgLearner for CandleDdpg {
             });
         }
         let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
-        let a = self.actor_forward(&self.actor.frozen(), &x, false)?;
+        let a = self.actor_forward(&self.actor.online_tensors, &x)?.actions;
         out.copy_from_slice(&a.flatten_all()?.to_vec1::<f32>()?);
         Ok(())
     }
@@ -331,30 +476,20 @@ impl DdpgLearner for CandleDdpg {
         let rew = Tensor::from_slice(&batch.rewards, (n, b, 1), dev)?;
         let next = Tensor::from_slice(&batch.next_obs, (n, b, o), dev)?;
         let not_done = Tensor::from_slice(&batch.not_done, (n, b, 1), dev)?;
+        let ones = Tensor::ones((n, 1, b), candle_core::DType::F32, dev)?;
 
-        // Critic: y = r + gamma * (1 - terminated) * Q'(s', mu'(s')).
-        let next_act = self.actor_forward(&self.actor.target_tensors, &next, false)?;
-        let q_next = Self::critic_forward(&self.critic.target_tensors, &next, &next_act, false)?;
-        let y = (rew + ((q_next * not_done)? * self.cfg.gamma)?)?.detach();
-        let q = Self::critic_forward(&self.critic.tracked(), &obs, &act, true)?;
-        let critic_per_agent = (q - y)?.sqr()?.mean(1)?; // [n, 1]
-        let grads = critic_per_agent.sum_all()?.backward()?;
+        let (grads, error) = self.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones)?;
         self.critic.adam_step(&grads)?;
-
-        // Actor: maximise Q(s, mu(s)) through the updated, frozen critic.
-        let pi = self.actor_forward(&self.actor.tracked(), &obs, true)?;
-        let q_pi = Self::critic_forward(&self.critic.frozen(), &obs, &pi, true)?;
-        let actor_per_agent = q_pi.mean(1)?.neg()?; // [n, 1]
-        let grads = actor_per_agent.sum_all()?.backward()?;
+        let critic_loss = per_agent_mean(&error.flatten_all()?.to_vec1::<f32>()?, b, |e| e * e);
+        // The actor learns through the critic just updated.
+        let (grads, q) = self.actor_gradients(&obs, &ones)?;
         self.actor.adam_step(&grads)?;
+        let actor_loss = per_agent_mean(&q.flatten_all()?.to_vec1::<f32>()?, b, |q| -q);
 
         // Soft target updates.
         self.actor.soft_update(self.cfg.tau)?;
         self.critic.soft_update(self.cfg.tau)?;
-        Ok(Losses {
-            critic: critic_per_agent.flatten_all()?.to_vec1::<f32>()?,
-            actor: actor_per_agent.flatten_all()?.to_vec1::<f32>()?,
-        })
+        Ok(Losses { critic: critic_loss, actor: actor_loss })
     }
 
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
@@ -388,4 +523,82 @@ pub fn agent_slice(state: &[NamedTensor], i: usize) -> Vec<NamedTensor> {
             NamedTensor { name: t.name.clone(), shape, data: t.data[i * per..(i + 1) * per].to_vec() }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::{DType, Var};
+
+    fn random(shape: &[usize], k: f32) -> Tensor {
+        let len: usize = shape.iter().product();
+        let data: Vec<f32> = (0..len).map(|i| ((i as f32 + 0.5) * k).sin()).collect();
+        Tensor::from_slice(&data, shape, &Device::Cpu).unwrap()
+    }
+
+    /// Largest difference relative to the largest magnitude of `b`.
+    fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
+        let max = |t: &Tensor| -> f32 {
+            t.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar().unwrap()
+        };
+        max(&(a - b).unwrap()) / max(b)
+    }
+
+    fn vars(tensors: &[Tensor]) -> Vec<Var> {
+        tensors.iter().map(|t| Var::from_tensor(t).unwrap()).collect()
+    }
+
+    /// The hand-derived DDPG gradients equal candle's autograd on the same losses.
+    #[test]
+    fn gradients_match_autograd() {
+        let (n, b, o) = (2, 16, 6);
+        let mut ddpg = CandleDdpg::new(n, o, ActionSpec::fireswarm(), DdpgConfig::default(), 3).unwrap();
+        ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
+        let a = ddpg.spec.dim();
+        let (obs, act, next) = (random(&[n, b, o], 0.37), random(&[n, b, a], 0.71), random(&[n, b, o], 0.53));
+        let rew = random(&[n, b, 1], 1.1);
+        let not_done = Tensor::from_slice(&[1f32, 0.0].repeat(n * b / 2), (n, b, 1), &Device::Cpu).unwrap();
+        let ones = Tensor::ones((n, 1, b), DType::F32, &Device::Cpu).unwrap();
+
+        // Critic.
+        let (grads, _) = ddpg.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones).unwrap();
+        let next_act = ddpg.actor_forward(&ddpg.actor.target_tensors, &next).unwrap().actions;
+        let q_next = mlp::forward(&ddpg.critic.target_tensors, &Tensor::cat(&[&next, &next_act], 2).unwrap())
+            .unwrap()
+            .out;
+        let y = (&rew + ((q_next * &not_done).unwrap() * 0.99).unwrap()).unwrap();
+        let critic = vars(&ddpg.critic.online_tensors);
+        let p: Vec<Tensor> = critic.iter().map(|v| v.as_tensor().clone()).collect();
+        let q = mlp::forward(&p, &Tensor::cat(&[&obs, &act], 2).unwrap()).unwrap().out;
+        let loss = (q - y).unwrap().sqr().unwrap().mean(1).unwrap().sum_all().unwrap();
+        let reference = loss.backward().unwrap();
+        for (g, v) in grads.iter().zip(&critic) {
+            let d = max_diff(g, reference.get(v.as_tensor()).unwrap());
+            assert!(d < 1e-4, "critic gradient off by {d}");
+        }
+
+        // Actor, through the critic.
+        let (grads, _) = ddpg.actor_gradients(&obs, &ones).unwrap();
+        let actor = vars(&ddpg.actor.online_tensors);
+        let p: Vec<Tensor> = actor.iter().map(|v| v.as_tensor().clone()).collect();
+        let pi = ddpg.actor_forward(&p, &obs).unwrap().actions;
+        let q =
+            mlp::forward(&ddpg.critic.online_tensors, &Tensor::cat(&[&obs, &pi], 2).unwrap()).unwrap().out;
+        let reference = q.mean(1).unwrap().neg().unwrap().sum_all().unwrap().backward().unwrap();
+        assert_eq!(grads.len(), actor.len());
+        for (g, v) in grads.iter().zip(&actor) {
+            let d = max_diff(g, reference.get(v.as_tensor()).unwrap());
+            assert!(d < 1e-4, "actor gradient off by {d}");
+        }
+    }
+
+    #[test]
+    fn fused_heads_split_back_into_their_own_tensors() {
+        let a: Vec<f32> = (0..12).map(|x| x as f32).collect(); // [2, 3, 2]
+        let b: Vec<f32> = (100..106).map(|x| x as f32).collect(); // [2, 3, 1]
+        let (fused, shape) = fuse_columns(&[(&a, &[2, 3, 2]), (&b, &[2, 3, 1])]);
+        assert_eq!(shape, vec![2, 3, 3]);
+        assert_eq!(&fused[..6], &[0.0, 1.0, 100.0, 2.0, 3.0, 101.0]);
+        assert_eq!(split_columns(&fused, 2, 3, &[2, 1]), vec![a, b]);
+    }
 }

@@ -11,6 +11,7 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod learner;
+pub mod mlp;
 pub mod noise;
 pub mod pendulum;
 pub mod replay;

@@ -17,6 +17,12 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// candle allocates a tensor per operation, tens of thousands per second in training; glibc's
+/// allocator hands such blocks back to the system and faults them in again, mimalloc keeps
+/// them: a DDPG update was measured a quarter faster with it (README "Speed").
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     // Before any thread exists: tensor work runs on one thread (see fireswarm_learn).
     fireswarm_learn::use_one_thread();
