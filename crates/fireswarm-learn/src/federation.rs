@@ -1,0 +1,372 @@
+//! Federated averaging of named parameter sets (SPEC §6): the server's side, knowing nothing of
+//! UAVs or of the networks behind the names.
+//!
+//! A round takes each client's parameters (a list of [`NamedTensor`]s) and a log-weight, leaves
+//! out every client whose parameters are missing, of the wrong shape or non-finite, and returns
+//! the weighted mean of the others. Weights are normalised from log-weights with the largest
+//! subtracted first (log-sum-exp), so they are defined even where every `exp` would underflow:
+//!
+//! - `fedavg` (McMahan et al. 2017): `w_i ∝ n_i`, the client's number of samples;
+//! - `weighted` (the paper's eq. 12): `w_i ∝ exp(-dev_i / sigma)`, `dev_i` the client's
+//!   formation deviation — clients that hold formation better count more.
+//!
+//! Each client then moves part of the way to the global parameters: `theta <- (1 - tau_g) theta
+//! + tau_g theta_global` ([`blend`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::learner::NamedTensor;
+
+/// How clients are weighted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Rule {
+    /// Proportional to each client's number of samples.
+    FedAvg,
+    /// `exp(-dev_i / sigma)`, the paper's performance weights.
+    Weighted,
+}
+
+/// Which parameters are federated, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scope {
+    /// The paper's choice (§3): the actor heads that govern speed, `v_d` and `k_v`.
+    Paper,
+    /// Every actor parameter.
+    Actor,
+    /// Actor and critic.
+    All,
+}
+
+impl Scope {
+    /// Whether parameter `name` (e.g. `actor.head.v_d.weight`) is federated.
+    pub fn includes(self, name: &str) -> bool {
+        match self {
+            Scope::Paper => name.starts_with("actor.head.v_d.") || name.starts_with("actor.head.k_v."),
+            Scope::Actor => name.starts_with("actor."),
+            Scope::All => name.starts_with("actor.") || name.starts_with("critic."),
+        }
+    }
+}
+
+/// What a round period counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RoundUnit {
+    /// Environment steps.
+    Steps,
+    /// Training episodes.
+    Episodes,
+}
+
+/// Federation settings; `--method fedavg|weighted` picks the rule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FederationConfig {
+    /// Weighting rule. Default `weighted`.
+    pub rule: Rule,
+    /// Federated parameters. Default `paper`.
+    pub scope: Scope,
+    /// A round every this many `round_unit`s. Default 1.
+    pub round_every: usize,
+    /// Unit of `round_every`. Default `episodes`.
+    pub round_unit: RoundUnit,
+    /// Blend towards the global parameters. Default 0.075 (the paper's).
+    pub tau_g: f64,
+    /// Temperature of the `weighted` rule. Default 0.5 (SPEC §6).
+    pub sigma: f64,
+}
+
+impl Default for FederationConfig {
+    fn default() -> Self {
+        Self {
+            rule: Rule::Weighted,
+            scope: Scope::Paper,
+            round_every: 1,
+            round_unit: RoundUnit::Episodes,
+            tau_g: 0.075,
+            sigma: 0.5,
+        }
+    }
+}
+
+impl FederationConfig {
+    /// Checks every value; the error names the key under `prefix` (e.g. `federation`).
+    pub fn validate(&self, prefix: &str) -> Result<(), (String, String)> {
+        if self.round_every == 0 {
+            return Err((format!("{prefix}.round_every"), "must be >= 1".into()));
+        }
+        if !(self.tau_g.is_finite() && (0.0..=1.0).contains(&self.tau_g)) {
+            return Err((format!("{prefix}.tau_g"), format!("must be in [0, 1], got {}", self.tau_g)));
+        }
+        if !(self.sigma.is_finite() && self.sigma > 0.0) {
+            return Err((
+                format!("{prefix}.sigma"),
+                format!("must be a finite number > 0, got {}", self.sigma),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Each client's log-weight from its input (`n_i` for `fedavg`, `dev_i` for `weighted`).
+    /// A NaN input gives a NaN log-weight, which leaves the client out of the round.
+    pub fn log_weights(&self, inputs: &[f64]) -> Vec<f64> {
+        inputs
+            .iter()
+            .map(|&x| match self.rule {
+                Rule::FedAvg if x >= 0.0 => x.ln(),
+                Rule::FedAvg => f64::NAN,
+                Rule::Weighted => -x / self.sigma,
+            })
+            .collect()
+    }
+}
+
+/// What happened in one round.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoundReport {
+    /// Normalised weight of every client (0 for those left out).
+    pub weights: Vec<f64>,
+    /// Clients whose parameters were averaged.
+    pub included: Vec<usize>,
+    /// Clients left out, with the reason.
+    pub excluded: Vec<(usize, String)>,
+    /// Why nothing changed, if nothing did.
+    pub skipped: Option<String>,
+}
+
+/// Why client parameters cannot enter a round, if they cannot.
+fn defect(template: &[(String, Vec<usize>)], params: &[NamedTensor], log_weight: f64) -> Option<String> {
+    if log_weight.is_nan() || log_weight == f64::INFINITY {
+        return Some(format!("weight is not a number (log-weight {log_weight})"));
+    }
+    for (name, shape) in template {
+        let Some(t) = params.iter().find(|t| &t.name == name) else {
+            return Some(format!("{name}: missing"));
+        };
+        if &t.shape != shape || t.data.len() != shape.iter().product::<usize>() {
+            return Some(format!("{name}: shape {:?}, expected {shape:?}", t.shape));
+        }
+        if let Some(bad) = t.data.iter().find(|v| !v.is_finite()) {
+            return Some(format!("{name}: holds a non-finite value ({bad})"));
+        }
+    }
+    None
+}
+
+/// The weighted mean of the clients' parameters named in `template` (name and shape), with
+/// each client's log-weight; `None` (and the reason in the report) where no client is valid or
+/// every weight is zero. Accumulates in f64.
+pub fn aggregate(
+    template: &[(String, Vec<usize>)],
+    clients: &[Vec<NamedTensor>],
+    log_weights: &[f64],
+) -> (Option<Vec<NamedTensor>>, RoundReport) {
+    assert_eq!(clients.len(), log_weights.len(), "one log-weight per client");
+    let mut report =
+        RoundReport { weights: vec![0.0; clients.len()], included: vec![], excluded: vec![], skipped: None };
+    for (i, (params, &lw)) in clients.iter().zip(log_weights).enumerate() {
+        match defect(template, params, lw) {
+            Some(reason) => report.excluded.push((i, reason)),
+            None => report.included.push(i),
+        }
+    }
+    let max = report.included.iter().map(|&i| log_weights[i]).fold(f64::NEG_INFINITY, f64::max);
+    if report.included.is_empty() {
+        report.skipped = Some("no valid client".into());
+        return (None, report);
+    }
+    if max == f64::NEG_INFINITY {
+        report.skipped = Some("every weight is zero".into());
+        return (None, report);
+    }
+    let total: f64 = report.included.iter().map(|&i| (log_weights[i] - max).exp()).sum();
+    for &i in &report.included {
+        report.weights[i] = (log_weights[i] - max).exp() / total;
+    }
+    let global = template
+        .iter()
+        .map(|(name, shape)| {
+            let mut sum = vec![0.0f64; shape.iter().product()];
+            for &i in &report.included {
+                let w = report.weights[i];
+                let t = clients[i].iter().find(|t| &t.name == name).expect("checked above");
+                for (s, &v) in sum.iter_mut().zip(&t.data) {
+                    *s += w * v as f64;
+                }
+            }
+            NamedTensor {
+                name: name.clone(),
+                shape: shape.clone(),
+                data: sum.iter().map(|&v| v as f32).collect(),
+            }
+        })
+        .collect();
+    (Some(global), report)
+}
+
+/// `local <- (1 - tau_g) local + tau_g global`.
+pub fn blend(local: &mut [f32], global: &[f32], tau_g: f64) {
+    let tau = tau_g as f32;
+    for (l, &g) in local.iter_mut().zip(global) {
+        *l = (1.0 - tau) * *l + tau * g;
+    }
+}
+
+/// Stacked tensors (`[N, ...]`, agent axis first) as N clients' parameter sets.
+pub fn unstack(stacked: &[NamedTensor], n: usize) -> Vec<Vec<NamedTensor>> {
+    (0..n)
+        .map(|i| {
+            stacked
+                .iter()
+                .map(|t| {
+                    let per = t.data.len() / n;
+                    NamedTensor {
+                        name: t.name.clone(),
+                        shape: t.shape[1..].to_vec(),
+                        data: t.data[i * per..(i + 1) * per].to_vec(),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn client(w: &[f32], b: f32) -> Vec<NamedTensor> {
+        vec![
+            NamedTensor { name: "actor.head.v_d.weight".into(), shape: vec![w.len()], data: w.to_vec() },
+            NamedTensor { name: "actor.head.v_d.bias".into(), shape: vec![1], data: vec![b] },
+        ]
+    }
+
+    fn template() -> Vec<(String, Vec<usize>)> {
+        vec![("actor.head.v_d.weight".into(), vec![2]), ("actor.head.v_d.bias".into(), vec![1])]
+    }
+
+    fn weighted() -> FederationConfig {
+        FederationConfig::default()
+    }
+
+    #[test]
+    fn equal_models_stay_equal() {
+        let c = client(&[0.3, -1.25], 0.7);
+        let clients = vec![c.clone(), c.clone(), c.clone()];
+        let lw = weighted().log_weights(&[0.1, 2.0, 7.0]);
+        let (global, report) = aggregate(&template(), &clients, &lw);
+        assert_eq!(global.unwrap(), c);
+        assert_eq!(report.included, vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn hand_computed_weighted_mean() {
+        // dev 0 and 0.5 with sigma 0.5: weights e^0 : e^-1 = 1 : 0.3679 -> 0.7311, 0.2689.
+        let clients = vec![client(&[1.0, 0.0], 2.0), client(&[0.0, 1.0], -2.0)];
+        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&[0.0, 0.5]));
+        let w0 = 1.0 / (1.0 + (-1.0f64).exp());
+        assert!((report.weights[0] - w0).abs() < 1e-12 && (report.weights[0] - 0.731_058_6).abs() < 1e-6);
+        let g = global.unwrap();
+        assert!((g[0].data[0] as f64 - w0).abs() < 1e-6);
+        assert!((g[0].data[1] as f64 - (1.0 - w0)).abs() < 1e-6);
+        assert!((g[1].data[0] as f64 - (2.0 * w0 - 2.0 * (1.0 - w0))).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fedavg_weights_by_sample_count() {
+        let fedavg = FederationConfig { rule: Rule::FedAvg, ..Default::default() };
+        let clients = vec![client(&[4.0, 0.0], 0.0), client(&[0.0, 4.0], 0.0)];
+        let (global, report) = aggregate(&template(), &clients, &fedavg.log_weights(&[300.0, 100.0]));
+        assert!((report.weights[0] - 0.75).abs() < 1e-12 && (report.weights[1] - 0.25).abs() < 1e-12);
+        let g = &global.unwrap()[0].data;
+        assert!((g[0] - 3.0).abs() < 1e-6 && (g[1] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn weights_that_all_underflow_are_still_defined() {
+        // exp(-dev / 0.5) is 0 in f64 for every client; the ratio e^-2 between them is kept.
+        let devs = [2000.0, 2001.0];
+        assert_eq!((-devs[0] / 0.5f64).exp(), 0.0);
+        let clients = vec![client(&[1.0, 1.0], 1.0), client(&[0.0, 0.0], 0.0)];
+        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&devs));
+        let w0 = 1.0 / (1.0 + (-2.0f64).exp());
+        assert!((report.weights[0] - w0).abs() < 1e-12);
+        assert!(global.unwrap()[1].data[0].is_finite());
+    }
+
+    #[test]
+    fn one_dominant_client_sets_the_global_model() {
+        let clients = vec![client(&[5.0, 6.0], 7.0), client(&[0.0, 0.0], 0.0), client(&[-9.0, 9.0], 1.0)];
+        let (global, report) =
+            aggregate(&template(), &clients, &weighted().log_weights(&[0.0, 400.0, 500.0]));
+        assert_eq!(report.weights[0], 1.0);
+        assert_eq!(global.unwrap(), clients[0]);
+    }
+
+    #[test]
+    fn a_non_finite_or_misshapen_client_is_left_out_and_the_round_completes() {
+        let clients = vec![
+            client(&[1.0, 2.0], 3.0),
+            client(&[f32::NAN, 0.0], 0.0),
+            client(&[1.0, 2.0, 3.0], 0.0),
+            client(&[3.0, 4.0], 5.0),
+        ];
+        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&[0.0; 4]));
+        assert_eq!(report.included, vec![0, 3]);
+        assert_eq!(report.excluded.len(), 2);
+        assert!(report.excluded[0].1.contains("non-finite"), "{:?}", report.excluded);
+        assert!(report.excluded[1].1.contains("shape"), "{:?}", report.excluded);
+        assert_eq!(report.weights, vec![0.5, 0.0, 0.0, 0.5]);
+        assert_eq!(global.unwrap()[0].data, vec![2.0, 3.0]);
+        // A NaN weight input leaves that client out too.
+        let (_, report) = aggregate(&template(), &clients[..1], &weighted().log_weights(&[f64::NAN]));
+        assert_eq!(report.excluded.len(), 1);
+    }
+
+    #[test]
+    fn a_round_without_a_valid_client_changes_nothing() {
+        let clients = vec![client(&[f32::INFINITY, 0.0], 0.0)];
+        let (global, report) = aggregate(&template(), &clients, &[0.0]);
+        assert!(global.is_none());
+        assert_eq!(report.skipped.as_deref(), Some("no valid client"));
+        let fedavg = FederationConfig { rule: Rule::FedAvg, ..Default::default() };
+        let (global, report) =
+            aggregate(&template(), &[client(&[1.0, 1.0], 1.0)], &fedavg.log_weights(&[0.0]));
+        assert!(global.is_none());
+        assert_eq!(report.skipped.as_deref(), Some("every weight is zero"));
+    }
+
+    #[test]
+    fn scopes_select_by_name() {
+        let names = [
+            "actor.l1.weight",
+            "actor.head.v_d.bias",
+            "actor.head.k_v.weight",
+            "actor.head.heading.weight",
+            "critic.l1.bias",
+        ];
+        let picked = |s: Scope| names.iter().filter(|n| s.includes(n)).count();
+        assert_eq!(picked(Scope::Paper), 2);
+        assert_eq!(picked(Scope::Actor), 4);
+        assert_eq!(picked(Scope::All), 5);
+        assert!(!Scope::Paper.includes("actor.head.v_d_extra.weight"));
+    }
+
+    #[test]
+    fn blend_moves_tau_g_of_the_way() {
+        let mut local = vec![1.0f32, -1.0];
+        blend(&mut local, &[3.0, 1.0], 0.075);
+        assert!((local[0] - 1.15).abs() < 1e-6 && (local[1] + 0.85).abs() < 1e-6);
+    }
+
+    #[test]
+    fn unstack_splits_the_agent_axis() {
+        let t = NamedTensor { name: "x".into(), shape: vec![2, 1, 2], data: vec![1.0, 2.0, 3.0, 4.0] };
+        let parts = unstack(&[t], 2);
+        assert_eq!(parts[1][0].shape, vec![1, 2]);
+        assert_eq!(parts[1][0].data, vec![3.0, 4.0]);
+    }
+}
