@@ -16,7 +16,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
-    config::DdpgConfig,
+    config::{DdpgConfig, Mixer},
     error::LearnError,
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
     mlp,
@@ -386,7 +386,9 @@ impl CandleDdpg {
 
     /// The critic's gradients (in [`Group::tensors`] layout) for the loss
     /// `sum over agents of mean((Q(s, a) - y)^2)`, `y = r + gamma * not_done * Q'(s', mu'(s'))`,
-    /// and the errors `Q - y`, `[N, B, 1]`. `ones` is `[N, 1, B]`.
+    /// and the errors `Q - y`, `[N, B, 1]`. With the `vdn` mixer, the loss is
+    /// `mean((Q_tot - y_tot)^2)` on sums over agents, and every agent's error is the team's.
+    /// `ones` is `[N, 1, B]`.
     fn critic_gradients(
         &self,
         obs: &Tensor,
@@ -399,10 +401,18 @@ impl CandleDdpg {
         let next_act = self.actor_forward(&self.actor.target_tensors, next)?.actions;
         let next_input = Tensor::cat(&[next, &next_act], 2)?;
         let q_next = mlp::forward(&self.critic.target_tensors, &next_input)?.out;
-        let y = (rew + ((q_next * not_done)? * self.cfg.gamma)?)?;
         let input = Tensor::cat(&[obs, act], 2)?;
         let trace = mlp::forward(&self.critic.online_tensors, &input)?;
-        let error = (&trace.out - y)?;
+        let error = match self.cfg.mixer {
+            Mixer::None => (&trace.out - (rew + ((q_next * not_done)? * self.cfg.gamma)?)?)?,
+            Mixer::Vdn => {
+                // Sums over the agent axis: joint steps, so not_done is the same for every agent.
+                let team_reward = rew.sum_keepdim(0)?;
+                let not_done = not_done.narrow(0, 0, 1)?;
+                let y = (team_reward + ((q_next.sum_keepdim(0)? * not_done)? * self.cfg.gamma)?)?;
+                (trace.out.sum_keepdim(0)? - y)?.broadcast_as(trace.out.shape())?.contiguous()?
+            }
+        };
         let d_q = error.affine(2.0 / obs.dim(1)? as f64, 0.0)?;
         let wanted = mlp::Wanted { params: true, input: false };
         let (grads, _) = mlp::backward(&self.critic.online_tensors, &trace, &d_q, ones, wanted)?;
@@ -551,13 +561,26 @@ mod tests {
     /// The hand-derived DDPG gradients equal candle's autograd on the same losses.
     #[test]
     fn gradients_match_autograd() {
-        let (n, b, o) = (2, 16, 6);
-        let mut ddpg = CandleDdpg::new(n, o, ActionSpec::fireswarm(), DdpgConfig::default(), 3).unwrap();
+        gradients_match_autograd_with(Mixer::None);
+    }
+
+    #[test]
+    fn vdn_gradients_match_autograd() {
+        gradients_match_autograd_with(Mixer::Vdn);
+    }
+
+    fn gradients_match_autograd_with(mixer: Mixer) {
+        let (n, b, o) = (3, 16, 6);
+        let cfg = DdpgConfig { mixer, ..DdpgConfig::default() };
+        let mut ddpg = CandleDdpg::new(n, o, ActionSpec::fireswarm(), cfg, 3).unwrap();
         ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
         let a = ddpg.spec.dim();
         let (obs, act, next) = (random(&[n, b, o], 0.37), random(&[n, b, a], 0.71), random(&[n, b, o], 0.53));
         let rew = random(&[n, b, 1], 1.1);
-        let not_done = Tensor::from_slice(&[1f32, 0.0].repeat(n * b / 2), (n, b, 1), &Device::Cpu).unwrap();
+        let not_done = Tensor::from_slice(&[1f32, 0.0].repeat(b / 2), (1, b, 1), &Device::Cpu)
+            .unwrap()
+            .repeat((n, 1, 1))
+            .unwrap();
         let ones = Tensor::ones((n, 1, b), DType::F32, &Device::Cpu).unwrap();
 
         // Critic.
@@ -566,11 +589,21 @@ mod tests {
         let q_next = mlp::forward(&ddpg.critic.target_tensors, &Tensor::cat(&[&next, &next_act], 2).unwrap())
             .unwrap()
             .out;
-        let y = (&rew + ((q_next * &not_done).unwrap() * 0.99).unwrap()).unwrap();
         let critic = vars(&ddpg.critic.online_tensors);
         let p: Vec<Tensor> = critic.iter().map(|v| v.as_tensor().clone()).collect();
         let q = mlp::forward(&p, &Tensor::cat(&[&obs, &act], 2).unwrap()).unwrap().out;
-        let loss = (q - y).unwrap().sqr().unwrap().mean(1).unwrap().sum_all().unwrap();
+        let loss = match mixer {
+            Mixer::None => {
+                let y = (&rew + ((q_next * &not_done).unwrap() * 0.99).unwrap()).unwrap();
+                (q - y).unwrap().sqr().unwrap().mean(1).unwrap().sum_all().unwrap()
+            }
+            Mixer::Vdn => {
+                let sum = |t: &Tensor| t.sum_keepdim(0).unwrap();
+                let nd = not_done.narrow(0, 0, 1).unwrap();
+                let y = (sum(&rew) + ((sum(&q_next) * nd).unwrap() * 0.99).unwrap()).unwrap();
+                (sum(&q) - y).unwrap().sqr().unwrap().mean(1).unwrap().sum_all().unwrap()
+            }
+        };
         let reference = loss.backward().unwrap();
         for (g, v) in grads.iter().zip(&critic) {
             let d = max_diff(g, reference.get(v.as_tensor()).unwrap());

@@ -30,6 +30,19 @@ impl NoiseConfig {
     }
 }
 
+/// How the agents' critics combine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mixer {
+    /// Independent learners: each critic `Q_i(o_i, a_i)` learns its own agent's reward.
+    None,
+    /// Value decomposition (Sunehag et al. 2018) for continuous actions, as in FACMAC
+    /// (Peng et al. 2021): `Q_tot = sum_i Q_i(o_i, a_i)` is trained on the team reward
+    /// (the sum of the agents' rewards) from minibatches of joint steps; each actor climbs its
+    /// own `Q_i`, which is `Q_tot`'s gradient with respect to its action.
+    Vdn,
+}
+
 /// DDPG hyper-parameters. Paper values (§4): gamma 0.99, tau 0.01, learning rates 3e-4,
 /// replay 1e5, batch 64; the rest are ours (README "DDPG").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -62,6 +75,8 @@ pub struct DdpgConfig {
     pub terminal_reward: f64,
     /// Exploration noise.
     pub noise: NoiseConfig,
+    /// How critics combine: `none` or `vdn`. Default `none` (`--method vdn` sets `vdn`).
+    pub mixer: Mixer,
 }
 
 impl Default for DdpgConfig {
@@ -79,6 +94,7 @@ impl Default for DdpgConfig {
             reward_scale: 1.0,
             terminal_reward: 0.0,
             noise: NoiseConfig::default(),
+            mixer: Mixer::None,
         }
     }
 }

@@ -20,7 +20,7 @@ pub mod spec;
 pub mod trainer;
 
 pub use candle_ddpg::CandleDdpg;
-pub use config::{DdpgConfig, NoiseConfig};
+pub use config::{DdpgConfig, Mixer, NoiseConfig};
 pub use env::{MultiAgentEnv, Transition};
 pub use error::LearnError;
 pub use federation::{FederationConfig, Rule, Scope};

@@ -132,8 +132,9 @@ impl Replay {
         Ok(())
     }
 
-    /// Fills `batch` with `size` transitions per agent, drawn independently for each agent.
-    pub fn sample(&self, rng: &mut impl rand::Rng, size: usize, batch: &mut Batch) {
+    /// Fills `batch` with `size` transitions per agent, drawn independently for each agent, or,
+    /// if `joint`, the same steps for every agent (what a centrally trained team critic needs).
+    pub fn sample(&self, rng: &mut impl rand::Rng, size: usize, joint: bool, batch: &mut Batch) {
         let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
         batch.size = size;
         batch.obs.resize(n * size * o, 0.0);
@@ -141,9 +142,13 @@ impl Replay {
         batch.actions.resize(n * size * a, 0.0);
         batch.rewards.resize(n * size, 0.0);
         batch.not_done.resize(n * size, 0.0);
+        let mut steps = Vec::with_capacity(size);
         for i in 0..n {
-            for k in 0..size {
-                let t = rng.random_range(0..self.len);
+            if i == 0 || !joint {
+                steps.clear();
+                steps.extend((0..size).map(|_| rng.random_range(0..self.len)));
+            }
+            for (k, &t) in steps.iter().enumerate() {
                 let dst = i * size + k;
                 let src = t * n + i;
                 batch.obs[dst * o..(dst + 1) * o].copy_from_slice(&self.obs[src * o..(src + 1) * o]);
@@ -174,7 +179,7 @@ mod tests {
         assert_eq!(r.len(), 3);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let mut b = Batch::default();
-        r.sample(&mut rng, 50, &mut b);
+        r.sample(&mut rng, 50, false, &mut b);
         for k in 0..50 {
             let s0 = b.obs[k];
             assert!((2.0..=4.0).contains(&s0), "only the newest three steps remain");
@@ -182,6 +187,12 @@ mod tests {
             assert_eq!(b.not_done[k], if s0 == 4.0 { 0.0 } else { 1.0 });
             let s1 = b.obs[50 + k] - 100.0;
             assert_eq!(b.rewards[50 + k], 10.0 * s1, "agent 1 gets its own reward");
+        }
+        let independent = (0..50).filter(|&k| b.obs[50 + k] - 100.0 != b.obs[k]).count();
+        assert!(independent > 0, "agents draw their own steps");
+        r.sample(&mut rng, 50, true, &mut b);
+        for k in 0..50 {
+            assert_eq!(b.obs[50 + k] - 100.0, b.obs[k], "joint sampling draws one step for all agents");
         }
     }
 }

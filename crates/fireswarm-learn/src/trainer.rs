@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::{
-    config::DdpgConfig,
+    config::{DdpgConfig, Mixer},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
@@ -161,6 +161,7 @@ impl<L: DdpgLearner> Trainer<L> {
         let mut out = Transition::default();
         let mut returns = vec![0.0; self.n];
         let (mut critic_sum, mut actor_sum, mut updates) = (0.0f64, 0.0f64, 0usize);
+        let joint = self.cfg.mixer == Mixer::Vdn;
         let mut steps = 0;
         loop {
             let sigma = self.cfg.noise.sigma_at(self.env_steps);
@@ -186,7 +187,7 @@ impl<L: DdpgLearner> Trainer<L> {
 
             if self.env_steps >= self.cfg.warmup_steps && self.replay.len() >= self.cfg.batch {
                 for _ in 0..self.cfg.updates_per_step {
-                    self.replay.sample(&mut self.replay_rng, self.cfg.batch, &mut self.batch);
+                    self.replay.sample(&mut self.replay_rng, self.cfg.batch, joint, &mut self.batch);
                     let losses = self.learner.update(&self.batch)?;
                     critic_sum += losses.critic.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;
                     actor_sum += losses.actor.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;
