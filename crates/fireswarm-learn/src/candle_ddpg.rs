@@ -204,6 +204,25 @@ impl Group {
         Ok(())
     }
 
+    fn parameters(&self, out: &mut Vec<NamedTensor>) {
+        for ((name, shape), data) in self.names.iter().zip(&self.shapes).zip(&self.theta) {
+            out.push(NamedTensor { name: name.clone(), shape: shape.clone(), data: data.clone() });
+        }
+    }
+
+    /// Index of parameter `t.name` in this group, if it is one, after checking `t`.
+    fn check_parameter(&self, t: &NamedTensor) -> Result<Option<usize>, LearnError> {
+        let Some(k) = self.names.iter().position(|n| n == &t.name) else { return Ok(None) };
+        let bad = |reason: String| LearnError::BadTensor { name: t.name.clone(), reason };
+        if t.shape != self.shapes[k] || t.data.len() != self.theta[k].len() {
+            return Err(bad(format!("shape {:?}, expected {:?}", t.shape, self.shapes[k])));
+        }
+        if let Some(v) = t.data.iter().find(|v| !v.is_finite()) {
+            return Err(bad(format!("holds a non-finite value ({v})")));
+        }
+        Ok(Some(k))
+    }
+
     fn state(&self, group: &str, out: &mut Vec<NamedTensor>) {
         for (k, name) in self.names.iter().enumerate() {
             let shape = &self.shapes[k];
@@ -500,6 +519,38 @@ impl DdpgLearner for CandleDdpg {
         self.actor.soft_update(self.cfg.tau)?;
         self.critic.soft_update(self.cfg.tau)?;
         Ok(Losses { critic: critic_loss, actor: actor_loss })
+    }
+
+    fn parameters(&self) -> Vec<NamedTensor> {
+        let mut out = Vec::new();
+        self.actor.parameters(&mut out);
+        self.critic.parameters(&mut out);
+        out
+    }
+
+    fn set_parameters(&mut self, params: &[NamedTensor]) -> Result<(), LearnError> {
+        // Check everything before changing anything.
+        let mut places = Vec::with_capacity(params.len());
+        for t in params {
+            let place = match (self.actor.check_parameter(t)?, self.critic.check_parameter(t)?) {
+                (Some(k), _) => (true, k),
+                (None, Some(k)) => (false, k),
+                (None, None) => {
+                    return Err(LearnError::BadTensor {
+                        name: t.name.clone(),
+                        reason: "no such parameter".into(),
+                    })
+                }
+            };
+            places.push(place);
+        }
+        for (t, (actor, k)) in params.iter().zip(places) {
+            let group = if actor { &mut self.actor } else { &mut self.critic };
+            group.theta[k].copy_from_slice(&t.data);
+        }
+        self.actor.online_tensors = self.actor.tensors(&self.actor.theta)?;
+        self.critic.online_tensors = self.critic.tensors(&self.critic.theta)?;
+        Ok(())
     }
 
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {

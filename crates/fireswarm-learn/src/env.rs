@@ -11,6 +11,10 @@ pub struct Transition {
     pub terminated: bool,
     /// The episode was cut by a time limit (bootstrap).
     pub truncated: bool,
+    /// Each agent's deviation from the team's goal after this step (lower is better), which
+    /// performance-weighted federation weighs clients by; empty where the environment has
+    /// none (a `weighted` round then has no valid client and changes nothing).
+    pub deviations: Vec<f64>,
 }
 
 /// A multi-agent environment in which all agents act at every step.

@@ -92,6 +92,13 @@ pub trait DdpgLearner {
     fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<(), LearnError>;
     /// One critic step, one actor step and the two soft target updates.
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError>;
+    /// The online parameters (no targets, no optimiser state), agent axis first: what
+    /// federation averages.
+    fn parameters(&self) -> Vec<NamedTensor>;
+    /// Replaces the online parameters named in `params` (any subset of
+    /// [`DdpgLearner::parameters`]); refuses an unknown name, a wrong shape or a non-finite
+    /// value, naming it and changing nothing. Targets and optimiser moments are left as they are.
+    fn set_parameters(&mut self, params: &[NamedTensor]) -> Result<(), LearnError>;
     /// Every tensor of the learner's state (online and target networks, optimiser moments,
     /// step count), for checkpoints and federation.
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError>;

@@ -26,7 +26,7 @@ pub use error::LearnError;
 pub use federation::{FederationConfig, Rule, Scope};
 pub use learner::{Batch, DdpgLearner, Losses, NamedTensor};
 pub use spec::{ActionSpec, Head, Squash};
-pub use trainer::{EpisodeLog, Trainer};
+pub use trainer::{EpisodeLog, RoundLog, Trainer};
 
 /// Runs tensor work on one thread: candle spreads even tiny matmuls over the global rayon
 /// pool, which was measured to slow a DDPG update 2× (issue 3). Parallelism comes from one

@@ -13,6 +13,7 @@ use crate::{
     config::{DdpgConfig, Mixer},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
+    federation::{aggregate, blend, unstack, FederationConfig, RoundReport, RoundUnit, Rule},
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
     noise::OuNoise,
     replay::Replay,
@@ -38,6 +39,37 @@ pub struct EpisodeLog {
     pub env_steps: usize,
     /// Whether it ended in a terminal state.
     pub terminated: bool,
+    /// The federation rounds held during this episode.
+    pub rounds: Vec<RoundLog>,
+}
+
+/// One federation round, as the run folder logs it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoundLog {
+    /// Round number, from 0.
+    pub round: usize,
+    /// Environment steps when it was held.
+    pub env_step: usize,
+    /// Each client's weight input: replay size (`fedavg`) or mean deviation since the last
+    /// round (`weighted`).
+    pub inputs: Vec<f64>,
+    /// What the server did.
+    #[serde(flatten)]
+    pub report: RoundReport,
+    /// Parameter bytes sent up by the clients and back down to them.
+    pub bytes: usize,
+}
+
+/// What federation keeps between rounds.
+#[derive(Debug, Clone)]
+struct Federation {
+    cfg: FederationConfig,
+    /// Sum of each agent's deviation over the steps since the last round, and their count.
+    deviation_sum: Vec<f64>,
+    deviation_steps: usize,
+    /// Round units (steps or episodes) since the last round, and rounds so far.
+    since: usize,
+    rounds: usize,
 }
 
 /// DDPG for a team of agents.
@@ -56,6 +88,7 @@ pub struct Trainer<L> {
     env_steps: usize,
     episodes: usize,
     batch: Batch,
+    federation: Option<Federation>,
 }
 
 /// A ChaCha generator as seven words: its seed, stream and position.
@@ -103,7 +136,64 @@ impl<L: DdpgLearner> Trainer<L> {
             env_steps: 0,
             episodes: 0,
             batch: Batch::default(),
+            federation: None,
         }
+    }
+
+    /// Holds a federation round (SPEC §6) every `cfg.round_every` steps or episodes: the
+    /// agents are the clients, each sends the parameters `cfg.scope` selects, and those that
+    /// took part blend towards the weighted mean.
+    pub fn with_federation(mut self, cfg: FederationConfig) -> Self {
+        let n = self.n;
+        self.federation =
+            Some(Federation { cfg, deviation_sum: vec![0.0; n], deviation_steps: 0, since: 0, rounds: 0 });
+        self
+    }
+
+    /// One federation round; `None` without federation.
+    fn federate(&mut self) -> Result<Option<RoundLog>, LearnError> {
+        let replay_len = self.replay.len() as f64;
+        let Some(fed) = self.federation.as_mut() else { return Ok(None) };
+        let inputs = match fed.cfg.rule {
+            Rule::FedAvg => vec![replay_len; self.n],
+            Rule::Weighted if fed.deviation_steps == 0 => vec![f64::NAN; self.n],
+            Rule::Weighted => fed.deviation_sum.iter().map(|s| s / fed.deviation_steps as f64).collect(),
+        };
+        fed.deviation_sum.iter_mut().for_each(|s| *s = 0.0);
+        fed.deviation_steps = 0;
+        let mut scoped: Vec<NamedTensor> =
+            self.learner.parameters().into_iter().filter(|t| fed.cfg.scope.includes(&t.name)).collect();
+        let template: Vec<(String, Vec<usize>)> =
+            scoped.iter().map(|t| (t.name.clone(), t.shape[1..].to_vec())).collect();
+        let (global, report) = aggregate(&template, &unstack(&scoped, self.n), &fed.cfg.log_weights(&inputs));
+        if let Some(global) = &global {
+            for (stacked, g) in scoped.iter_mut().zip(global) {
+                let per = g.data.len();
+                for &i in &report.included {
+                    blend(&mut stacked.data[i * per..(i + 1) * per], &g.data, fed.cfg.tau_g);
+                }
+            }
+            self.learner.set_parameters(&scoped)?;
+        }
+        let per_client: usize = template.iter().map(|(_, s)| s.iter().product::<usize>()).sum();
+        let bytes = if global.is_some() { 2 * 4 * per_client * report.included.len() } else { 0 };
+        let log = RoundLog { round: fed.rounds, env_step: self.env_steps, inputs, report, bytes };
+        fed.rounds += 1;
+        Ok(Some(log))
+    }
+
+    /// Counts one round unit of `unit`; holds a round when one is due.
+    fn tick(&mut self, unit: RoundUnit, rounds: &mut Vec<RoundLog>) -> Result<(), LearnError> {
+        let Some(fed) = self.federation.as_mut() else { return Ok(()) };
+        if fed.cfg.round_unit != unit {
+            return Ok(());
+        }
+        fed.since += 1;
+        if fed.since >= fed.cfg.round_every {
+            fed.since = 0;
+            rounds.extend(self.federate()?);
+        }
+        Ok(())
     }
 
     /// Environment steps taken so far.
@@ -127,6 +217,11 @@ impl<L: DdpgLearner> Trainer<L> {
         out.push(NamedTensor::from_u64s("trainer.explore_rng", &rng_words(&self.explore_rng)));
         out.push(NamedTensor::from_u64s("trainer.replay_rng", &rng_words(&self.replay_rng)));
         out.push(NamedTensor::from_u64s("trainer.counters", &[self.env_steps as u64, self.episodes as u64]));
+        if let Some(fed) = &self.federation {
+            let mut words = vec![fed.deviation_steps as u64, fed.since as u64, fed.rounds as u64];
+            words.extend(fed.deviation_sum.iter().map(|v| v.to_bits()));
+            out.push(NamedTensor::from_u64s("trainer.federation", &words));
+        }
         Ok(out)
     }
 
@@ -136,6 +231,15 @@ impl<L: DdpgLearner> Trainer<L> {
         let explore = rng_from_words(&find_u64s(state, "trainer.explore_rng", 7)?);
         let replay_rng = rng_from_words(&find_u64s(state, "trainer.replay_rng", 7)?);
         let counters = find_u64s(state, "trainer.counters", 2)?;
+        let federation = match &self.federation {
+            Some(fed) => {
+                let w = find_u64s(state, "trainer.federation", 3 + self.n)?;
+                let deviation_sum = w[3..].iter().map(|&b| f64::from_bits(b)).collect();
+                let (deviation_steps, since, rounds) = (w[0] as usize, w[1] as usize, w[2] as usize);
+                Some(Federation { cfg: fed.cfg, deviation_sum, deviation_steps, since, rounds })
+            }
+            None => None,
+        };
         let mut replay = self.replay.clone();
         replay.load_state(state)?;
         self.learner.load_state(state)?;
@@ -143,6 +247,7 @@ impl<L: DdpgLearner> Trainer<L> {
         self.noise.set_values(&noise.iter().map(|&b| f64::from_bits(b)).collect::<Vec<_>>());
         (self.explore_rng, self.replay_rng) = (explore, replay_rng);
         (self.env_steps, self.episodes) = (counters[0] as usize, counters[1] as usize);
+        self.federation = federation;
         Ok(())
     }
 
@@ -162,6 +267,7 @@ impl<L: DdpgLearner> Trainer<L> {
         let mut returns = vec![0.0; self.n];
         let (mut critic_sum, mut actor_sum, mut updates) = (0.0f64, 0.0f64, 0usize);
         let joint = self.cfg.mixer == Mixer::Vdn;
+        let mut rounds = Vec::new();
         let mut steps = 0;
         loop {
             let sigma = self.cfg.noise.sigma_at(self.env_steps);
@@ -184,6 +290,12 @@ impl<L: DdpgLearner> Trainer<L> {
             std::mem::swap(&mut obs, &mut out.next_obs);
             self.env_steps += 1;
             steps += 1;
+            if let Some(fed) = self.federation.as_mut() {
+                if out.deviations.len() == self.n {
+                    fed.deviation_sum.iter_mut().zip(&out.deviations).for_each(|(s, d)| *s += d);
+                    fed.deviation_steps += 1;
+                }
+            }
 
             if self.env_steps >= self.cfg.warmup_steps && self.replay.len() >= self.cfg.batch {
                 for _ in 0..self.cfg.updates_per_step {
@@ -194,7 +306,9 @@ impl<L: DdpgLearner> Trainer<L> {
                     updates += 1;
                 }
             }
+            self.tick(RoundUnit::Steps, &mut rounds)?;
             if out.terminated || out.truncated {
+                self.tick(RoundUnit::Episodes, &mut rounds)?;
                 let log = EpisodeLog {
                     episode: self.episodes,
                     steps,
@@ -204,6 +318,7 @@ impl<L: DdpgLearner> Trainer<L> {
                     sigma,
                     env_steps: self.env_steps,
                     terminated: out.terminated,
+                    rounds,
                 };
                 self.episodes += 1;
                 return Ok(log);
