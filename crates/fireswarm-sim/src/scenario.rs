@@ -216,6 +216,9 @@ pub struct ScenarioConfig {
     /// See `ddpg`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub train: Option<toml::Table>,
+    /// See `ddpg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub federation: Option<toml::Table>,
 }
 
 /// A validated scenario, ready to build a fire history and environments from.

@@ -49,15 +49,33 @@ pub enum Method {
     Geometric,
     /// Independent DDPG learners, one per UAV (no federation).
     Ddpg,
+    /// FL-DDPG with FedAvg: rounds weighted by replay size.
+    Fedavg,
+    /// FL-DDPG with the paper's performance weights (eq. 12): the paper's method.
+    Weighted,
+    /// Value decomposition: per-UAV critics summed into a team critic, decentralised actors.
+    Vdn,
 }
 
 impl Method {
-    /// The name used in files.
+    /// Every method, in the order tables list them.
+    pub const ALL: [Method; 5] =
+        [Method::Geometric, Method::Ddpg, Method::Fedavg, Method::Weighted, Method::Vdn];
+
+    /// The name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Method::Geometric => "geometric",
             Method::Ddpg => "ddpg",
+            Method::Fedavg => "fedavg",
+            Method::Weighted => "weighted",
+            Method::Vdn => "vdn",
         }
+    }
+
+    /// Whether it trains (every method but the geometric controller).
+    pub fn learns(self) -> bool {
+        self != Method::Geometric
     }
 }
 

@@ -6,8 +6,8 @@ use std::{io::Write, path::Path, time::Instant};
 
 use anyhow::Context;
 use fireswarm_learn::{
-    checkpoint, ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, EpisodeLog, MultiAgentEnv, NamedTensor,
-    Trainer, Transition,
+    checkpoint, ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, EpisodeLog, FederationConfig, Mixer,
+    MultiAgentEnv, NamedTensor, Rule, Trainer, Transition,
 };
 use fireswarm_sim::{
     metrics::EpisodeMetrics, policy::Policy, scenario::EvalConfig, seeds, Action, EpisodeRecorder,
@@ -15,7 +15,7 @@ use fireswarm_sim::{
 };
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-use crate::{input::bad, tensorboard::EventWriter};
+use crate::{cli::Method, input::bad, tensorboard::EventWriter};
 
 /// The training budget.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -33,13 +33,15 @@ impl Default for TrainConfig {
     }
 }
 
-/// The learner settings of a scenario, with defaults where it has none.
+/// The learner settings of a scenario for one method, with defaults where it has none.
 #[derive(Debug, Clone, Copy)]
 pub struct LearnConfig {
-    /// DDPG hyper-parameters.
+    /// DDPG hyper-parameters; `mixer` is the method's.
     pub ddpg: DdpgConfig,
     /// Budget.
     pub train: TrainConfig,
+    /// Federation rounds, for `fedavg` and `weighted` (whose rule the method sets).
+    pub federation: Option<FederationConfig>,
 }
 
 /// The `[ddpg]` defaults for fireswarm: those of `DdpgConfig` (the paper's), except two
@@ -83,27 +85,52 @@ fn merge(base: &mut toml::Table, top: &toml::Table) {
 }
 
 impl LearnConfig {
-    /// Reads and validates `[ddpg]` and `[train]` (bad input names file and key).
-    pub fn from_scenario(scenario: &Scenario) -> anyhow::Result<Self> {
-        let ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
+    /// Reads and validates `[ddpg]`, `[train]` and `[federation]` for `method` (bad input
+    /// names file and key). The method decides what it decides: `ddpg.mixer` (`vdn` for `vdn`,
+    /// `none` otherwise) and `federation.rule`; a scenario value for either is overridden.
+    pub fn from_scenario(scenario: &Scenario, method: Method) -> anyhow::Result<Self> {
+        let mut ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
         let train = section(scenario, "train", TrainConfig::default(), &scenario.config.train)?;
-        ddpg.validate("ddpg")
-            .map_err(|(key, reason)| bad(format!("{}: key `{key}`: {reason}", scenario.origin)))?;
+        let mut federation =
+            section(scenario, "federation", FederationConfig::default(), &scenario.config.federation)?;
+        let invalid =
+            |(key, reason): (String, String)| bad(format!("{}: key `{key}`: {reason}", scenario.origin));
+        ddpg.validate("ddpg").map_err(invalid)?;
+        federation.validate("federation").map_err(invalid)?;
+        ddpg.mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
+        federation.rule = if method == Method::Fedavg { Rule::FedAvg } else { Rule::Weighted };
+        let federation = matches!(method, Method::Fedavg | Method::Weighted).then_some(federation);
         if train.episodes == 0 || train.checkpoint_every == 0 {
             return Err(bad(format!(
                 "{}: key `train`: episodes and checkpoint_every must be >= 1",
                 scenario.origin
             )));
         }
-        Ok(Self { ddpg, train })
+        Ok(Self { ddpg, train, federation })
     }
 
-    /// Writes the resolved sections back into the scenario, for `config.toml`.
+    /// Writes the resolved sections back into the scenario, for `config.toml` (`[federation]`
+    /// only for a method that federates).
     pub fn resolve_into(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
         scenario.config.ddpg = Some(toml::Table::try_from(self.ddpg)?);
         scenario.config.train = Some(toml::Table::try_from(self.train)?);
+        scenario.config.federation = self.federation.map(toml::Table::try_from).transpose()?;
         Ok(())
     }
+}
+
+/// The lines of `federation.jsonl` for rounds held by environment step `env_steps` (those a
+/// checkpoint taken then already includes).
+fn rounds_before(jsonl: &str, env_steps: usize) -> String {
+    let mut kept = String::new();
+    for line in jsonl.lines() {
+        let step = serde_json::from_str::<serde_json::Value>(line).ok().and_then(|v| v["env_step"].as_u64());
+        if step.is_some_and(|s| s as usize <= env_steps) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    kept
 }
 
 /// Learner actions (flat `f32`, five per agent) as environment actions.
@@ -167,6 +194,8 @@ impl MultiAgentEnv for FleetEnv {
         out.rewards.extend_from_slice(o.rewards);
         out.terminated = o.terminated[0];
         out.truncated = o.truncated[0];
+        out.deviations.clear();
+        out.deviations.extend(o.infos.iter().map(|i| i.spacing_error));
         if let Some(r) = self.recorder.as_mut() {
             r.record(&self.env, &o);
         }
@@ -199,10 +228,11 @@ impl<L: DdpgLearner> Policy for LearnedPolicy<'_, L> {
     }
 }
 
-/// Trains independent DDPG agents for `cfg.train.episodes` episodes, writing `metrics.csv`
-/// (one row per episode), the same scalars as a TensorBoard event file, and
+/// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`
+/// episodes, writing `metrics.csv` (one row per episode), the same scalars as a TensorBoard
+/// event file, `federation.jsonl` (one line per round) where rounds are held, and
 /// `checkpoints/latest.safetensors` into `dir`; returns the trained learner.
-pub fn train_ddpg(
+pub fn train(
     scenario: &Scenario,
     env: FireSwarmEnv,
     cfg: &LearnConfig,
@@ -223,6 +253,9 @@ pub fn train_ddpg(
         seeds::derive(seed, "noise"),
         seeds::derive(seed, "replay"),
     );
+    if let Some(fed) = cfg.federation {
+        trainer = trainer.with_federation(fed);
+    }
     let mut fleet = FleetEnv::new(env, scenario.config.eval);
     std::fs::create_dir_all(dir.join("checkpoints"))?;
     let header: Vec<String> = ["episode", "steps", "env_steps"]
@@ -249,6 +282,7 @@ pub fn train_ddpg(
         .collect();
     // On resume: the rows up to the checkpoint stay, later ones (from the killed attempt) go.
     let mut kept = header.join(",") + "\n";
+    let mut kept_rounds = String::new();
     let mut events = match resume {
         Some(state) => {
             trainer.load_state(&state)?;
@@ -257,12 +291,23 @@ pub fn train_ddpg(
                 kept.push_str(line);
                 kept.push('\n');
             }
+            let old = std::fs::read_to_string(dir.join("federation.jsonl")).unwrap_or_default();
+            kept_rounds = rounds_before(&old, trainer.env_steps());
             EventWriter::create_next(dir)?
         }
         None => EventWriter::create(dir)?,
     };
     let mut metrics = std::fs::File::create(dir.join("metrics.csv")).context("creating metrics.csv")?;
     metrics.write_all(kept.as_bytes())?;
+    let mut rounds = match cfg.federation {
+        Some(_) => {
+            let mut f =
+                std::fs::File::create(dir.join("federation.jsonl")).context("creating federation.jsonl")?;
+            f.write_all(kept_rounds.as_bytes())?;
+            Some(f)
+        }
+        None => None,
+    };
     let started = Instant::now();
     for episode in trainer.episodes()..cfg.train.episodes {
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
@@ -284,6 +329,11 @@ pub fn train_ddpg(
             format!("{:.3}", started.elapsed().as_secs_f64()),
         ]);
         writeln!(metrics, "{}", row.join(","))?;
+        if let Some(f) = rounds.as_mut() {
+            for r in &log.rounds {
+                writeln!(f, "{}", serde_json::to_string(r)?)?;
+            }
+        }
         let team = log.returns.iter().sum::<f64>();
         events.scalars(
             episode as i64,
@@ -307,6 +357,9 @@ pub fn train_ddpg(
             // checkpoint ahead of its rows.
             metrics.flush()?;
             events.flush()?;
+            if let Some(f) = rounds.as_mut() {
+                f.flush()?;
+            }
             checkpoint::save(&dir.join("checkpoints/latest.safetensors"), &trainer.state()?)?;
         }
     }

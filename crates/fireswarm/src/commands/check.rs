@@ -5,7 +5,7 @@ use crate::{cli::CheckArgs, input};
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
     // The learner sections too, though only learning methods read them.
-    crate::learning::LearnConfig::from_scenario(&s)?;
+    crate::learning::LearnConfig::from_scenario(&s, crate::cli::Method::Weighted)?;
     let c = &s.config;
     let g = s.fire.grid();
     println!(

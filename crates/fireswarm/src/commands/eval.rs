@@ -7,7 +7,7 @@ use fireswarm_sim::FireSwarmEnv;
 use serde_json::json;
 
 use crate::{
-    cli::EvalArgs,
+    cli::{EvalArgs, Method},
     evaluation::{evaluate, fire_history, summarise},
     input::{self, bad},
     learning::{self, LearnConfig},
@@ -30,10 +30,13 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
 
     // Everything the policy needs is loaded and checked before the fire is computed.
     let n = scenario.config.fleet.n_uavs;
-    let learner = match method.as_str() {
-        "geometric" => None,
-        "ddpg" => {
-            let cfg = LearnConfig::from_scenario(&scenario)?;
+    let Some(method_kind) = Method::ALL.into_iter().find(|m| m.name() == method) else {
+        return Err(bad(format!("{}: unknown method `{method}`", summary_path.display())));
+    };
+    let learner = match method_kind {
+        Method::Geometric => None,
+        _ => {
+            let cfg = LearnConfig::from_scenario(&scenario, method_kind)?;
             let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
             let mut learner = CandleDdpg::new(n, obs_dim, ActionSpec::fireswarm(), cfg.ddpg, 0)?;
             let path = args.dir.join("checkpoints/latest.safetensors");
@@ -41,7 +44,6 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
             Some(learner)
         }
-        other => return Err(bad(format!("{}: unknown method `{other}`", summary_path.display()))),
     };
 
     let mut env = FireSwarmEnv::new(&scenario, fire_history(&scenario, args.quiet));

@@ -9,10 +9,10 @@ use fireswarm_sim::FireSwarmEnv;
 use serde_json::json;
 
 use crate::{
-    cli::{Method, RunArgs},
+    cli::RunArgs,
     evaluation::{evaluate, fire_history, summarise},
     input,
-    learning::{self, train_ddpg, LearnConfig},
+    learning::{self, LearnConfig},
     plots, progress,
     rundir::Staging,
 };
@@ -27,10 +27,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let mut scenario = input::scenario(&args.scenario.scenario, &set)?;
     let method = args.method;
-    let learn = match method {
-        Method::Geometric => None,
-        Method::Ddpg => Some(LearnConfig::from_scenario(&scenario)?),
-    };
+    let learn = if method.learns() { Some(LearnConfig::from_scenario(&scenario, method)?) } else { None };
     if let Some(l) = &learn {
         l.resolve_into(&mut scenario)?;
     }
@@ -73,11 +70,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let n = scenario.config.fleet.n_uavs;
     let train_started = Instant::now();
-    let learner = match (method, &learn) {
-        (Method::Ddpg, Some(cfg)) => {
+    let learner = match &learn {
+        Some(cfg) => {
             let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
             let env = FireSwarmEnv::new(&scenario, fire.clone());
-            let learner = train_ddpg(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
+            let learner = learning::train(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
                 bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
                 bar.set_position(log.episode as u64 + 1);
             })?;
