@@ -26,6 +26,8 @@ pub enum Command {
     Plot(PlotArgs),
     /// Re-evaluate a saved run (its scenario and last checkpoint); writes DIR/eval.json.
     Eval(EvalArgs),
+    /// Run every method on every seed (one run per core) and tabulate them over seeds.
+    Compare(CompareArgs),
 }
 
 /// Options shared by commands that read a scenario.
@@ -103,6 +105,32 @@ pub struct RunArgs {
     pub resume: bool,
     /// Run folder. Default: runs/<scenario>-<method>-seed<seed>. An existing run folder is
     /// replaced; any other existing, non-empty folder is refused.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `fireswarm compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Scenario and overrides (passed to every run).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Methods, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "geometric,ddpg,fedavg,weighted,vdn")]
+    pub methods: Vec<Method>,
+    /// Number of seeds per method.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: usize,
+    /// First seed; seeds are consecutive from it.
+    #[arg(long, default_value_t = 0)]
+    pub first_seed: u64,
+    /// Training episodes of every learning method (overrides `train.episodes`).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Runs at a time. Default: one per core.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output folder (results.json, results.md, plots, runs/). Default: runs/compare-<scenario>.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

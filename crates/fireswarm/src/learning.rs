@@ -231,7 +231,8 @@ impl<L: DdpgLearner> Policy for LearnedPolicy<'_, L> {
 /// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`
 /// episodes, writing `metrics.csv` (one row per episode), the same scalars as a TensorBoard
 /// event file, `federation.jsonl` (one line per round) where rounds are held, and
-/// `checkpoints/latest.safetensors` into `dir`; returns the trained learner.
+/// `checkpoints/latest.safetensors` into `dir`; returns the trained learner and its number of
+/// environment steps.
 pub fn train(
     scenario: &Scenario,
     env: FireSwarmEnv,
@@ -240,7 +241,7 @@ pub fn train(
     dir: &Path,
     resume: Option<Vec<NamedTensor>>,
     on_episode: &mut dyn FnMut(&EpisodeLog),
-) -> anyhow::Result<CandleDdpg> {
+) -> anyhow::Result<(CandleDdpg, usize)> {
     let n = env.n_agents();
     let obs_dim = env.obs_dim();
     let spec = ActionSpec::fireswarm();
@@ -365,5 +366,6 @@ pub fn train(
     }
     metrics.flush()?;
     events.flush()?;
-    Ok(trainer.learner)
+    let env_steps = trainer.env_steps();
+    Ok((trainer.learner, env_steps))
 }

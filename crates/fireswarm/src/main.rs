@@ -11,6 +11,7 @@ mod learning;
 mod plots;
 mod progress;
 mod rundir;
+mod stats;
 mod tensorboard;
 
 use std::process::ExitCode;

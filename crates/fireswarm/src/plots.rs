@@ -158,6 +158,123 @@ pub fn draw_fronts(dir: &Path, fronts: &Fronts, title: &str) -> anyhow::Result<(
     Ok(())
 }
 
+/// One panel per run folder, side by side: trajectories over the fronts
+/// (`compare_trajectories`) and normalised cumulative rewards (`compare_rewards`), each from the
+/// run's first evaluation episode.
+pub fn draw_comparison(
+    dir: &Path,
+    panels: &[(String, std::path::PathBuf)],
+    title: &str,
+) -> anyhow::Result<()> {
+    register_fonts();
+    let mut runs = Vec::with_capacity(panels.len());
+    for (label, run) in panels {
+        let fronts = read_fronts(&run.join("fronts.geojson"))?;
+        let rows: Vec<TrajectoryRow> = read_trajectories(&run.join("trajectories.csv"))?
+            .into_iter()
+            .filter(|r| r.episode == 0)
+            .collect();
+        let n = rows.iter().map(|r| r.agent + 1).max().unwrap_or(0);
+        runs.push((format!("{label} ({title})"), fronts, rows, n));
+    }
+    let cols = runs.len().clamp(1, 3);
+    let rows = runs.len().div_ceil(cols).max(1);
+    let (w, h) = (600 * cols as u32, rows as u32);
+    png_and_svg!(dir, "compare_trajectories", (w, 620 * h), draw_panels(&runs, (rows, cols), true));
+    png_and_svg!(dir, "compare_rewards", (w, 420 * h), draw_panels(&runs, (rows, cols), false));
+    Ok(())
+}
+
+type Panel = (String, Fronts, Vec<TrajectoryRow>, usize);
+
+fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    runs: &[Panel],
+    grid: (usize, usize),
+    maps: bool,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let areas = root.split_evenly(grid);
+    for ((title, fronts, rows, n), area) in runs.iter().zip(areas) {
+        if maps {
+            draw_map(area, fronts, rows, *n, title)?;
+        } else {
+            draw_rewards(area, rows, *n, title)?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// A bar per label with its 95 % interval as an error bar (`<stem>.png`, `.svg`).
+pub fn draw_bars(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    y_desc: &str,
+    bars: &[(String, crate::stats::MeanCi)],
+) -> anyhow::Result<()> {
+    register_fonts();
+    png_and_svg!(dir, stem, (180 * bars.len().max(3) as u32, 500), draw_bar_chart(title, y_desc, bars));
+    Ok(())
+}
+
+fn draw_bar_chart<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    y_desc: &str,
+    bars: &[(String, crate::stats::MeanCi)],
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+    let top =
+        bars.iter().map(|(_, m)| finite(m.mean) + finite(m.half_width)).fold(0.0, f64::max).max(1e-9) * 1.15;
+    let labels: Vec<String> = bars.iter().map(|(l, _)| l.clone()).collect();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5f64..bars.len() as f64 - 0.5, 0.0..top)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_labels(bars.len())
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                labels.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc(y_desc)
+        .draw()
+        .map_err(plot_err)?;
+    for (i, (_, m)) in bars.iter().enumerate() {
+        let x = i as f64;
+        let c = colour(i);
+        chart
+            .draw_series([Rectangle::new([(x - 0.3, 0.0), (x + 0.3, finite(m.mean))], c.mix(0.7).filled())])
+            .map_err(plot_err)?;
+        if m.half_width.is_finite() {
+            let (lo, hi) = ((m.mean - m.half_width).max(0.0), m.mean + m.half_width);
+            let whisker = BLACK.stroke_width(2);
+            chart
+                .draw_series([
+                    PathElement::new(vec![(x, lo), (x, hi)], whisker),
+                    PathElement::new(vec![(x - 0.1, lo), (x + 0.1, lo)], whisker),
+                    PathElement::new(vec![(x - 0.1, hi), (x + 0.1, hi)], whisker),
+                ])
+                .map_err(plot_err)?;
+        }
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A chart with a caption, labelled axes and a light grid over `(x0, x1, y0, y1)`.

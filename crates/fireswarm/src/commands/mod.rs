@@ -1,6 +1,7 @@
 //! One module per command; each validates all of its input before any work.
 
 mod check;
+mod compare;
 mod eval;
 mod fire;
 mod plot;
@@ -18,6 +19,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(a) => check::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Compare(a) => compare::run(a),
     }?;
     Ok(ExitCode::SUCCESS)
 }

@@ -70,20 +70,25 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let n = scenario.config.fleet.n_uavs;
     let train_started = Instant::now();
+    let train_cpu = cpu_time::ProcessTime::now();
+    let mut train_env_steps = 0;
     let learner = match &learn {
         Some(cfg) => {
             let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
             let env = FireSwarmEnv::new(&scenario, fire.clone());
-            let learner = learning::train(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
-                bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
-                bar.set_position(log.episode as u64 + 1);
-            })?;
+            let (learner, steps) =
+                learning::train(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
+                    bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
+                    bar.set_position(log.episode as u64 + 1);
+                })?;
             bar.finish_and_clear();
+            train_env_steps = steps;
             Some(learner)
         }
         _ => None,
     };
     let train_s = train_started.elapsed().as_secs_f64();
+    let train_cpu_s = train_cpu.elapsed().as_secs_f64();
     let mut env = FireSwarmEnv::new(&scenario, fire.clone());
     let mut policy = learning::policy(&scenario, learner.as_ref());
     let mut writer = csv::Writer::from_path(dir.join("trajectories.csv"))?;
@@ -125,6 +130,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         serde_json::to_vec_pretty(&json!({
             "fire_history_s": fire_s,
             "training_s": train_s,
+            // CPU time of this process's training (of this attempt only, after a resume).
+            "training_cpu_s": train_cpu_s,
+            "training_env_steps": train_env_steps,
             "evaluation_s": eval_s,
             "agent_steps": agent_steps,
             "agent_steps_per_s": agent_steps as f64 / eval_s.max(1e-9),

@@ -1,0 +1,254 @@
+//! `fireswarm compare`: every method on every seed, one `fireswarm run` process per core, then
+//! the paper's table over seeds (SPEC §8): `results.json`, `results.md` and pictures side by
+//! side, all in one folder written atomically.
+
+use std::{
+    path::{Path, PathBuf},
+    process::Command,
+    sync::{Arc, Mutex},
+};
+
+use anyhow::Context;
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::{
+    cli::{CompareArgs, Method},
+    input::{self, bad},
+    learning::LearnConfig,
+    plots, progress,
+    rundir::Staging,
+    stats::{mean_ci95, MeanCi},
+};
+
+/// One run's figures.
+#[derive(Debug, Clone, Serialize)]
+struct SeedRow {
+    method: &'static str,
+    seed: u64,
+    spacing_cv: f64,
+    spacing_mean_over_d_des: f64,
+    spacing_mean_m: f64,
+    d_des_m: f64,
+    tracking_error_m: f64,
+    burned_fraction: f64,
+    avg_episode_reward: f64,
+    /// Training CPU seconds per environment step (`null` for the geometric controller).
+    cpu_s_per_env_step: Option<f64>,
+    /// Mean parameter bytes exchanged per federation round (0 without federation).
+    bytes_per_round: f64,
+    training_wall_s: f64,
+}
+
+/// Figures over seeds for one method.
+#[derive(Debug, Clone, Serialize)]
+struct MethodResult {
+    method: &'static str,
+    seeds: usize,
+    spacing_cv: MeanCi,
+    spacing_mean_over_d_des: MeanCi,
+    tracking_error_m: MeanCi,
+    burned_fraction: MeanCi,
+    avg_episode_reward: MeanCi,
+    cpu_s_per_env_step: Option<MeanCi>,
+    bytes_per_round: MeanCi,
+}
+
+pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let mut set = args.scenario.set.clone();
+    if let Some(k) = args.episodes {
+        set.push(format!("train.episodes={k}"));
+    }
+    // Everything is validated before any run starts.
+    let scenario = input::scenario(&args.scenario.scenario, &set)?;
+    if args.methods.is_empty() || args.seeds == 0 {
+        return Err(bad("--methods and --seeds: need at least one method and one seed"));
+    }
+    for &m in &args.methods {
+        if m.learns() {
+            LearnConfig::from_scenario(&scenario, m)?;
+        }
+    }
+    let out =
+        args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", scenario.name)));
+    let staging = Staging::begin(&out, "compare")?;
+    let dir = staging.path().to_path_buf();
+    std::fs::create_dir_all(dir.join("runs"))?;
+
+    let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds as u64).collect();
+    let jobs: Vec<(Method, u64)> =
+        args.methods.iter().flat_map(|&m| seeds.iter().map(move |&s| (m, s))).collect();
+    let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let bar = progress::bar(jobs.len() as u64, "runs", args.scenario.quiet);
+    let exe = std::env::current_exe().context("finding the fireswarm executable")?;
+    let queue = Arc::new(Mutex::new(jobs.clone().into_iter()));
+    let failures = Arc::new(Mutex::new(Vec::new()));
+    std::thread::scope(|scope| {
+        for _ in 0..workers.max(1) {
+            let (queue, failures, bar) = (queue.clone(), failures.clone(), bar.clone());
+            let (exe, dir, args, set) = (&exe, &dir, &args, &set);
+            scope.spawn(move || loop {
+                let Some((method, seed)) = queue.lock().expect("queue").next() else { break };
+                let run_dir = dir.join("runs").join(run_name(method, seed));
+                let mut cmd = Command::new(exe);
+                cmd.arg("run").arg(&args.scenario.scenario).args(["--method", method.name()]);
+                cmd.arg("--seed").arg(seed.to_string()).arg("--out").arg(&run_dir).arg("--quiet");
+                for s in set {
+                    cmd.arg("--set").arg(s);
+                }
+                match cmd.output() {
+                    Ok(o) if o.status.success() => {}
+                    Ok(o) => {
+                        let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+                        failures
+                            .lock()
+                            .expect("failures")
+                            .push(format!("{} seed {seed}: {err}", method.name()));
+                    }
+                    Err(e) => {
+                        failures.lock().expect("failures").push(format!("{} seed {seed}: {e}", method.name()))
+                    }
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let failures = failures.lock().expect("failures");
+    if !failures.is_empty() {
+        anyhow::bail!("{} of {} runs failed:\n{}", failures.len(), jobs.len(), failures.join("\n"));
+    }
+
+    let rows: Vec<SeedRow> = jobs
+        .iter()
+        .map(|&(m, s)| read_row(&dir.join("runs").join(run_name(m, s)), m, s))
+        .collect::<Result<_, _>>()?;
+    let results: Vec<MethodResult> = args.methods.iter().map(|&m| over_seeds(m, &rows)).collect();
+    let json = serde_json::json!({
+        "scenario": scenario.name,
+        "seeds": seeds,
+        "confidence": "95 % Student-t interval of the mean over seeds",
+        "methods": results,
+        "runs": rows,
+    });
+    std::fs::write(dir.join("results.json"), serde_json::to_vec_pretty(&json)?)?;
+    std::fs::write(
+        dir.join("results.md"),
+        markdown(&scenario.name, scenario.config.fleet.n_uavs, &results, &seeds),
+    )?;
+    let panels: Vec<(String, PathBuf)> = args
+        .methods
+        .iter()
+        .map(|&m| (m.name().to_string(), dir.join("runs").join(run_name(m, seeds[0]))))
+        .collect();
+    plots::draw_comparison(&dir, &panels, &format!("{}, seed {}", scenario.name, seeds[0]))?;
+    let bars: Vec<(String, MeanCi)> = results.iter().map(|r| (r.method.to_string(), r.spacing_cv)).collect();
+    plots::draw_bars(
+        &dir,
+        "spacing_cv",
+        &format!("{}: spacing CV over {} seeds (95 % CI)", scenario.name, seeds.len()),
+        "spacing CV",
+        &bars,
+    )?;
+    let out = staging.commit()?;
+    print!("{}", std::fs::read_to_string(out.join("results.md"))?);
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn run_name(method: Method, seed: u64) -> String {
+    format!("{}-seed{seed}", method.name())
+}
+
+fn read_json(path: &Path) -> anyhow::Result<Value> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+fn read_row(dir: &Path, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
+    let summary = read_json(&dir.join("summary.json"))?;
+    let timing = read_json(&dir.join("timing.json"))?;
+    let e = &summary["eval"];
+    let f = |v: &Value, k: &str| v[k].as_f64().with_context(|| format!("{}: no number `{k}`", dir.display()));
+    let d_des = f(&summary, "d_des_m")?;
+    let steps = timing["training_env_steps"].as_f64().unwrap_or(0.0);
+    let rounds = std::fs::read_to_string(dir.join("federation.jsonl")).unwrap_or_default();
+    let bytes: Vec<f64> =
+        rounds.lines().filter_map(|l| serde_json::from_str::<Value>(l).ok()?["bytes"].as_f64()).collect();
+    Ok(SeedRow {
+        method: method.name(),
+        seed,
+        spacing_cv: f(e, "spacing_cv")?,
+        spacing_mean_over_d_des: f(e, "spacing_mean_m")? / d_des,
+        spacing_mean_m: f(e, "spacing_mean_m")?,
+        d_des_m: d_des,
+        tracking_error_m: f(e, "tracking_error_m")?,
+        burned_fraction: f(e, "burned_fraction")?,
+        avg_episode_reward: f(e, "avg_episode_reward")?,
+        cpu_s_per_env_step: (steps > 0.0)
+            .then(|| timing["training_cpu_s"].as_f64().unwrap_or(f64::NAN) / steps),
+        bytes_per_round: if bytes.is_empty() { 0.0 } else { bytes.iter().sum::<f64>() / bytes.len() as f64 },
+        training_wall_s: timing["training_s"].as_f64().unwrap_or(0.0),
+    })
+}
+
+fn over_seeds(method: Method, rows: &[SeedRow]) -> MethodResult {
+    let mine: Vec<&SeedRow> = rows.iter().filter(|r| r.method == method.name()).collect();
+    let stat = |f: &dyn Fn(&SeedRow) -> f64| mean_ci95(&mine.iter().map(|r| f(r)).collect::<Vec<_>>());
+    let cpu: Vec<f64> = mine.iter().filter_map(|r| r.cpu_s_per_env_step).collect();
+    MethodResult {
+        method: method.name(),
+        seeds: mine.len(),
+        spacing_cv: stat(&|r| r.spacing_cv),
+        spacing_mean_over_d_des: stat(&|r| r.spacing_mean_over_d_des),
+        tracking_error_m: stat(&|r| r.tracking_error_m),
+        burned_fraction: stat(&|r| r.burned_fraction),
+        avg_episode_reward: stat(&|r| r.avg_episode_reward),
+        cpu_s_per_env_step: (!cpu.is_empty()).then(|| mean_ci95(&cpu)),
+        bytes_per_round: stat(&|r| r.bytes_per_round),
+    }
+}
+
+/// The paper's single-run figures (SPEC §8) for a fleet of `n`, per method.
+fn paper_figures(n: usize, method: &str) -> &'static str {
+    match (n, method) {
+        (3, "ddpg") => "spacing 75.9 / 111.0 / 96.6 m (std ≈ 14), reward −355.45",
+        (3, "weighted") => "spacing 90.7 / 96.6 / 94.6 m (std ≈ 2.5), reward −122.21",
+        (5, "ddpg") => "reward −871.89",
+        (5, "fedavg") => "reward −520.33",
+        (5, "weighted") => "spacing 212 / 220 / 237 / 202 / 221 m (d_des 243.4), reward −380.00",
+        (5, "vdn") => "spacing 190 / 260 / 173.1 / 236 / 232 m, reward −571.89, 10 % CPU",
+        _ => "—",
+    }
+}
+
+fn markdown(scenario: &str, n: usize, results: &[MethodResult], seeds: &[u64]) -> String {
+    let mut s = format!(
+        "# {scenario}: methods over {} seeds ({}–{})\n\nMean ± half-width of the 95 % confidence interval over seeds \
+         (Student t). The paper's figures are single runs, with a reward scale that cannot be recovered (SPEC §8): \
+         compare orderings and scale-free figures.\n\n",
+        seeds.len(),
+        seeds[0],
+        seeds[seeds.len() - 1]
+    );
+    s.push_str("| method | spacing CV | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | training CPU µs / env step | bytes / round | paper (single run) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    for r in results {
+        let cpu = r
+            .cpu_s_per_env_step
+            .map_or("—".to_string(), |c| format!("{:.0} ± {:.0}", c.mean * 1e6, c.half_width * 1e6));
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |\n",
+            r.method,
+            r.spacing_cv.show(3),
+            r.spacing_mean_over_d_des.show(2),
+            r.tracking_error_m.show(1),
+            r.burned_fraction.show(3),
+            r.avg_episode_reward.show(0),
+            cpu,
+            r.bytes_per_round.mean,
+            paper_figures(n, r.method),
+        ));
+    }
+    s
+}
