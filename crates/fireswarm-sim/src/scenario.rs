@@ -12,6 +12,8 @@ use crate::{error::SimError, uav::UavConfig};
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-3uav", include_str!("../../../scenarios/paper-3uav.toml")),
     ("paper-5uav", include_str!("../../../scenarios/paper-5uav.toml")),
+    ("scale-10uav", include_str!("../../../scenarios/scale-10uav.toml")),
+    ("scale-20uav", include_str!("../../../scenarios/scale-20uav.toml")),
 ];
 
 /// Where the fleet starts at `reset`.

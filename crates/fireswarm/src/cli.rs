@@ -33,7 +33,7 @@ pub enum Command {
 /// Options shared by commands that read a scenario.
 #[derive(Debug, Args)]
 pub struct ScenarioArgs {
-    /// A scenario file (TOML) or a built-in name: paper-3uav, paper-5uav.
+    /// A scenario file (TOML) or a built-in name: paper-3uav, paper-5uav, scale-10uav, scale-20uav.
     #[arg(default_value = "paper-5uav")]
     pub scenario: String,
     /// Override a scenario key, e.g. `--set fleet.n_uavs=4` (repeatable).

@@ -411,3 +411,68 @@ fn a_killed_training_run_resumes_to_the_same_result() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different configuration"), "{}", text(&o));
 }
+
+#[test]
+fn compare_runs_every_method_on_every_seed_and_tabulates_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let common = [
+        "compare",
+        "small.toml",
+        "--seeds",
+        "2",
+        "--episodes",
+        "2",
+        "--set",
+        "ddpg.warmup_steps=100",
+        "--set",
+        "ddpg.batch=16",
+        "--set",
+        "eval.episodes=1",
+        "--quiet",
+    ];
+    // Bad input: refused before any run, nothing written.
+    let mut bad = common.to_vec();
+    bad.extend(["--set", "federation.tau_g=1.5", "--out", "bad"]);
+    let o = fireswarm(&bad, tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("federation.tau_g"), "{}", text(&o));
+    assert!(!tmp.path().join("bad").exists());
+
+    let mut args = common.to_vec();
+    args.extend(["--out", "cmp"]);
+    let o = fireswarm(&args, tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = tmp.path().join("cmp");
+    for f in
+        ["results.json", "results.md", "spacing_cv.png", "compare_trajectories.svg", "compare_rewards.png"]
+    {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let methods: Vec<&str> =
+        results["methods"].as_array().unwrap().iter().map(|m| m["method"].as_str().unwrap()).collect();
+    assert_eq!(methods, ["geometric", "ddpg", "fedavg", "weighted", "vdn"]);
+    assert_eq!(results["runs"].as_array().unwrap().len(), 10);
+    for m in results["methods"].as_array().unwrap() {
+        let cv = &m["spacing_cv"];
+        assert!(cv["mean"].as_f64().unwrap() > 0.0 && cv["half_width"].as_f64().unwrap().is_finite(), "{m}");
+    }
+    // Each run is the same as `fireswarm run` with that method and seed.
+    let run = |method: &str, seed: &str| {
+        let summary = dir.join(format!("runs/{method}-seed{seed}/summary.json"));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+        (s["method"].as_str().unwrap().to_string(), s["seed"].as_u64().unwrap())
+    };
+    assert_eq!(run("vdn", "1"), ("vdn".to_string(), 1));
+    // Federated runs log their rounds: one per training episode by default.
+    let rounds = std::fs::read_to_string(dir.join("runs/weighted-seed0/federation.jsonl")).unwrap();
+    assert_eq!(rounds.lines().count(), 2);
+    let round: serde_json::Value = serde_json::from_str(rounds.lines().next().unwrap()).unwrap();
+    let weights: f64 = round["weights"].as_array().unwrap().iter().map(|w| w.as_f64().unwrap()).sum();
+    assert!((weights - 1.0).abs() < 1e-9 && round["included"].as_array().unwrap().len() == 4, "{round}");
+    assert!(!dir.join("runs/ddpg-seed0/federation.jsonl").exists());
+    let md = std::fs::read_to_string(dir.join("results.md")).unwrap();
+    assert!(md.contains("| weighted |") && md.contains("±"), "{md}");
+}
