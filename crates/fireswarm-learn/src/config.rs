@@ -73,6 +73,12 @@ pub struct DdpgConfig {
     /// for learning only, before scaling. Where all rewards are negative, a terminal state is
     /// otherwise worth more than living on, and agents learn to crash early. Default 0.
     pub terminal_reward: f64,
+    /// A terminating step's own reward counts this many times more, for learning only: with
+    /// `1 / (1 - gamma)`, a crash is worth as much as staying for ever in the state it left,
+    /// so that ending an episode is never a way out of a bad state, however bad the rewards
+    /// get (where they are unbounded below, no constant `terminal_reward` can promise that).
+    /// Default 0.
+    pub terminal_repeat: f64,
     /// Exploration noise.
     pub noise: NoiseConfig,
     /// How critics combine: `none` or `vdn`. Default `none` (`--method vdn` sets `vdn`).
@@ -93,6 +99,7 @@ impl Default for DdpgConfig {
             updates_per_step: 1,
             reward_scale: 1.0,
             terminal_reward: 0.0,
+            terminal_repeat: 0.0,
             noise: NoiseConfig::default(),
             mixer: Mixer::None,
         }
@@ -122,6 +129,12 @@ impl DdpgConfig {
         positive("actor_lr", self.actor_lr)?;
         positive("critic_lr", self.critic_lr)?;
         positive("reward_scale", self.reward_scale)?;
+        if !(self.terminal_repeat.is_finite() && self.terminal_repeat >= 0.0) {
+            return Err((
+                key("terminal_repeat"),
+                format!("must be a finite number >= 0, got {}", self.terminal_repeat),
+            ));
+        }
         if !self.terminal_reward.is_finite() {
             return Err((key("terminal_reward"), format!("must be finite, got {}", self.terminal_reward)));
         }

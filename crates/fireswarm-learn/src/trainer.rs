@@ -281,10 +281,14 @@ impl<L: DdpgLearner> Trainer<L> {
                 self.noise.perturb(&mut self.explore_rng, sigma, &mut actions, &self.bounds);
             }
             env.step(&actions, &mut out).map_err(LearnError::Env)?;
-            let terminal = if out.terminated { self.cfg.terminal_reward } else { 0.0 };
-            for (i, r) in out.rewards.iter().enumerate() {
+            for (i, &r) in out.rewards.iter().enumerate() {
                 returns[i] += r;
-                scaled[i] = ((r + terminal) * self.cfg.reward_scale) as f32;
+                let learned = if out.terminated {
+                    r * (1.0 + self.cfg.terminal_repeat) + self.cfg.terminal_reward
+                } else {
+                    r
+                };
+                scaled[i] = (learned * self.cfg.reward_scale) as f32;
             }
             self.replay.push(&obs, &actions, &scaled, &out.next_obs, out.terminated);
             std::mem::swap(&mut obs, &mut out.next_obs);

@@ -21,7 +21,7 @@ use crate::{cli::Method, input::bad, tensorboard::EventWriter};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
-    /// Training episodes (`--episodes` overrides). Default 150.
+    /// Training episodes (`--episodes` overrides). Default 300 (README "Tuning").
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
     pub checkpoint_every: usize,
@@ -29,7 +29,7 @@ pub struct TrainConfig {
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { episodes: 150, checkpoint_every: 25 }
+        Self { episodes: 300, checkpoint_every: 25 }
     }
 }
 
@@ -50,9 +50,18 @@ pub struct LearnConfig {
 /// start in. A crash (collision, leaving the domain) ends the episode, and with rewards that are
 /// all negative that would be the best thing to do: a crash step gets -10 000 more, the
 /// discounted value of every remaining step spent over burned ground (C / (1 - gamma) with the
-/// paper's C = 100, gamma = 0.99). Reported rewards are never changed.
+/// paper's C = 100, gamma = 0.99) — and, since the paper's rewards are unbounded below (the
+/// spacing and tracking terms grow with distance), the crash step's own reward also counts
+/// 1 / (1 - gamma) = 100 times more (`terminal_repeat`): without it, the learners of the tuning
+/// runs again learned to end bad episodes early once the spacing penalty exceeded 100 per step
+/// (README "Tuning"). Reported rewards are never changed.
 pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
-    DdpgConfig { reward_scale: 0.01, terminal_reward: -10_000.0, ..DdpgConfig::default() }
+    DdpgConfig {
+        reward_scale: 0.01,
+        terminal_reward: -10_000.0,
+        terminal_repeat: 100.0,
+        ..DdpgConfig::default()
+    }
 }
 
 /// Reads section `name` as `T`, keys given in the scenario over `base`.
