@@ -203,3 +203,42 @@ fn a_trainer_restored_between_episodes_continues_bit_for_bit() {
     assert!(other.load_state(&bad).unwrap_err().to_string().contains("trainer.replay_rng"));
     assert_eq!(other.state().unwrap(), before);
 }
+
+/// One agent whose episode ends in a crash at its first step, with reward -2.
+struct CrashAtOnce;
+
+impl fireswarm_learn::MultiAgentEnv for CrashAtOnce {
+    fn n_agents(&self) -> usize {
+        1
+    }
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn reset(&mut self, _seed: u64, obs: &mut Vec<f32>) {
+        *obs = vec![0.0; 3];
+    }
+    fn step(&mut self, _actions: &[f32], out: &mut fireswarm_learn::Transition) -> Result<(), String> {
+        out.next_obs = vec![0.0; 3];
+        out.rewards = vec![-2.0];
+        out.terminated = true;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
+    let cfg = DdpgConfig {
+        terminal_repeat: 3.0,
+        terminal_reward: -10.0,
+        reward_scale: 0.5,
+        ..DdpgConfig::default()
+    };
+    let spec = Pendulum::action_spec();
+    let mut trainer = Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
+    let log = trainer.train_episode(&mut CrashAtOnce, 0).unwrap();
+    assert_eq!(log.returns, vec![-2.0], "reported rewards are the environment's");
+    let state = trainer.state().unwrap();
+    let stored = state.iter().find(|t| t.name == "replay.rewards").unwrap();
+    // (-2 * (1 + 3) - 10) * 0.5
+    assert_eq!(stored.data, vec![-9.0]);
+}
