@@ -14,6 +14,7 @@ pub mod federation;
 pub mod learner;
 pub mod mlp;
 pub mod noise;
+mod params;
 pub mod pendulum;
 pub mod replay;
 pub mod spec;
