@@ -133,6 +133,10 @@ pub struct CompareArgs {
     /// Output folder (results.json, results.md, plots, runs/). Default: runs/compare-<scenario>.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Continue a killed comparison of the same folder (same scenario, overrides, methods and
+    /// seeds): finished runs are kept, unfinished ones resume from their last checkpoint.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// `fireswarm fire`.

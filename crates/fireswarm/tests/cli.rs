@@ -476,3 +476,104 @@ fn compare_runs_every_method_on_every_seed_and_tabulates_them() {
     let md = std::fs::read_to_string(dir.join("results.md")).unwrap();
     assert!(md.contains("| weighted |") && md.contains("±"), "{md}");
 }
+
+#[test]
+fn a_killed_comparison_resumes_to_the_same_results() {
+    use std::os::unix::process::CommandExt;
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let args = |out: &str, resume: bool| {
+        let mut a: Vec<String> = [
+            "compare",
+            "small.toml",
+            "--methods",
+            "geometric,ddpg",
+            "--seeds",
+            "2",
+            "--episodes",
+            "20",
+            "--jobs",
+            "1",
+            "--set",
+            "ddpg.warmup_steps=100",
+            "--set",
+            "ddpg.batch=16",
+            "--set",
+            "eval.episodes=1",
+            "--quiet",
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("whole", false))
+        .current_dir(tmp.path())
+        .output();
+    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+
+    // Kill the comparison and its run processes (one process group) once the first learning
+    // run has finished and the second has started.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("cut", false))
+        .current_dir(tmp.path())
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let partial = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .flatten()
+            .find(|e| e.file_name().to_string_lossy().starts_with(".cut.partial-"));
+        if partial.is_some_and(|p| p.path().join("runs/ddpg-seed0/summary.json").is_file()) {
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "the comparison never got going");
+        assert!(child.try_wait().unwrap().is_none(), "the comparison finished before it could be killed");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let group = format!("-{}", child.id());
+    assert!(Command::new("kill").args(["-9", "--", &group]).status().unwrap().success());
+    child.wait().unwrap();
+    assert!(!tmp.path().join("cut").exists(), "an interrupted comparison is not in place");
+
+    // A different request is refused; the same one continues and ends with the same results.
+    let mut other = args("cut", true);
+    other[5] = "3".into(); // --seeds 3
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(&other).current_dir(tmp.path()).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let resumed_at = std::time::SystemTime::now();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
+        .args(args("cut", true))
+        .current_dir(tmp.path())
+        .output();
+    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+    let written = |run: &str| {
+        let summary = tmp.path().join("cut/runs").join(run).join("summary.json");
+        std::fs::metadata(summary).unwrap().modified().unwrap()
+    };
+    assert!(written("ddpg-seed0") < resumed_at, "a finished run is kept, not run again");
+    assert!(written("ddpg-seed1") > resumed_at, "the interrupted run is run by the resumed comparison");
+    let results = |dir: &str| {
+        let text = std::fs::read_to_string(tmp.path().join(dir).join("results.json")).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        // Timings differ between any two runs; everything else must not.
+        for row in v["runs"].as_array_mut().unwrap() {
+            row.as_object_mut().unwrap().retain(|k, _| k != "cpu_s_per_env_step" && k != "training_wall_s");
+        }
+        for m in v["methods"].as_array_mut().unwrap() {
+            m.as_object_mut().unwrap().remove("cpu_s_per_env_step");
+        }
+        v
+    };
+    assert_eq!(results("cut"), results("whole"));
+}

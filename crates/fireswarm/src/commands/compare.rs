@@ -1,6 +1,7 @@
 //! `fireswarm compare`: every method on every seed, one `fireswarm run` process per core, then
 //! the paper's table over seeds (SPEC §8): `results.json`, `results.md` and pictures side by
-//! side, all in one folder written atomically.
+//! side, all in one folder written atomically. A killed comparison keeps its finished runs and
+//! continues with `--resume`.
 
 use std::{
     path::{Path, PathBuf},
@@ -71,11 +72,33 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     }
     let out =
         args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", scenario.name)));
-    let staging = Staging::begin(&out, "compare")?;
+    let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds as u64).collect();
+    // What the runs depend on; a resumed comparison must ask for the same.
+    let request = serde_json::to_string_pretty(&serde_json::json!({
+        "scenario": scenario.to_toml(),
+        "set": set,
+        "methods": args.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "seeds": seeds,
+    }))?;
+    let (mut staging, resumed) = Staging::begin_or_resume(&out, "compare", args.resume)?;
+    // From here on the finished runs are worth keeping, whatever fails.
+    staging.keep_on_failure();
     let dir = staging.path().to_path_buf();
+    if resumed {
+        if std::fs::read_to_string(dir.join("compare.json")).ok().as_deref() != Some(request.as_str()) {
+            return Err(bad(format!(
+                "--resume: {} was started with another scenario, overrides, methods or seeds (see its compare.json)",
+                out.display()
+            )));
+        }
+    } else {
+        if args.resume {
+            eprintln!("--resume: no interrupted comparison of {} found; starting afresh", out.display());
+        }
+        std::fs::write(dir.join("compare.json"), &request)?;
+    }
     std::fs::create_dir_all(dir.join("runs"))?;
 
-    let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds as u64).collect();
     let jobs: Vec<(Method, u64)> =
         args.methods.iter().flat_map(|&m| seeds.iter().map(move |&s| (m, s))).collect();
     let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -90,11 +113,19 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             scope.spawn(move || loop {
                 let Some((method, seed)) = queue.lock().expect("queue").next() else { break };
                 let run_dir = dir.join("runs").join(run_name(method, seed));
+                if run_dir.join("summary.json").is_file() {
+                    // Finished before an interruption (run folders appear whole).
+                    bar.inc(1);
+                    continue;
+                }
                 let mut cmd = Command::new(exe);
                 cmd.arg("run").arg(&args.scenario.scenario).args(["--method", method.name()]);
                 cmd.arg("--seed").arg(seed.to_string()).arg("--out").arg(&run_dir).arg("--quiet");
                 for s in set {
                     cmd.arg("--set").arg(s);
+                }
+                if resumed {
+                    cmd.arg("--resume");
                 }
                 match cmd.output() {
                     Ok(o) if o.status.success() => {}
