@@ -3,7 +3,9 @@
 //! DDPG (SPEC §5) for a team of agents whose networks are stacked on a leading agent axis,
 //! behind a small [`DdpgLearner`] trait so that the tensor backend (candle today) can change
 //! without touching the algorithm. The learners know nothing of UAVs: they train on any
-//! [`MultiAgentEnv`], Pendulum included ([`pendulum`]).
+//! [`MultiAgentEnv`], Pendulum included ([`pendulum`]). [`Mixer::Vdn`] turns the independent
+//! critics into a value-decomposed team critic; [`federation`] averages named parameters
+//! between agents (SPEC §6), and the [`Trainer`] holds its rounds.
 
 pub mod candle_ddpg;
 pub mod checkpoint;
