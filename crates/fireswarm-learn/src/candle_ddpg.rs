@@ -323,19 +323,7 @@ mod tests {
     use super::*;
     use candle_core::{DType, Var};
 
-    fn random(shape: &[usize], k: f32) -> Tensor {
-        let len: usize = shape.iter().product();
-        let data: Vec<f32> = (0..len).map(|i| ((i as f32 + 0.5) * k).sin()).collect();
-        Tensor::from_slice(&data, shape, &Device::Cpu).unwrap()
-    }
-
-    /// Largest difference relative to the largest magnitude of `b`.
-    fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
-        let max = |t: &Tensor| -> f32 {
-            t.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar().unwrap()
-        };
-        max(&(a - b).unwrap()) / max(b)
-    }
+    use crate::mlp::tests::{max_diff, tensor};
 
     fn vars(tensors: &[Tensor]) -> Vec<Var> {
         tensors.iter().map(|t| Var::from_tensor(t).unwrap()).collect()
@@ -358,8 +346,8 @@ mod tests {
         let mut ddpg = CandleDdpg::new(n, o, ActionSpec::fireswarm(), cfg, 3).unwrap();
         ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
         let a = ddpg.spec.dim();
-        let (obs, act, next) = (random(&[n, b, o], 0.37), random(&[n, b, a], 0.71), random(&[n, b, o], 0.53));
-        let rew = random(&[n, b, 1], 1.1);
+        let (obs, act, next) = (tensor(&[n, b, o], 0.37), tensor(&[n, b, a], 0.71), tensor(&[n, b, o], 0.53));
+        let rew = tensor(&[n, b, 1], 1.1);
         let not_done = Tensor::from_slice(&[1f32, 0.0].repeat(b / 2), (1, b, 1), &Device::Cpu)
             .unwrap()
             .repeat((n, 1, 1))

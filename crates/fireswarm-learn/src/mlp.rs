@@ -86,18 +86,19 @@ pub fn backward(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use candle_core::{Device, Var};
 
-    fn tensor(shape: &[usize], k: f32) -> Tensor {
+    /// A tensor of `shape` filled with `sin((i + 1) k)`: varied, reproducible values.
+    pub(crate) fn tensor(shape: &[usize], k: f32) -> Tensor {
         let len: usize = shape.iter().product();
         let data: Vec<f32> = (0..len).map(|i| ((i as f32 + 1.0) * k).sin()).collect();
         Tensor::from_slice(&data, shape, &Device::Cpu).unwrap()
     }
 
     /// Largest difference relative to the largest magnitude of `b`.
-    fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
+    pub(crate) fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
         let max = |t: &Tensor| -> f32 {
             t.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar().unwrap()
         };

@@ -22,8 +22,27 @@ d_des = "coverage"
 episodes = 2
 "#;
 
-fn fireswarm(args: &[&str], cwd: &Path) -> std::process::Output {
+fn fireswarm<S: AsRef<std::ffi::OsStr>>(args: &[S], cwd: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(args).current_dir(cwd).output().unwrap()
+}
+
+/// Waits until the staging folder `.NAME.partial-*` in `dir` is `ready`, while `child` (the
+/// command writing it) still runs: the moment to kill it.
+fn wait_for_partial(dir: &Path, name: &str, child: &mut std::process::Child, ready: impl Fn(&Path) -> bool) {
+    let prefix = format!(".{name}.partial-");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let partial = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .find(|e| e.file_name().to_string_lossy().starts_with(&prefix));
+        if partial.is_some_and(|p| ready(&p.path())) {
+            return;
+        }
+        assert!(std::time::Instant::now() < deadline, "the command never got going");
+        assert!(child.try_wait().unwrap().is_none(), "the command finished before it could be killed");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
 }
 
 fn text(o: &std::process::Output) -> String {
@@ -347,11 +366,8 @@ fn a_killed_training_run_resumes_to_the_same_result() {
         }
         a
     };
-    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args("whole", false))
-        .current_dir(tmp.path())
-        .output();
-    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+    let o = fireswarm(&args("whole", false), tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
 
     // Start, wait until a few episodes are checkpointed, and kill -9 in the middle.
     let mut child = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
@@ -359,33 +375,14 @@ fn a_killed_training_run_resumes_to_the_same_result() {
         .current_dir(tmp.path())
         .spawn()
         .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    loop {
-        let partial = std::fs::read_dir(tmp.path())
-            .unwrap()
-            .flatten()
-            .find(|e| e.file_name().to_string_lossy().starts_with(".cut.partial-"));
-        let rows = partial
-            .map(|p| {
-                std::fs::read_to_string(p.path().join("metrics.csv")).unwrap_or_default().lines().count()
-            })
-            .unwrap_or(0);
-        if rows >= 4 {
-            break;
-        }
-        assert!(std::time::Instant::now() < deadline, "training never got going");
-        assert!(child.try_wait().unwrap().is_none(), "the run finished before it could be killed");
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    wait_for_partial(tmp.path(), "cut", &mut child, |p| {
+        std::fs::read_to_string(p.join("metrics.csv")).unwrap_or_default().lines().count() >= 4
+    });
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert!(!tmp.path().join("cut").exists(), "a killed run leaves no run folder");
 
-    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args("cut", true))
-        .current_dir(tmp.path())
-        .output()
-        .unwrap();
+    let o = fireswarm(&args("cut", true), tmp.path());
     assert!(o.status.success(), "{}", text(&o));
     let read = |d: &str, f: &str| std::fs::read(tmp.path().join(d).join(f)).unwrap();
     assert_eq!(read("whole", "summary.json"), read("cut", "summary.json"));
@@ -403,11 +400,7 @@ fn a_killed_training_run_resumes_to_the_same_result() {
     let other = tmp.path().join(".other.partial-1");
     std::fs::create_dir(&other).unwrap();
     std::fs::write(other.join("config.toml"), "name = \"something else\"\n").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args("other", true))
-        .current_dir(tmp.path())
-        .output()
-        .unwrap();
+    let o = fireswarm(&args("other", true), tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different configuration"), "{}", text(&o));
 }
@@ -512,11 +505,8 @@ fn a_killed_comparison_resumes_to_the_same_results() {
         }
         a
     };
-    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args("whole", false))
-        .current_dir(tmp.path())
-        .output();
-    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+    let o = fireswarm(&args("whole", false), tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
 
     // Kill the comparison and its run processes (one process group) once the first learning
     // run has finished and the second has started.
@@ -526,19 +516,7 @@ fn a_killed_comparison_resumes_to_the_same_results() {
         .process_group(0)
         .spawn()
         .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    loop {
-        let partial = std::fs::read_dir(tmp.path())
-            .unwrap()
-            .flatten()
-            .find(|e| e.file_name().to_string_lossy().starts_with(".cut.partial-"));
-        if partial.is_some_and(|p| p.path().join("runs/ddpg-seed0/summary.json").is_file()) {
-            break;
-        }
-        assert!(std::time::Instant::now() < deadline, "the comparison never got going");
-        assert!(child.try_wait().unwrap().is_none(), "the comparison finished before it could be killed");
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    wait_for_partial(tmp.path(), "cut", &mut child, |p| p.join("runs/ddpg-seed0/summary.json").is_file());
     let group = format!("-{}", child.id());
     assert!(Command::new("kill").args(["-9", "--", &group]).status().unwrap().success());
     child.wait().unwrap();
@@ -547,16 +525,12 @@ fn a_killed_comparison_resumes_to_the_same_results() {
     // A different request is refused; the same one continues and ends with the same results.
     let mut other = args("cut", true);
     other[5] = "3".into(); // --seeds 3
-    let o =
-        Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(&other).current_dir(tmp.path()).output().unwrap();
+    let o = fireswarm(&other, tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let resumed_at = std::time::SystemTime::now();
     std::thread::sleep(std::time::Duration::from_millis(20));
-    let o = Command::new(env!("CARGO_BIN_EXE_fireswarm"))
-        .args(args("cut", true))
-        .current_dir(tmp.path())
-        .output();
-    assert!(o.as_ref().unwrap().status.success(), "{}", text(o.as_ref().unwrap()));
+    let o = fireswarm(&args("cut", true), tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
     let written = |run: &str| {
         let summary = tmp.path().join("cut/runs").join(run).join("summary.json");
         std::fs::metadata(summary).unwrap().modified().unwrap()
