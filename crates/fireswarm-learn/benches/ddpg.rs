@@ -7,7 +7,9 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use fireswarm_learn::{ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner};
 
-/// The allocator the `fireswarm` binary uses (see its `main.rs`).
+/// The allocator the `fireswarm` binary uses (see its `main.rs`); `--features system-alloc`
+/// measures with the system's instead.
+#[cfg(not(feature = "system-alloc"))]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -20,7 +20,7 @@ use clap::Parser;
 
 /// candle allocates a tensor per operation, tens of thousands per second in training; glibc's
 /// allocator hands such blocks back to the system and faults them in again, mimalloc keeps
-/// them: a DDPG update was measured a quarter faster with it (README "Speed").
+/// them (a small gain on a DDPG update, measured in README "Speed").
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
