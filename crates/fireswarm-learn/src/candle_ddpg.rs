@@ -224,6 +224,17 @@ impl DdpgLearner for CandleDdpg {
         Ok(())
     }
 
+    fn q_values(&self, obs: &[f32], actions: &[f32], out: &mut [f32]) -> Result<(), LearnError> {
+        Self::check_len("observations", obs, self.n * self.obs_dim)?;
+        Self::check_len("actions", actions, self.n * self.spec.dim())?;
+        Self::check_len("Q buffer", out, self.n)?;
+        let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
+        let a = Tensor::from_slice(actions, (self.n, 1, self.spec.dim()), &self.device)?;
+        let q = mlp::forward(&self.critic.online_tensors, &Tensor::cat(&[&x, &a], 2)?)?.out;
+        out.copy_from_slice(&q.flatten_all()?.to_vec1::<f32>()?);
+        Ok(())
+    }
+
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError> {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
         Self::check_len("batch observations", &batch.obs, n * b * o)?;

@@ -30,6 +30,24 @@ impl NoiseConfig {
     }
 }
 
+/// The value the critic's target gives a terminal state (a crash, leaving the domain).
+///
+/// Where every reward is negative, the textbook `zero` makes ending an episode the best thing
+/// an agent can do, and learners learn to leave the domain (issue 8). `absorb` and
+/// `bootstrap` take that way out away in two ways.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnTerminal {
+    /// No bootstrap after a terminal step (Lillicrap et al. 2016).
+    Zero,
+    /// The terminal state absorbs: its step's reward is received for ever, so the stored
+    /// reward is `r / (1 - gamma)` (no bootstrap).
+    Absorb,
+    /// The terminal step is learned as if the episode had been cut by a time limit: the
+    /// target bootstraps from the next state, so ending is worth what going on would be.
+    Bootstrap,
+}
+
 /// How the agents' critics combine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -70,15 +88,10 @@ pub struct DdpgConfig {
     /// are never scaled). Default 1.
     pub reward_scale: f64,
     /// Reward added to every agent's reward of a step that terminates the episode (a crash),
-    /// for learning only, before scaling. Where all rewards are negative, a terminal state is
-    /// otherwise worth more than living on, and agents learn to crash early. Default 0.
+    /// for learning only, before scaling. Default 0.
     pub terminal_reward: f64,
-    /// A terminating step's own reward counts this many times more, for learning only: with
-    /// `1 / (1 - gamma)`, a crash is worth as much as staying for ever in the state it left,
-    /// so that ending an episode is never a way out of a bad state, however bad the rewards
-    /// get (where they are unbounded below, no constant `terminal_reward` can promise that).
-    /// Default 0.
-    pub terminal_repeat: f64,
+    /// What a terminal state is worth to the critic (learning only). Default `zero`.
+    pub on_terminal: OnTerminal,
     /// Exploration noise.
     pub noise: NoiseConfig,
     /// How critics combine: `none` or `vdn`. Default `none` (`--method vdn` sets `vdn`).
@@ -99,7 +112,7 @@ impl Default for DdpgConfig {
             updates_per_step: 1,
             reward_scale: 1.0,
             terminal_reward: 0.0,
-            terminal_repeat: 0.0,
+            on_terminal: OnTerminal::Zero,
             noise: NoiseConfig::default(),
             mixer: Mixer::None,
         }
@@ -129,11 +142,8 @@ impl DdpgConfig {
         positive("actor_lr", self.actor_lr)?;
         positive("critic_lr", self.critic_lr)?;
         positive("reward_scale", self.reward_scale)?;
-        if !(self.terminal_repeat.is_finite() && self.terminal_repeat >= 0.0) {
-            return Err((
-                key("terminal_repeat"),
-                format!("must be a finite number >= 0, got {}", self.terminal_repeat),
-            ));
+        if self.on_terminal == OnTerminal::Absorb && self.gamma >= 1.0 {
+            return Err((key("on_terminal"), "`absorb` needs gamma < 1".into()));
         }
         if !self.terminal_reward.is_finite() {
             return Err((key("terminal_reward"), format!("must be finite, got {}", self.terminal_reward)));

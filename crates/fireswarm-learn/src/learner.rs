@@ -90,6 +90,10 @@ pub trait DdpgLearner {
     /// Deterministic actions `mu_i(s_i)` for every agent: `obs` is `n_agents * obs_dim`,
     /// `out` gets `n_agents * act_dim`.
     fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<(), LearnError>;
+    /// The online critics' `Q_i(s_i, a_i)` for one joint step: `obs` is `n_agents * obs_dim`,
+    /// `actions` is `n_agents * act_dim`, `out` gets one value per agent (learning units: scaled
+    /// rewards). For diagnostics (the Q estimate against the observed return).
+    fn q_values(&self, obs: &[f32], actions: &[f32], out: &mut [f32]) -> Result<(), LearnError>;
     /// One critic step, one actor step and the two soft target updates.
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError>;
     /// The online parameters (no targets, no optimiser state), agent axis first: what

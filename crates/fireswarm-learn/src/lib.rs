@@ -23,7 +23,7 @@ pub mod spec;
 pub mod trainer;
 
 pub use candle_ddpg::CandleDdpg;
-pub use config::{DdpgConfig, Mixer, NoiseConfig};
+pub use config::{DdpgConfig, Mixer, NoiseConfig, OnTerminal};
 pub use env::{MultiAgentEnv, Transition};
 pub use error::LearnError;
 pub use federation::{FederationConfig, Rule, Scope};

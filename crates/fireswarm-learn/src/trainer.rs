@@ -2,15 +2,15 @@
 //! [`DdpgLearner`]: act with exploration noise (uniformly random during warm-up), store the
 //! transition, and update every agent from its own minibatch.
 //!
-//! The bootstrap is cut on termination (a crash, leaving the domain) and kept on truncation
-//! (a time limit), as it must be.
+//! The bootstrap is kept on truncation (a time limit), as it must be, and on termination (a
+//! crash, leaving the domain) it follows `on_terminal` (cut by default).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::{
-    config::{DdpgConfig, Mixer},
+    config::{DdpgConfig, Mixer, OnTerminal},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
     federation::{aggregate, blend, unstack, FederationConfig, RoundReport, RoundUnit, Rule},
@@ -41,6 +41,68 @@ pub struct EpisodeLog {
     pub terminated: bool,
     /// The federation rounds held during this episode.
     pub rounds: Vec<RoundLog>,
+    /// Mean and standard deviation of each action component over the episode's steps and
+    /// agents, as taken (noise included), in the learner's units.
+    pub action_mean: Vec<f64>,
+    /// See `action_mean`.
+    pub action_std: Vec<f64>,
+    /// The critics' mean `Q_i(s_t, a_t)` over the episode's steps and agents, in learning
+    /// units (scaled rewards) — against `observed_return`, it shows a critic that over- or
+    /// under-estimates (see [`value_check`]).
+    pub q_mean: f64,
+    /// The mean observed discounted return from the same steps (learning units), NaN where no
+    /// step's return is known well enough.
+    pub observed_return: f64,
+}
+
+/// The mean critic estimate and the mean observed discounted return `G_t = sum_k gamma^k
+/// r_{t+k}` over the steps whose return the episode determines: every step of an episode
+/// that ended in a terminal state, and of one cut by a time limit the steps at least
+/// `3 / (1 - gamma)` steps before the cut (the unseen tail then weighs `gamma^k < 5 %`).
+/// `q` and `r` are `[steps, n]`, step-major. NaN for both when no step qualifies.
+pub fn value_check(q: &[f32], r: &[f32], n: usize, gamma: f64, terminated: bool) -> (f64, f64) {
+    let steps = r.len() / n.max(1);
+    let horizon = if terminated || gamma <= 0.0 {
+        0
+    } else if gamma >= 1.0 {
+        usize::MAX
+    } else {
+        (3.0 / (1.0 - gamma)).ceil() as usize
+    };
+    let counted = steps.saturating_sub(horizon);
+    if counted == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let mut g = vec![0.0f64; n];
+    let (mut q_sum, mut g_sum) = (0.0, 0.0);
+    for t in (0..steps).rev() {
+        for i in 0..n {
+            g[i] = r[t * n + i] as f64 + gamma * g[i];
+            if t < counted {
+                g_sum += g[i];
+                q_sum += q[t * n + i] as f64;
+            }
+        }
+    }
+    let count = (counted * n) as f64;
+    (q_sum / count, g_sum / count)
+}
+
+/// Mean and population standard deviation of every component of `actions`
+/// (`[rows, dim]` flattened).
+fn column_stats(actions: &[f32], dim: usize) -> (Vec<f64>, Vec<f64>) {
+    let rows = (actions.len() / dim.max(1)).max(1) as f64;
+    let mut mean = vec![0.0; dim];
+    let mut sq = vec![0.0; dim];
+    for row in actions.chunks_exact(dim) {
+        for (k, &a) in row.iter().enumerate() {
+            mean[k] += a as f64;
+            sq[k] += (a as f64).powi(2);
+        }
+    }
+    let mean: Vec<f64> = mean.iter().map(|m| m / rows).collect();
+    let std = sq.iter().zip(&mean).map(|(s, m)| (s / rows - m * m).max(0.0).sqrt()).collect();
+    (mean, std)
 }
 
 /// One federation round, as the run folder logs it.
@@ -269,6 +331,9 @@ impl<L: DdpgLearner> Trainer<L> {
         let joint = self.cfg.mixer == Mixer::Vdn;
         let mut rounds = Vec::new();
         let mut steps = 0;
+        // Per step: the actions taken, the critics' Q and the learned rewards (diagnostics).
+        let (mut taken, mut qs, mut learned_rewards) = (Vec::new(), Vec::new(), Vec::new());
+        let mut q = vec![0.0f32; self.n];
         loop {
             let sigma = self.cfg.noise.sigma_at(self.env_steps);
             if self.env_steps < self.cfg.warmup_steps {
@@ -280,17 +345,22 @@ impl<L: DdpgLearner> Trainer<L> {
                 self.learner.act(&obs, &mut actions)?;
                 self.noise.perturb(&mut self.explore_rng, sigma, &mut actions, &self.bounds);
             }
+            self.learner.q_values(&obs, &actions, &mut q)?;
+            qs.extend_from_slice(&q);
+            taken.extend_from_slice(&actions);
             env.step(&actions, &mut out).map_err(LearnError::Env)?;
             for (i, &r) in out.rewards.iter().enumerate() {
                 returns[i] += r;
-                let learned = if out.terminated {
-                    r * (1.0 + self.cfg.terminal_repeat) + self.cfg.terminal_reward
-                } else {
-                    r
+                let learned = match (out.terminated, self.cfg.on_terminal) {
+                    (false, _) => r,
+                    (true, OnTerminal::Absorb) => r / (1.0 - self.cfg.gamma) + self.cfg.terminal_reward,
+                    (true, _) => r + self.cfg.terminal_reward,
                 };
                 scaled[i] = (learned * self.cfg.reward_scale) as f32;
             }
-            self.replay.push(&obs, &actions, &scaled, &out.next_obs, out.terminated);
+            learned_rewards.extend_from_slice(&scaled);
+            let cut = out.terminated && self.cfg.on_terminal != OnTerminal::Bootstrap;
+            self.replay.push(&obs, &actions, &scaled, &out.next_obs, cut);
             std::mem::swap(&mut obs, &mut out.next_obs);
             self.env_steps += 1;
             steps += 1;
@@ -313,6 +383,9 @@ impl<L: DdpgLearner> Trainer<L> {
             self.tick(RoundUnit::Steps, &mut rounds)?;
             if out.terminated || out.truncated {
                 self.tick(RoundUnit::Episodes, &mut rounds)?;
+                let (action_mean, action_std) = column_stats(&taken, act_dim);
+                let (q_mean, observed_return) =
+                    value_check(&qs, &learned_rewards, self.n, self.cfg.gamma, out.terminated);
                 let log = EpisodeLog {
                     episode: self.episodes,
                     steps,
@@ -323,10 +396,44 @@ impl<L: DdpgLearner> Trainer<L> {
                     env_steps: self.env_steps,
                     terminated: out.terminated,
                     rounds,
+                    action_mean,
+                    action_std,
+                    q_mean,
+                    observed_return,
                 };
                 self.episodes += 1;
                 return Ok(log);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_check_discounts_observed_rewards() {
+        // Two agents, three steps, terminated: every step counts.
+        let r = [1.0f32, 0.0, 1.0, 0.0, 1.0, 2.0];
+        let q = [0.5f32; 6];
+        let (qm, g) = value_check(&q, &r, 2, 0.5, true);
+        // Agent 0: G = 1.75, 1.5, 1; agent 1: G = 0.5, 1, 2.
+        assert_eq!(qm, 0.5);
+        assert!((g - (1.75 + 1.5 + 1.0 + 0.5 + 1.0 + 2.0) / 6.0).abs() < 1e-12);
+        // Truncated with gamma 0.5: the last 6 steps are left out, so none of three count.
+        assert!(value_check(&q, &r, 2, 0.5, false).0.is_nan());
+        let r = vec![1.0f32; 10];
+        let (_, g) = value_check(&[0.0; 10], &r, 1, 0.5, false);
+        // Steps 0..4 count; their returns are 1 + 0.5 + ... to the end: 2 - 0.5^(10 - t - 1).
+        let want = (0..4).map(|t| 2.0 - 0.5f64.powi(10 - t - 1)).sum::<f64>() / 4.0;
+        assert!((g - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn column_stats_per_component() {
+        let (m, s) = column_stats(&[0.0, 1.0, 2.0, 1.0], 2);
+        assert_eq!(m, vec![1.0, 1.0]);
+        assert_eq!(s, vec![1.0, 0.0]);
     }
 }

@@ -3,7 +3,7 @@
 
 use fireswarm_learn::{
     candle_ddpg::agent_slice, pendulum::Pendulum, ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner,
-    NamedTensor, NoiseConfig, Trainer,
+    NamedTensor, NoiseConfig, OnTerminal, Trainer,
 };
 use rand::{RngExt, SeedableRng};
 
@@ -191,7 +191,9 @@ fn a_trainer_restored_between_episodes_continues_bit_for_bit() {
     resumed.load_state(&saved).unwrap();
     assert_eq!(resumed.episodes(), 2);
     for k in 2..4 {
-        assert_eq!(resumed.train_episode(&mut env, k).unwrap(), logs[k as usize]);
+        // Compared as text: the diagnostics are NaN where undefined, and NaN != NaN.
+        let log = resumed.train_episode(&mut env, k).unwrap();
+        assert_eq!(format!("{log:?}"), format!("{:?}", logs[k as usize]));
     }
     assert_eq!(resumed.state().unwrap(), straight.state().unwrap());
 
@@ -227,18 +229,27 @@ impl fireswarm_learn::MultiAgentEnv for CrashAtOnce {
 
 #[test]
 fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
-    let cfg = DdpgConfig {
-        terminal_repeat: 3.0,
-        terminal_reward: -10.0,
-        reward_scale: 0.5,
-        ..DdpgConfig::default()
+    let stored = |on_terminal| {
+        let cfg = DdpgConfig {
+            on_terminal,
+            terminal_reward: -10.0,
+            reward_scale: 0.5,
+            gamma: 0.75,
+            ..DdpgConfig::default()
+        };
+        let spec = Pendulum::action_spec();
+        let mut trainer =
+            Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
+        let log = trainer.train_episode(&mut CrashAtOnce, 0).unwrap();
+        assert_eq!(log.returns, vec![-2.0], "reported rewards are the environment's");
+        let state = trainer.state().unwrap();
+        let get = |name: &str| state.iter().find(|t| t.name == name).unwrap().data.clone();
+        (get("replay.rewards"), get("replay.not_done"))
     };
-    let spec = Pendulum::action_spec();
-    let mut trainer = Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
-    let log = trainer.train_episode(&mut CrashAtOnce, 0).unwrap();
-    assert_eq!(log.returns, vec![-2.0], "reported rewards are the environment's");
-    let state = trainer.state().unwrap();
-    let stored = state.iter().find(|t| t.name == "replay.rewards").unwrap();
-    // (-2 * (1 + 3) - 10) * 0.5
-    assert_eq!(stored.data, vec![-9.0]);
+    // (-2 - 10) * 0.5, no bootstrap.
+    assert_eq!(stored(OnTerminal::Zero), (vec![-6.0], vec![0.0]));
+    // (-2 / (1 - 0.75) - 10) * 0.5, no bootstrap.
+    assert_eq!(stored(OnTerminal::Absorb), (vec![-9.0], vec![0.0]));
+    // Like a time limit: the target bootstraps.
+    assert_eq!(stored(OnTerminal::Bootstrap), (vec![-6.0], vec![1.0]));
 }

@@ -122,7 +122,9 @@ fn federated_training_resumes_bit_for_bit() {
     let mut resumed = trainer(fed);
     resumed.load_state(&saved).unwrap();
     for k in 2..4 {
-        assert_eq!(resumed.train_episode(&mut Toy { t: 0 }, k).unwrap(), logs[k as usize]);
+        // As text: NaN diagnostics are not equal to themselves.
+        let log = resumed.train_episode(&mut Toy { t: 0 }, k).unwrap();
+        assert_eq!(format!("{log:?}"), format!("{:?}", logs[k as usize]));
     }
     assert_eq!(resumed.state().unwrap(), straight.state().unwrap());
 }

@@ -9,9 +9,11 @@
 //!    `K_phi`, `K_v` in [0, 1] (1/s);
 //! 3. the low-level controller and the unicycle run for `dt_s` in `substeps` sub-steps;
 //! 4. the fire clock advances, `d_des` is updated (`coverage`), the fire is sampled at the new
-//!    positions and the reward of paper eq. 10 is computed on the new state;
-//! 5. a collision or a UAV outside the domain terminates the episode for every agent; the
-//!    time limit truncates it.
+//!    positions and the reward of paper eq. 10 is computed on the new state, distances in
+//!    metres (SPEC §4);
+//! 5. pairs closer than `d_collision_m` are near misses: counted, and the episode goes on
+//!    unless `on_collision = "terminate"`; a UAV outside the domain terminates the episode
+//!    for every agent; the time limit truncates it.
 
 use std::sync::Arc;
 
@@ -21,7 +23,10 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{
     error::SimError,
-    scenario::{DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario, SpacingRule},
+    scenario::{
+        CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario,
+        SpacingRule,
+    },
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
 
@@ -45,16 +50,29 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
             ObsFeature::Phi => 1,
             ObsFeature::Heading => 2,
             ObsFeature::Bearings => 2 * (n - 1),
+            ObsFeature::Gaps => 2,
         })
         .sum();
     5 + (n - 1) + extra
+}
+
+/// The `phi` observation is `symlog(Phi / PHI_OBS_SCALE_M)`, metres: a few metres off the
+/// front must be visible to the network (`Phi / d_des` put 20 m at 0.04 on a 500 m formation),
+/// and so must be a UAV a kilometre away.
+pub const PHI_OBS_SCALE_M: f64 = 25.0;
+
+/// `sign(x) ln(1 + |x|)`: linear near 0, logarithmic far out.
+#[inline]
+pub fn symlog(x: f64) -> f64 {
+    x.signum() * x.abs().ln_1p()
 }
 
 /// Why an episode was terminated.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
-    /// Two UAVs came closer than `d_collision_m`.
+    /// Two UAVs came closer than `d_collision_m` (ends the episode only with
+    /// `on_collision = "terminate"`).
     Collision {
         /// First agent.
         a: usize,
@@ -77,6 +95,8 @@ pub struct AgentInfo {
     pub phi_m: f64,
     /// Over burned ground.
     pub in_burned: bool,
+    /// Closer than `d_collision_m` to another UAV after this step.
+    pub near_miss: bool,
     /// `sum_{j in N_i} |d_ij / d_des - 1|`.
     pub spacing_error: f64,
     /// Heading and speed tracking error `e_i` of the reward.
@@ -102,6 +122,10 @@ pub struct StepOutput<'a> {
     pub infos: &'a [AgentInfo],
     /// The terminating event, if any.
     pub event: Option<Event>,
+    /// Pairs that came closer than `d_collision_m` in this step (were farther before).
+    pub new_near_misses: usize,
+    /// The smallest distance between two UAVs after this step, metres (infinite for one UAV).
+    pub min_separation_m: f64,
 }
 
 /// The wildfire-tracking environment for a fleet of UAVs.
@@ -123,6 +147,10 @@ pub struct FireSwarmEnv {
     truncated: Vec<bool>,
     infos: Vec<AgentInfo>,
     event: Option<Event>,
+    /// Per pair `a * n + b` (`a < b`): closer than `d_collision_m` now.
+    close: Vec<bool>,
+    new_near_misses: usize,
+    min_separation_m: f64,
     step: usize,
     d_des_m: f64,
     done: bool,
@@ -151,6 +179,9 @@ impl FireSwarmEnv {
             truncated: vec![false; n],
             infos: vec![AgentInfo::default(); n],
             event: None,
+            close: vec![false; n * n],
+            new_near_misses: 0,
+            min_separation_m: f64::INFINITY,
             step: 0,
             d_des_m: 1.0,
             done: true,
@@ -258,6 +289,9 @@ impl FireSwarmEnv {
         self.truncated.fill(false);
         self.rewards.fill(0.0);
         self.refresh();
+        // Pairs that start closer than d_collision_m are not counted as near misses of step 1.
+        self.update_near_misses();
+        self.new_near_misses = 0;
         &self.observations
     }
 
@@ -287,8 +321,8 @@ impl FireSwarmEnv {
             let cmd = Command {
                 heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),
                 speed_mps: u.v_min_mps + 0.5 * (a[2].clamp(-1.0, 1.0) + 1.0) * (u.v_max_mps - u.v_min_mps),
-                k_phi: a[3].clamp(0.0, 1.0),
-                k_v: a[4].clamp(0.0, 1.0),
+                k_phi: u.gain(a[3]),
+                k_v: u.gain(a[4]),
             };
             for _ in 0..self.env.substeps {
                 self.uavs[i].advance(&cmd, &u, h);
@@ -304,22 +338,23 @@ impl FireSwarmEnv {
         for i in 0..self.n {
             let s = self.samples[i];
             let uav = self.uavs[i];
-            let spacing: f64 =
-                self.neighbours(i).map(|j| (self.distances[i * self.n + j] / d_des - 1.0).abs()).sum();
+            let spacing_m: f64 =
+                self.neighbours(i).map(|j| (self.distances[i * self.n + j] - d_des).abs()).sum();
             let info = &mut self.infos[i];
             let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
                 / std::f64::consts::PI
                 + (info.speed_setpoint_mps - uav.speed_mps).abs() / u.v_max_mps;
             info.phi_m = s.phi_m;
             info.in_burned = s.phi_m < 0.0;
-            info.spacing_error = spacing;
+            info.spacing_error = spacing_m / d_des;
             info.tracking_error = tracking;
-            self.rewards[i] = -r.g1 * s.phi_m.abs() / d_des
+            self.rewards[i] = -r.g1 * s.phi_m.abs()
                 - r.g2 * tracking
-                - r.g3 * spacing
+                - r.g3 * spacing_m
                 - if info.in_burned { r.c_burned } else { 0.0 };
         }
 
+        self.update_near_misses();
         self.event = self.find_event();
         let terminated = self.event.is_some();
         let truncated = !terminated && self.step >= self.env.max_steps();
@@ -338,6 +373,32 @@ impl FireSwarmEnv {
             truncated: &self.truncated,
             infos: &self.infos,
             event: self.event,
+            new_near_misses: self.new_near_misses,
+            min_separation_m: self.min_separation_m,
+        }
+    }
+
+    /// Marks the pairs closer than `d_collision_m`, counts those that were not before, and
+    /// finds the smallest separation.
+    fn update_near_misses(&mut self) {
+        let n = self.n;
+        self.new_near_misses = 0;
+        self.min_separation_m = f64::INFINITY;
+        self.infos.iter_mut().for_each(|i| i.near_miss = false);
+        for a in 0..n {
+            for b in a + 1..n {
+                let d = self.distances[a * n + b];
+                self.min_separation_m = self.min_separation_m.min(d);
+                let close = d < self.env.d_collision_m;
+                if close && !self.close[a * n + b] {
+                    self.new_near_misses += 1;
+                }
+                if close {
+                    self.infos[a].near_miss = true;
+                    self.infos[b].near_miss = true;
+                }
+                self.close[a * n + b] = close;
+            }
         }
     }
 
@@ -346,11 +407,13 @@ impl FireSwarmEnv {
         if let Some(agent) = self.uavs.iter().position(|u| !grid.contains(u.x_m, u.y_m)) {
             return Some(Event::LeftDomain { agent });
         }
-        for a in 0..self.n {
-            for b in a + 1..self.n {
-                let d = self.distances[a * self.n + b];
-                if d < self.env.d_collision_m {
-                    return Some(Event::Collision { a, b, distance_m: d });
+        if self.env.on_collision == CollisionRule::Terminate {
+            for a in 0..self.n {
+                for b in a + 1..self.n {
+                    let d = self.distances[a * self.n + b];
+                    if d < self.env.d_collision_m {
+                        return Some(Event::Collision { a, b, distance_m: d });
+                    }
                 }
             }
         }
@@ -403,13 +466,21 @@ impl FireSwarmEnv {
             for feature in &self.env.extra_obs {
                 match feature {
                     ObsFeature::Phi => {
-                        o[k] = (s.phi_m * inv_d) as f32;
+                        o[k] = symlog(s.phi_m / PHI_OBS_SCALE_M) as f32;
                         k += 1;
                     }
                     ObsFeature::Heading => {
                         o[k] = u.heading_rad.cos() as f32;
                         o[k + 1] = u.heading_rad.sin() as f32;
                         k += 2;
+                    }
+                    ObsFeature::Gaps => {
+                        let (tx, ty) = s.tangent;
+                        for j in [(i + n - 1) % n, (i + 1) % n] {
+                            let v = self.uavs[j];
+                            o[k] = (((v.x_m - u.x_m) * tx + (v.y_m - u.y_m) * ty) * inv_d) as f32;
+                            k += 1;
+                        }
                     }
                     ObsFeature::Bearings => {
                         for m in 1..n {

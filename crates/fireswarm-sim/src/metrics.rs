@@ -34,6 +34,11 @@ pub struct EpisodeMetrics {
     pub burned_fraction: f64,
     /// Fraction of the front's length within `coverage_radius_m` of a UAV at the end.
     pub coverage: f64,
+    /// Times two UAVs came closer than `d_collision_m` (SPEC §4), whole episode.
+    pub near_misses: usize,
+    /// The smallest distance between two UAVs at any step, metres (infinite for one UAV,
+    /// written as `null` in JSON).
+    pub min_separation_m: f64,
     /// What ended the episode early, if anything.
     pub event: Option<crate::env::Event>,
 }
@@ -50,6 +55,8 @@ pub struct EpisodeRecorder {
     window_steps: usize,
     burned_steps: usize,
     steps: usize,
+    near_misses: usize,
+    min_separation_m: f64,
     event: Option<crate::env::Event>,
 }
 
@@ -69,6 +76,8 @@ impl EpisodeRecorder {
             window_steps: 0,
             burned_steps: 0,
             steps: 0,
+            near_misses: 0,
+            min_separation_m: f64::INFINITY,
             event: None,
         }
     }
@@ -81,6 +90,8 @@ impl EpisodeRecorder {
             *r += x;
         }
         self.burned_steps += out.infos.iter().filter(|i| i.in_burned).count();
+        self.near_misses += out.new_near_misses;
+        self.min_separation_m = self.min_separation_m.min(out.min_separation_m);
         self.event = self.event.or(out.event);
         // An episode cut short still reports its last steps: the window is the final
         // `window` steps that were actually played when it ends early.
@@ -113,6 +124,8 @@ impl EpisodeRecorder {
             tracking_error_m: self.phi_abs_sum / w,
             burned_fraction: self.burned_steps as f64 / (self.steps.max(1) * n) as f64,
             coverage: coverage(env, self.cfg.coverage_radius_m),
+            near_misses: self.near_misses,
+            min_separation_m: self.min_separation_m,
             event: self.event,
         }
     }

@@ -11,6 +11,7 @@ use crate::{error::SimError, uav::UavConfig};
 /// Built-in scenarios: name and TOML text.
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-3uav", include_str!("../../../scenarios/paper-3uav.toml")),
+    ("paper-3uav-100m", include_str!("../../../scenarios/paper-3uav-100m.toml")),
     ("paper-5uav", include_str!("../../../scenarios/paper-5uav.toml")),
     ("scale-10uav", include_str!("../../../scenarios/scale-10uav.toml")),
     ("scale-20uav", include_str!("../../../scenarios/scale-20uav.toml")),
@@ -74,12 +75,28 @@ pub enum SpacingRule {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ObsFeature {
-    /// `Phi / d_des` at the UAV.
+    /// `Phi` at the UAV as `sign(Phi) ln(1 + |Phi| / 25 m)` (see `env::PHI_OBS_SCALE_M`).
     Phi,
     /// `cos` and `sin` of the heading.
     Heading,
     /// `cos` and `sin` of the bearing to each other UAV, relative to the heading.
     Bearings,
+    /// The along-front offsets to the two index neighbours `i-1` and `i+1`:
+    /// `(p_j - p_i) · T_i / d_des`, positive when `j` is ahead along the tangent. The paper's
+    /// `d_ij` says how far a neighbour is, not whether it is ahead or behind, which is what a
+    /// speed set-point must know to even the spacing.
+    Gaps,
+}
+
+/// What a pair of UAVs closer than `d_collision_m` does (SPEC §4: the paper has no collision
+/// rule).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CollisionRule {
+    /// A near miss: counted and reported, the episode goes on.
+    Count,
+    /// The episode ends (terminated) with a `collision` event.
+    Terminate,
 }
 
 /// The environment (SPEC §4).
@@ -96,8 +113,11 @@ pub struct EnvConfig {
     pub duration_s: f64,
     /// Desired neighbour spacing: metres, or `"coverage"`. Default 100.
     pub d_des: DesiredSpacing,
-    /// Two UAVs closer than this collide and end the episode, metres. Default 5.
+    /// Two UAVs closer than this are a near miss (counted in every episode's metrics), metres.
+    /// Default 5.
     pub d_collision_m: f64,
+    /// What a near miss does: `"count"` (default) or `"terminate"` the episode.
+    pub on_collision: CollisionRule,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
 }
@@ -111,6 +131,7 @@ impl Default for EnvConfig {
             duration_s: 600.0,
             d_des: DesiredSpacing::Fixed(100.0),
             d_collision_m: 5.0,
+            on_collision: CollisionRule::Count,
             extra_obs: Vec::new(),
         }
     }
@@ -123,15 +144,15 @@ impl EnvConfig {
     }
 }
 
-/// Reward weights of paper eq. 10 (SPEC §4).
+/// Reward weights of paper eq. 10 (SPEC §4), in the paper's units: distances in metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
-    /// Weight of `|Phi| / d_des`. Default 20.
+    /// Weight of `|Phi|`, per metre. Default 20.
     pub g1: f64,
     /// Weight of the heading and speed tracking error. Default 20.
     pub g2: f64,
-    /// Weight of the spacing error `sum |d_ij / d_des - 1|`. Default 20.
+    /// Weight of the spacing error `sum_{j in N_i} |d_ij - d_des|`, per metre. Default 20.
     pub g3: f64,
     /// Penalty for a step over burned ground. Default 100.
     pub c_burned: f64,
@@ -393,6 +414,9 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     positive("uav.a_max_mps2", u.a_max_mps2)?;
     positive("uav.omega_max_radps", u.omega_max_radps)?;
     non_negative("uav.tangent_weight", u.tangent_weight)?;
+    if !(0.0..1.0).contains(&u.gain_min) {
+        return Err(("uav.gain_min", format!("must be in [0, 1), got {}", u.gain_min)));
+    }
     let f = &c.fleet;
     if !(1..=10_000).contains(&f.n_uavs) {
         return Err(("fleet.n_uavs", format!("must be between 1 and 10000, got {}", f.n_uavs)));

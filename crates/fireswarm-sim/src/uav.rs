@@ -19,11 +19,31 @@ pub struct UavConfig {
     /// tangent against the heading corrections in [-1, 1]. The paper uses the spread rate of
     /// its Table 1. Default 1.33.
     pub tangent_weight: f64,
+    /// Smallest controller gain, 1/s: the action's `K_phi` and `K_v` in [0, 1] are mapped
+    /// onto `[gain_min, 1]` (SPEC §4 allows a documented lower bound). A gain of 0 leaves a UAV
+    /// unable to turn or change speed; learned `K_phi` collapsing toward 0 was seen before
+    /// collisions (issue 8). Default 0.2: a 90° heading error still turns at 0.31 rad/s.
+    pub gain_min: f64,
 }
 
 impl Default for UavConfig {
     fn default() -> Self {
-        Self { v_min_mps: 12.0, v_max_mps: 25.0, a_max_mps2: 2.0, omega_max_radps: 0.5, tangent_weight: 1.33 }
+        Self {
+            v_min_mps: 12.0,
+            v_max_mps: 25.0,
+            a_max_mps2: 2.0,
+            omega_max_radps: 0.5,
+            tangent_weight: 1.33,
+            gain_min: 0.2,
+        }
+    }
+}
+
+impl UavConfig {
+    /// The gain an action component in [0, 1] asks for (clamped), on `[gain_min, 1]`.
+    #[inline]
+    pub fn gain(&self, action: f64) -> f64 {
+        self.gain_min + (1.0 - self.gain_min) * action.clamp(0.0, 1.0)
     }
 }
 
@@ -103,6 +123,7 @@ mod tests {
         a_max_mps2: 2.0,
         omega_max_radps: 0.3,
         tangent_weight: 1.33,
+        gain_min: 0.2,
     };
 
     fn state(heading: f64, speed: f64) -> UavState {
@@ -160,5 +181,13 @@ mod tests {
         assert!((s.heading_rad - 0.1).abs() < 1e-12);
         assert!((wrap_angle(3.5) - (3.5 - std::f64::consts::TAU)).abs() < 1e-12);
         assert!((wrap_angle(-std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gains_map_onto_gain_min_to_one() {
+        assert_eq!(LIMITS.gain(0.0), 0.2);
+        assert_eq!(LIMITS.gain(-3.0), 0.2);
+        assert_eq!(LIMITS.gain(1.0), 1.0);
+        assert!((LIMITS.gain(0.5) - 0.6).abs() < 1e-12);
     }
 }

@@ -78,6 +78,24 @@ fn observations_have_the_documented_layout() {
 }
 
 #[test]
+fn gaps_are_along_front_offsets_to_both_index_neighbours() {
+    let (s, fire) = small("extra_obs = [\"phi\", \"gaps\"]\n");
+    let mut env = FireSwarmEnv::new(&s, fire);
+    assert_eq!(env.obs_dim(), 5 + 2 + 1 + 2);
+    let obs = env.reset(3).to_vec();
+    let phi = env.samples()[1].phi_m;
+    let want_phi = phi.signum() * (phi.abs() / fireswarm_sim::env::PHI_OBS_SCALE_M).ln_1p();
+    let o = &obs[env.obs_dim()..2 * env.obs_dim()];
+    assert!((o[7] as f64 - want_phi).abs() < 1e-6);
+    let (u, t) = (env.uavs()[1], env.samples()[1].tangent);
+    for (k, j) in [0usize, 2].into_iter().enumerate() {
+        let v = env.uavs()[j];
+        let gap = ((v.x_m - u.x_m) * t.0 + (v.y_m - u.y_m) * t.1) / 150.0;
+        assert!((o[8 + k] as f64 - gap).abs() < 1e-5, "neighbour {j}");
+    }
+}
+
+#[test]
 fn reward_is_paper_eq_10_on_the_new_state() {
     let (s, fire) = small("");
     let mut env = FireSwarmEnv::new(&s, fire);
@@ -88,12 +106,14 @@ fn reward_is_paper_eq_10_on_the_new_state() {
     for i in 0..3 {
         let u = env.uavs()[i];
         let info = infos[i];
-        let spacing: f64 = env.neighbours(i).map(|j| (env.distance(i, j) / 150.0 - 1.0).abs()).sum();
+        // Distances in metres (SPEC §4).
+        let spacing: f64 = env.neighbours(i).map(|j| (env.distance(i, j) - 150.0).abs()).sum();
         let e = fireswarm_sim::uav::wrap_angle(info.heading_setpoint_rad - u.heading_rad).abs()
             / std::f64::consts::PI
             + (info.speed_setpoint_mps - u.speed_mps).abs() / 25.0;
         let burned = if info.phi_m < 0.0 { 100.0 } else { 0.0 };
-        let want = -20.0 * info.phi_m.abs() / 150.0 - 20.0 * e - 20.0 * spacing - burned;
+        let want = -20.0 * info.phi_m.abs() - 20.0 * e - 20.0 * spacing - burned;
+        assert!((info.spacing_error - spacing / 150.0).abs() < 1e-12, "federation's dev_i is relative");
         assert!((r[i] - want).abs() < 1e-9, "agent {i}: {} vs {want}", r[i]);
         // v_d = 0.1 maps onto 12 + 0.55 * 13 m/s.
         assert!((info.speed_setpoint_mps - (12.0 + 0.55 * 13.0)).abs() < 1e-12);
@@ -143,19 +163,74 @@ fn bad_actions_are_refused_and_episodes_end_properly() {
     };
     assert!(matches!(event, Some(Event::LeftDomain { .. })), "{event:?}");
 
-    // Two UAVs started on top of each other collide at once.
-    let crowded = Scenario::from_toml(
-        &SMALL.replace("start_y_m = 1000.0", "start_y_m = 1000.0\nspacing_m = 0.0\njitter_m = 0.0"),
-        "c",
-        "c",
-        Path::new("."),
-    )
-    .unwrap();
-    let mut env = FireSwarmEnv::new(&crowded, fire);
+    // Two UAVs started on top of each other: by default a near miss that is counted once
+    // while they stay close, and the episode goes on ...
+    let crowded = SMALL.replace("start_y_m = 1000.0", "start_y_m = 1000.0\nspacing_m = 0.0\njitter_m = 0.0");
+    let scenario = |extra: &str| {
+        Scenario::from_toml(&crowded.replace("[env]", &format!("[env]\n{extra}")), "c", "c", Path::new("."))
+            .unwrap()
+    };
+    let mut env = FireSwarmEnv::new(&scenario(""), fire.clone());
+    env.reset(0);
+    // Pull the three apart in speed: 0 and 1 stay together, 2 slows down.
+    let step = |env: &mut FireSwarmEnv| {
+        let out = env
+            .step(&[[0.0, 0.0, 1.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0, 1.0], [0.0, 0.0, -1.0, 1.0, 1.0]])
+            .unwrap();
+        (out.terminated[0], out.new_near_misses, out.min_separation_m, out.infos[2].near_miss)
+    };
+    assert!(!step(&mut env).0);
+    let (mut counted, mut min_sep) = (0, f64::INFINITY);
+    for _ in 0..20 {
+        let (terminated, new, sep, _) = step(&mut env);
+        assert!(!terminated);
+        counted += new;
+        min_sep = min_sep.min(sep);
+    }
+    assert_eq!(counted, 0, "pairs close from the start are not new near misses");
+    assert!(min_sep < 5.0 && step(&mut env).2 < 5.0, "0 and 1 fly together");
+    assert!(!step(&mut env).3, "2 has left them behind");
+    // ... or, opted in, the end of the episode.
+    let mut env = FireSwarmEnv::new(&scenario("on_collision = \"terminate\""), fire);
     env.reset(0);
     let out = env.step(&[[0.0; 5]; 3]).unwrap();
     assert!(out.terminated.iter().all(|&t| t));
     assert!(matches!(out.event, Some(Event::Collision { a: 0, b: 1, .. })));
+}
+
+#[test]
+fn near_misses_are_counted_when_two_uavs_meet() {
+    // Two UAVs 100 m apart across the x axis, steered by absolute headings (tangent weight 0):
+    // one north, one south. Mirror images of each other, they meet on the line between them
+    // once and fly on apart. Steps of 0.1 s at the slowest speed close at most 2.4 m a step,
+    // so the 5 m near-miss zone cannot be stepped over.
+    let text = SMALL
+        .replace("n_uavs = 3", "n_uavs = 2\nspacing_m = 100.0\njitter_m = 0.0\nspeed_mps = 12.0")
+        .replace("duration_s = 300.0", "duration_s = 30.0\ndt_s = 0.1\nsubsteps = 1")
+        .replace("[env]", "[uav]\ntangent_weight = 0.0\n[env]");
+    let s = Scenario::from_toml(&text, "meet", "meet", Path::new(".")).unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&s, fire);
+    env.reset(0);
+    let mut recorder = fireswarm_sim::EpisodeRecorder::new(&env, s.config.eval);
+    let actions = [[0.0, 1.0, -1.0, 1.0, 1.0], [0.0, -1.0, -1.0, 1.0, 1.0]];
+    let mut seen_close = 0;
+    loop {
+        let out = env.step(&actions).unwrap();
+        seen_close += out.infos.iter().filter(|i| i.near_miss).count();
+        let done = out.truncated[0] || out.terminated[0];
+        assert!(!out.terminated[0], "a near miss does not end the episode by default");
+        let out = env.output();
+        recorder.record(&env, &out);
+        if done {
+            break;
+        }
+    }
+    let m = recorder.finish(&env);
+    assert_eq!(m.near_misses, 1, "one encounter, however many steps it lasts");
+    assert!(seen_close >= 2, "both UAVs are flagged while close");
+    assert!(m.min_separation_m < 5.0, "{}", m.min_separation_m);
+    assert!(env.distance(0, 1) > 100.0, "they flew on apart");
 }
 
 #[test]
@@ -172,7 +247,11 @@ fn coverage_spacing_follows_the_growing_front() {
 
 #[test]
 fn geometric_controller_keeps_a_large_fleet_from_colliding() {
-    let set = ["fleet.n_uavs=12".to_string(), "env.d_des=coverage".to_string()];
+    let set = [
+        "fleet.n_uavs=12".to_string(),
+        "env.d_des=coverage".to_string(),
+        "env.on_collision=terminate".to_string(),
+    ];
     let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
     let fire = Arc::new(s.fire_history(&mut |_| {}));
     let mut env = FireSwarmEnv::new(&s, fire);

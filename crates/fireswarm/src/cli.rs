@@ -33,7 +33,8 @@ pub enum Command {
 /// Options shared by commands that read a scenario.
 #[derive(Debug, Args)]
 pub struct ScenarioArgs {
-    /// A scenario file (TOML) or a built-in name: paper-3uav, paper-5uav, scale-10uav, scale-20uav.
+    /// A scenario file (TOML) or a built-in name: paper-3uav, paper-3uav-100m, paper-5uav,
+    /// scale-10uav, scale-20uav.
     #[arg(default_value = "paper-5uav")]
     pub scenario: String,
     /// Override a scenario key, e.g. `--set fleet.n_uavs=4` (repeatable).
@@ -130,6 +131,12 @@ pub struct CompareArgs {
     /// Runs at a time. Default: one per core.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// A config variant, `NAME:KEY=VALUE;KEY=VALUE...` (repeatable): every method and seed runs
+    /// once per variant, with the variant's overrides after `--set`, and the table has a row per
+    /// variant and method. A sweep: e.g. `--variant g95:ddpg.gamma=0.95 --variant
+    /// g99:ddpg.gamma=0.99`. `NAME:` alone is the scenario as it is.
+    #[arg(long = "variant", value_name = "NAME:KEY=VALUE;...")]
+    pub variants: Vec<String>,
     /// Output folder (results.json, results.md, plots, runs/). Default: runs/compare-<scenario>.
     #[arg(long)]
     pub out: Option<PathBuf>,

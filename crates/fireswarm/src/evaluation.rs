@@ -1,7 +1,7 @@
 //! Evaluation episodes (no exploration) and their summary, shared by `run` and `eval`.
 
 use fireswarm_sim::{
-    metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow, seeds,
+    metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow, seeds, Event,
     FireSwarmEnv, Scenario,
 };
 use serde::Serialize;
@@ -39,6 +39,12 @@ pub struct EvalSummary {
     pub avg_episode_reward: f64,
     /// Mean over episodes of the team return (sum over agents).
     pub avg_team_return: f64,
+    /// Near misses (pairs closer than `env.d_collision_m`), summed over episodes.
+    pub near_misses: usize,
+    /// The smallest separation of two UAVs in any episode, metres (`null` for one UAV).
+    pub min_separation_m: f64,
+    /// Episodes that ended because a UAV left the domain.
+    pub left_domain: usize,
     /// Episodes averaged.
     pub episodes: usize,
 }
@@ -56,6 +62,9 @@ pub fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
         coverage: mean(&|m| m.coverage),
         avg_episode_reward: mean(&|m| m.team_return / n as f64),
         avg_team_return: mean(&|m| m.team_return),
+        near_misses: episodes.iter().map(|m| m.near_misses).sum(),
+        min_separation_m: episodes.iter().map(|m| m.min_separation_m).fold(f64::INFINITY, f64::min),
+        left_domain: episodes.iter().filter(|m| matches!(m.event, Some(Event::LeftDomain { .. }))).count(),
         episodes: episodes.len(),
     }
 }

@@ -7,11 +7,11 @@ use std::{io::Write, path::Path, time::Instant};
 use anyhow::Context;
 use fireswarm_learn::{
     checkpoint, ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, EpisodeLog, FederationConfig, Mixer,
-    MultiAgentEnv, NamedTensor, Rule, Trainer, Transition,
+    MultiAgentEnv, NamedTensor, OnTerminal, Rule, Trainer, Transition,
 };
 use fireswarm_sim::{
-    metrics::EpisodeMetrics, policy::Policy, scenario::EvalConfig, seeds, Action, EpisodeRecorder,
-    FireSwarmEnv, Scenario,
+    metrics::EpisodeMetrics, policy::Policy, scenario::EvalConfig, seeds, uav::UavConfig, Action,
+    EpisodeRecorder, Event, FireSwarmEnv, Scenario,
 };
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -44,24 +44,92 @@ pub struct LearnConfig {
     pub federation: Option<FederationConfig>,
 }
 
-/// The `[ddpg]` defaults for fireswarm: those of `DdpgConfig` (the paper's), except two
-/// learning-only reward settings. The paper's rewards are tens to hundreds per step, so
-/// discounted returns reach thousands: scaled by 0.01 they stay near the unit range the networks
-/// start in. A crash (collision, leaving the domain) ends the episode, and with rewards that are
-/// all negative that would be the best thing to do: a crash step gets -10 000 more, the
-/// discounted value of every remaining step spent over burned ground (C / (1 - gamma) with the
-/// paper's C = 100, gamma = 0.99) — and, since the paper's rewards are unbounded below (the
-/// spacing and tracking terms grow with distance), the crash step's own reward also counts
-/// 1 / (1 - gamma) = 100 times more (`terminal_repeat`): without it, the learners of the tuning
-/// runs again learned to end bad episodes early once the spacing penalty exceeded 100 per step
-/// (README "Tuning"). Reported rewards are never changed.
+/// The `[ddpg]` defaults for fireswarm: those of `DdpgConfig` (the paper's), except the
+/// learning-only settings the tuning chose (README "Tuning"). The paper's rewards, in metres,
+/// are thousands per step while the fleet spreads out: scaled they stay near the unit range
+/// the networks start in. Reported rewards are never changed.
 pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
     DdpgConfig {
-        reward_scale: 0.01,
-        terminal_reward: -10_000.0,
-        terminal_repeat: 100.0,
+        reward_scale: 1e-4,
+        gamma: 0.95,
+        on_terminal: OnTerminal::Bootstrap,
         ..DdpgConfig::default()
     }
+}
+
+/// The columns of `metrics.csv` for `n` UAVs (also the TensorBoard tags, as `train/NAME`);
+/// [`episode_values`] gives a row.
+pub fn columns(n: usize) -> Vec<String> {
+    let mut c: Vec<String> = ["episode", "steps", "env_steps"].map(String::from).to_vec();
+    c.extend((1..=n).map(|i| format!("return_uav{i}")));
+    c.extend(
+        [
+            "team_return",
+            "spacing_mean_m",
+            "spacing_std_m",
+            "spacing_cv",
+            "d_des_m",
+            "tracking_error_m",
+            "burned_fraction",
+            "near_misses",
+            "min_separation_m",
+            "left_domain",
+            "terminated",
+            "critic_loss",
+            "actor_loss",
+            "q_mean",
+            "observed_return",
+            "noise_sigma",
+        ]
+        .map(String::from),
+    );
+    for head in ACTION_HEADS {
+        c.push(format!("{head}_mean"));
+        c.push(format!("{head}_std"));
+    }
+    c.push("wall_s".into());
+    c
+}
+
+/// Names of the action components in `metrics.csv`, with their physical units: the heading
+/// corrections `a0`, `a1` (unitless), the speed set-point in m/s and the gains in 1/s as the
+/// controller applies them (SPEC §4, `uav.gain_min`).
+const ACTION_HEADS: [&str; 5] = ["a0", "a1", "v_d_mps", "k_phi", "k_v"];
+
+/// One `metrics.csv` row, in the order of [`columns`].
+fn episode_values(log: &EpisodeLog, m: &EpisodeMetrics, uav: &UavConfig, wall_s: f64) -> Vec<f64> {
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    let mut v = vec![log.episode as f64, log.steps as f64, log.env_steps as f64];
+    v.extend(&log.returns);
+    v.extend([
+        m.team_return,
+        m.spacing_mean_m,
+        m.spacing_std_m,
+        m.spacing_cv,
+        m.d_des_m,
+        m.tracking_error_m,
+        m.burned_fraction,
+        m.near_misses as f64,
+        m.min_separation_m,
+        flag(matches!(m.event, Some(Event::LeftDomain { .. }))),
+        flag(log.terminated),
+        log.critic_loss,
+        log.actor_loss,
+        log.q_mean,
+        log.observed_return,
+        log.sigma,
+    ]);
+    // Learner units to physical ones: both maps are affine, so the spread scales by the slope.
+    let speed = 0.5 * (uav.v_max_mps - uav.v_min_mps);
+    let gain = 1.0 - uav.gain_min;
+    let maps =
+        [(1.0, 0.0), (1.0, 0.0), (speed, uav.v_min_mps + speed), (gain, uav.gain_min), (gain, uav.gain_min)];
+    for (k, (slope, offset)) in maps.into_iter().enumerate() {
+        v.push(offset + slope * log.action_mean.get(k).copied().unwrap_or(f64::NAN));
+        v.push(slope * log.action_std.get(k).copied().unwrap_or(f64::NAN));
+    }
+    v.push((wall_s * 1000.0).round() / 1000.0);
+    v
 }
 
 /// Reads section `name` as `T`, keys given in the scenario over `base`.
@@ -268,28 +336,8 @@ pub fn train(
     }
     let mut fleet = FleetEnv::new(env, scenario.config.eval);
     std::fs::create_dir_all(dir.join("checkpoints"))?;
-    let header: Vec<String> = ["episode", "steps", "env_steps"]
-        .into_iter()
-        .map(String::from)
-        .chain((1..=n).map(|i| format!("return_uav{i}")))
-        .chain(
-            [
-                "team_return",
-                "spacing_mean_m",
-                "spacing_std_m",
-                "spacing_cv",
-                "d_des_m",
-                "tracking_error_m",
-                "burned_fraction",
-                "critic_loss",
-                "actor_loss",
-                "noise_sigma",
-                "terminated",
-                "wall_s",
-            ]
-            .map(String::from),
-        )
-        .collect();
+    let uav = *fleet.env.uav_config();
+    let header = columns(n);
     // On resume: the rows up to the checkpoint stay, later ones (from the killed attempt) go.
     let mut kept = header.join(",") + "\n";
     let mut kept_rounds = String::new();
@@ -322,45 +370,24 @@ pub fn train(
     for episode in trainer.episodes()..cfg.train.episodes {
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
         let m = fleet.last.take().context("the episode ended without metrics")?;
-        let mut row = vec![log.episode.to_string(), log.steps.to_string(), log.env_steps.to_string()];
-        row.extend(log.returns.iter().map(|r| format!("{r}")));
-        row.extend([
-            format!("{}", m.team_return),
-            format!("{}", m.spacing_mean_m),
-            format!("{}", m.spacing_std_m),
-            format!("{}", m.spacing_cv),
-            format!("{}", m.d_des_m),
-            format!("{}", m.tracking_error_m),
-            format!("{}", m.burned_fraction),
-            format!("{}", log.critic_loss),
-            format!("{}", log.actor_loss),
-            format!("{}", log.sigma),
-            format!("{}", log.terminated),
-            format!("{:.3}", started.elapsed().as_secs_f64()),
-        ]);
+        let values = episode_values(&log, &m, &uav, started.elapsed().as_secs_f64());
+        let row: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
         writeln!(metrics, "{}", row.join(","))?;
         if let Some(f) = rounds.as_mut() {
             for r in &log.rounds {
                 writeln!(f, "{}", serde_json::to_string(r)?)?;
             }
         }
-        let team = log.returns.iter().sum::<f64>();
-        events.scalars(
-            episode as i64,
-            &[
-                ("train/return_mean", team / n as f64),
-                ("train/team_return", team),
-                ("train/spacing_mean_m", m.spacing_mean_m),
-                ("train/spacing_std_m", m.spacing_std_m),
-                ("train/spacing_cv", m.spacing_cv),
-                ("train/tracking_error_m", m.tracking_error_m),
-                ("train/burned_fraction", m.burned_fraction),
-                ("train/critic_loss", log.critic_loss),
-                ("train/actor_loss", log.actor_loss),
-                ("train/noise_sigma", log.sigma),
-                ("train/steps", log.steps as f64),
-            ],
-        )?;
+        // Every column but the counters and the clock, as train/NAME.
+        let tags: Vec<String> = header.iter().map(|h| format!("train/{h}")).collect();
+        let scalars: Vec<(&str, f64)> = tags
+            .iter()
+            .zip(&values)
+            .zip(&header)
+            .filter(|(_, h)| !matches!(h.as_str(), "episode" | "env_steps" | "wall_s"))
+            .map(|((t, &v), _)| (t.as_str(), v))
+            .collect();
+        events.scalars(episode as i64, &scalars)?;
         on_episode(&log);
         if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
             // metrics.csv first: a kill between the two leaves rows the resume drops, never a

@@ -5,6 +5,7 @@
 
 mod cli;
 mod commands;
+mod curves;
 mod evaluation;
 mod input;
 mod learning;

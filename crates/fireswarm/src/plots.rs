@@ -6,6 +6,8 @@ use std::{path::Path, sync::Once};
 
 use anyhow::{anyhow, Context};
 use fireswarm_sim::rollout::TrajectoryRow;
+
+use crate::curves::draw_learning;
 use plotters::{
     coord::{types::RangedCoordf64, Shift},
     prelude::*,
@@ -26,17 +28,17 @@ const UAV_COLOURS: [RGBColor; 10] = [
     RGBColor(188, 189, 34),
 ];
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     UAV_COLOURS[i % UAV_COLOURS.len()]
 }
 
 /// A labelled, coloured line of `(x, y)` points.
-type Line = (String, RGBColor, Vec<(f64, f64)>);
+pub(crate) type Line = (String, RGBColor, Vec<(f64, f64)>);
 
 /// Fire fronts at some times: `(t_s, polylines)`.
 pub type Fronts = Vec<(f64, Vec<Vec<(f64, f64)>>)>;
 
-fn register_fonts() {
+pub(crate) fn register_fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans, embedded by the `dejavu` crate: PNG text needs no system fonts.
@@ -44,11 +46,11 @@ fn register_fonts() {
     });
 }
 
-fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
 
-macro_rules! png_and_svg {
+macro_rules! png_and_svg_impl {
     ($dir:expr, $stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
         let png = $dir.join(format!("{}.png", $stem));
         $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
@@ -56,6 +58,8 @@ macro_rules! png_and_svg {
         $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)?;
     }};
 }
+
+pub(crate) use png_and_svg_impl as png_and_svg;
 
 /// Reads fronts from a GeoJSON file written by `fireswarm_fire::export::fronts_geojson`.
 pub fn read_fronts(path: &Path) -> anyhow::Result<Fronts> {
@@ -102,52 +106,9 @@ pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
     let metrics = dir.join("metrics.csv");
     if metrics.exists() {
-        let curves = read_learning_curves(&metrics)?;
-        png_and_svg!(dir, "learning", (1000, 500), draw_learning(&curves, title));
+        let table = crate::curves::Columns::read(&metrics)?;
+        png_and_svg!(dir, "learning", (2000, 820), draw_learning(&table, title));
     }
-    Ok(())
-}
-
-/// Per-UAV returns and the mean over UAVs against the training episode, from `metrics.csv`.
-fn read_learning_curves(path: &Path) -> anyhow::Result<Vec<Line>> {
-    let mut reader = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let headers = reader.headers()?.clone();
-    let column = |name: &str| headers.iter().position(|h| h == name);
-    let episode = column("episode").ok_or_else(|| anyhow!("{}: no `episode` column", path.display()))?;
-    let uavs: Vec<usize> = (1..).map_while(|i| column(&format!("return_uav{i}"))).collect();
-    let mut lines: Vec<Line> =
-        (0..uavs.len()).map(|a| (format!("UAV {}", a + 1), colour(a), Vec::new())).collect();
-    let mut mean = Vec::new();
-    for record in reader.records() {
-        let record = record?;
-        let x: f64 = record[episode].parse()?;
-        let mut sum = 0.0;
-        for (a, &c) in uavs.iter().enumerate() {
-            let y: f64 = record[c].parse()?;
-            lines[a].2.push((x, y));
-            sum += y;
-        }
-        mean.push((x, sum / uavs.len().max(1) as f64));
-    }
-    lines.push(("mean over UAVs".to_string(), RGBColor(220, 20, 20), mean));
-    Ok(lines)
-}
-
-fn draw_learning<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    lines: &[Line],
-    title: &str,
-) -> anyhow::Result<()> {
-    root.fill(&WHITE).map_err(plot_err)?;
-    let caption = format!("{title}: learning curve");
-    draw_lines(
-        &root,
-        &caption,
-        ("training episode", "episode return"),
-        lines,
-        SeriesLabelPosition::LowerRight,
-    )?;
-    root.present().map_err(plot_err)?;
     Ok(())
 }
 
@@ -399,7 +360,7 @@ fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
 }
 
 /// Labelled lines on one chart; `x_desc` names the horizontal axis.
-fn draw_lines<DB: DrawingBackend>(
+pub(crate) fn draw_lines<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     caption: &str,
     (x_desc, y_desc): (&str, &str),

@@ -1,7 +1,7 @@
-//! `fireswarm compare`: every method on every seed, one `fireswarm run` process per core, then
-//! the paper's table over seeds (SPEC §8): `results.json`, `results.md` and pictures side by
-//! side, all in one folder written atomically. A killed comparison keeps its finished runs and
-//! continues with `--resume`.
+//! `fireswarm compare`: every method on every seed (and every config variant: a sweep), one
+//! `fireswarm run` process per core, then the paper's table over seeds (SPEC §8):
+//! `results.json`, `results.md` and pictures side by side, all in one folder written
+//! atomically. A killed comparison keeps its finished runs and continues with `--resume`.
 
 use std::{
     path::{Path, PathBuf},
@@ -15,6 +15,7 @@ use serde_json::Value;
 
 use crate::{
     cli::{CompareArgs, Method},
+    curves::{draw_bands, Columns},
     input::{self, bad},
     learning::LearnConfig,
     plots, progress,
@@ -25,6 +26,7 @@ use crate::{
 /// One run's figures.
 #[derive(Debug, Clone, Serialize)]
 struct SeedRow {
+    variant: String,
     method: &'static str,
     seed: u64,
     spacing_cv: f64,
@@ -34,6 +36,12 @@ struct SeedRow {
     tracking_error_m: f64,
     burned_fraction: f64,
     avg_episode_reward: f64,
+    /// Near misses over the evaluation episodes.
+    near_misses: f64,
+    /// Evaluation episodes in which a UAV left the domain.
+    left_domain: f64,
+    /// Smallest separation of two UAVs in any evaluation episode, metres.
+    min_separation_m: f64,
     /// Training CPU seconds per environment step (`null` for the geometric controller).
     cpu_s_per_env_step: Option<f64>,
     /// Mean parameter bytes exchanged per federation round (0 without federation).
@@ -44,6 +52,7 @@ struct SeedRow {
 /// Figures over seeds for one method.
 #[derive(Debug, Clone, Serialize)]
 struct MethodResult {
+    variant: String,
     method: &'static str,
     seeds: usize,
     spacing_cv: MeanCi,
@@ -51,8 +60,30 @@ struct MethodResult {
     tracking_error_m: MeanCi,
     burned_fraction: MeanCi,
     avg_episode_reward: MeanCi,
+    /// Seeds with a near miss or a UAV leaving the domain in any evaluation episode.
+    unsafe_seeds: usize,
+    min_separation_m: f64,
     cpu_s_per_env_step: Option<MeanCi>,
     bytes_per_round: MeanCi,
+}
+
+/// A named set of overrides.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+struct Variant {
+    name: String,
+    set: Vec<String>,
+}
+
+/// `NAME:KEY=VALUE;KEY=VALUE...`; the name becomes part of folder names.
+fn parse_variant(text: &str) -> anyhow::Result<Variant> {
+    let (name, sets) = text
+        .split_once(':')
+        .ok_or_else(|| bad(format!("--variant `{text}`: expected NAME:KEY=VALUE;KEY=VALUE...")))?;
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return Err(bad(format!("--variant `{text}`: the name must be letters, digits, `-` or `_`")));
+    }
+    let set = sets.split(';').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect();
+    Ok(Variant { name: name.to_string(), set })
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
@@ -65,9 +96,22 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     if args.methods.is_empty() || args.seeds == 0 {
         return Err(bad("--methods and --seeds: need at least one method and one seed"));
     }
-    for &m in &args.methods {
-        if m.learns() {
-            LearnConfig::from_scenario(&scenario, m)?;
+    let named = !args.variants.is_empty();
+    let variants: Vec<Variant> = if named {
+        args.variants.iter().map(|v| parse_variant(v)).collect::<anyhow::Result<_>>()?
+    } else {
+        vec![Variant { name: String::new(), set: Vec::new() }]
+    };
+    for (k, v) in variants.iter().enumerate() {
+        if variants[..k].iter().any(|w| w.name == v.name) {
+            return Err(bad(format!("--variant: the name `{}` is given twice", v.name)));
+        }
+        let all: Vec<String> = set.iter().chain(&v.set).cloned().collect();
+        let scenario = input::scenario(&args.scenario.scenario, &all)?;
+        for &m in &args.methods {
+            if m.learns() {
+                LearnConfig::from_scenario(&scenario, m)?;
+            }
         }
     }
     let out =
@@ -79,6 +123,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         "set": set,
         "methods": args.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "seeds": seeds,
+        "variants": if named { serde_json::to_value(&variants)? } else { Value::Null },
     }))?;
     let (mut staging, resumed) = Staging::begin_or_resume(&out, "compare", args.resume)?;
     // From here on the finished runs are worth keeping, whatever fails.
@@ -99,8 +144,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(dir.join("runs"))?;
 
-    let jobs: Vec<(Method, u64)> =
-        args.methods.iter().flat_map(|&m| seeds.iter().map(move |&s| (m, s))).collect();
+    let mut jobs: Vec<(&Variant, Method, u64)> = Vec::new();
+    for v in &variants {
+        for &m in &args.methods {
+            jobs.extend(seeds.iter().map(|&s| (v, m, s)));
+        }
+    }
     let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let bar = progress::bar(jobs.len() as u64, "runs", args.scenario.quiet);
     let exe = std::env::current_exe().context("finding the fireswarm executable")?;
@@ -111,8 +160,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             let (queue, failures, bar) = (queue.clone(), failures.clone(), bar.clone());
             let (exe, dir, args, set) = (&exe, &dir, &args, &set);
             scope.spawn(move || loop {
-                let Some((method, seed)) = queue.lock().expect("queue").next() else { break };
-                let run_dir = dir.join("runs").join(run_name(method, seed));
+                let Some((variant, method, seed)) = queue.lock().expect("queue").next() else { break };
+                let run_dir = dir.join("runs").join(run_name(variant, method, seed));
+                let label = format!("{}{} seed {seed}", prefix(variant), method.name());
                 if run_dir.join("summary.json").is_file() {
                     // Finished before an interruption (run folders appear whole).
                     bar.inc(1);
@@ -121,7 +171,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
                 let mut cmd = Command::new(exe);
                 cmd.arg("run").arg(&args.scenario.scenario).args(["--method", method.name()]);
                 cmd.arg("--seed").arg(seed.to_string()).arg("--out").arg(&run_dir).arg("--quiet");
-                for s in set {
+                for s in set.iter().chain(&variant.set) {
                     cmd.arg("--set").arg(s);
                 }
                 if resumed {
@@ -131,14 +181,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
                     Ok(o) if o.status.success() => {}
                     Ok(o) => {
                         let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
-                        failures
-                            .lock()
-                            .expect("failures")
-                            .push(format!("{} seed {seed}: {err}", method.name()));
+                        failures.lock().expect("failures").push(format!("{label}: {err}"));
                     }
-                    Err(e) => {
-                        failures.lock().expect("failures").push(format!("{} seed {seed}: {e}", method.name()))
-                    }
+                    Err(e) => failures.lock().expect("failures").push(format!("{label}: {e}")),
                 }
                 bar.inc(1);
             });
@@ -152,9 +197,10 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
 
     let rows: Vec<SeedRow> = jobs
         .iter()
-        .map(|&(m, s)| read_row(&dir.join("runs").join(run_name(m, s)), m, s))
+        .map(|&(v, m, s)| read_row(&dir.join("runs").join(run_name(v, m, s)), &v.name, m, s))
         .collect::<Result<_, _>>()?;
-    let results: Vec<MethodResult> = args.methods.iter().map(|&m| over_seeds(m, &rows)).collect();
+    let results: Vec<MethodResult> =
+        variants.iter().flat_map(|v| args.methods.iter().map(|&m| over_seeds(&v.name, m, &rows))).collect();
     let json = serde_json::json!({
         "scenario": scenario.name,
         "seeds": seeds,
@@ -167,13 +213,14 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         dir.join("results.md"),
         markdown(&scenario.name, scenario.config.fleet.n_uavs, &results, &seeds),
     )?;
-    let panels: Vec<(String, PathBuf)> = args
-        .methods
+    let panels: Vec<(String, PathBuf)> = variants
         .iter()
-        .map(|&m| (m.name().to_string(), dir.join("runs").join(run_name(m, seeds[0]))))
+        .flat_map(|v| args.methods.iter().map(move |&m| (v, m)))
+        .map(|(v, m)| (format!("{}{}", prefix(v), m.name()), dir.join("runs").join(run_name(v, m, seeds[0]))))
         .collect();
     plots::draw_comparison(&dir, &panels, &format!("{}, seed {}", scenario.name, seeds[0]))?;
-    let bars: Vec<(String, MeanCi)> = results.iter().map(|r| (r.method.to_string(), r.spacing_cv)).collect();
+    let bars: Vec<(String, MeanCi)> =
+        results.iter().map(|r| (label(&r.variant, r.method), r.spacing_cv)).collect();
     plots::draw_bars(
         &dir,
         "spacing_cv",
@@ -181,14 +228,55 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         "spacing CV",
         &bars,
     )?;
+    // Training curves over seeds, for the learning methods.
+    let mut groups = Vec::new();
+    for v in &variants {
+        for &m in args.methods.iter().filter(|m| m.learns()) {
+            let runs = seeds
+                .iter()
+                .map(|&s| Columns::read(&dir.join("runs").join(run_name(v, m, s)).join("metrics.csv")))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            groups.push((label(&v.name, m.name()), runs));
+        }
+    }
+    draw_bands(
+        &dir,
+        &groups,
+        &format!(
+            "{}: training over {} seeds (mean and 95 % CI, 10-episode moving average)",
+            scenario.name,
+            seeds.len()
+        ),
+    )?;
     let out = staging.commit()?;
     print!("{}", std::fs::read_to_string(out.join("results.md"))?);
     println!("wrote {}", out.display());
     Ok(())
 }
 
-fn run_name(method: Method, seed: u64) -> String {
-    format!("{}-seed{seed}", method.name())
+/// `VARIANT/` before a method's name, or nothing without variants.
+fn prefix(v: &Variant) -> String {
+    if v.name.is_empty() {
+        String::new()
+    } else {
+        format!("{}/", v.name)
+    }
+}
+
+fn label(variant: &str, method: &str) -> String {
+    if variant.is_empty() {
+        method.to_string()
+    } else {
+        format!("{variant}/{method}")
+    }
+}
+
+fn run_name(variant: &Variant, method: Method, seed: u64) -> String {
+    if variant.name.is_empty() {
+        format!("{}-seed{seed}", method.name())
+    } else {
+        format!("{}-{}-seed{seed}", variant.name, method.name())
+    }
 }
 
 fn read_json(path: &Path) -> anyhow::Result<Value> {
@@ -196,7 +284,7 @@ fn read_json(path: &Path) -> anyhow::Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-fn read_row(dir: &Path, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
+fn read_row(dir: &Path, variant: &str, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
     let summary = read_json(&dir.join("summary.json"))?;
     let timing = read_json(&dir.join("timing.json"))?;
     let e = &summary["eval"];
@@ -207,6 +295,7 @@ fn read_row(dir: &Path, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
     let bytes: Vec<f64> =
         rounds.lines().filter_map(|l| serde_json::from_str::<Value>(l).ok()?["bytes"].as_f64()).collect();
     Ok(SeedRow {
+        variant: variant.to_string(),
         method: method.name(),
         seed,
         spacing_cv: f(e, "spacing_cv")?,
@@ -216,6 +305,10 @@ fn read_row(dir: &Path, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
         tracking_error_m: f(e, "tracking_error_m")?,
         burned_fraction: f(e, "burned_fraction")?,
         avg_episode_reward: f(e, "avg_episode_reward")?,
+        near_misses: f(e, "near_misses")?,
+        left_domain: f(e, "left_domain")?,
+        // `null` (infinite) for a single UAV.
+        min_separation_m: e["min_separation_m"].as_f64().unwrap_or(f64::INFINITY),
         cpu_s_per_env_step: (steps > 0.0)
             .then(|| timing["training_cpu_s"].as_f64().unwrap_or(f64::NAN) / steps),
         bytes_per_round: if bytes.is_empty() { 0.0 } else { bytes.iter().sum::<f64>() / bytes.len() as f64 },
@@ -223,11 +316,13 @@ fn read_row(dir: &Path, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
     })
 }
 
-fn over_seeds(method: Method, rows: &[SeedRow]) -> MethodResult {
-    let mine: Vec<&SeedRow> = rows.iter().filter(|r| r.method == method.name()).collect();
+fn over_seeds(variant: &str, method: Method, rows: &[SeedRow]) -> MethodResult {
+    let mine: Vec<&SeedRow> =
+        rows.iter().filter(|r| r.method == method.name() && r.variant == variant).collect();
     let stat = |f: &dyn Fn(&SeedRow) -> f64| mean_ci95(&mine.iter().map(|r| f(r)).collect::<Vec<_>>());
     let cpu: Vec<f64> = mine.iter().filter_map(|r| r.cpu_s_per_env_step).collect();
     MethodResult {
+        variant: variant.to_string(),
         method: method.name(),
         seeds: mine.len(),
         spacing_cv: stat(&|r| r.spacing_cv),
@@ -235,6 +330,8 @@ fn over_seeds(method: Method, rows: &[SeedRow]) -> MethodResult {
         tracking_error_m: stat(&|r| r.tracking_error_m),
         burned_fraction: stat(&|r| r.burned_fraction),
         avg_episode_reward: stat(&|r| r.avg_episode_reward),
+        unsafe_seeds: mine.iter().filter(|r| r.near_misses > 0.0 || r.left_domain > 0.0).count(),
+        min_separation_m: mine.iter().map(|r| r.min_separation_m).fold(f64::INFINITY, f64::min),
         cpu_s_per_env_step: (!cpu.is_empty()).then(|| mean_ci95(&cpu)),
         bytes_per_round: stat(&|r| r.bytes_per_round),
     }
@@ -262,20 +359,23 @@ fn markdown(scenario: &str, n: usize, results: &[MethodResult], seeds: &[u64]) -
         seeds[0],
         seeds[seeds.len() - 1]
     );
-    s.push_str("| method | spacing CV | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | training CPU µs / env step | bytes / round | paper (single run) |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| method | spacing CV | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | seeds with a near miss or departure | smallest separation (m) | training CPU µs / env step | bytes / round | paper (single run) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
         let cpu = r
             .cpu_s_per_env_step
             .map_or("—".to_string(), |c| format!("{:.0} ± {:.0}", c.mean * 1e6, c.half_width * 1e6));
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |\n",
-            r.method,
+            "| {} | {} | {} | {} | {} | {} | {} / {} | {:.1} | {} | {:.0} | {} |\n",
+            label(&r.variant, r.method),
             r.spacing_cv.show(3),
             r.spacing_mean_over_d_des.show(2),
             r.tracking_error_m.show(1),
             r.burned_fraction.show(3),
             r.avg_episode_reward.show(0),
+            r.unsafe_seeds,
+            r.seeds,
+            r.min_separation_m,
             cpu,
             r.bytes_per_round.mean,
             paper_figures(n, r.method),
