@@ -3,7 +3,8 @@
 //! observations, rewards, terminated, truncated and info per agent.
 //!
 //! One step, in order:
-//! 1. each action is checked (finite) and clamped to its range;
+//! 1. each action is checked (finite) and clamped to its range; with `env.shield_m > 0` the
+//!    separation push of `shield` is added (from the positions before the step);
 //! 2. the planner turns it into set-points: `phi_d = atan2(U T_y + a1, U T_x + a0)` with the
 //!    front tangent `T` at the UAV, `v_d` mapped from [-1, 1] onto `[v_min, v_max]`, gains
 //!    `K_phi`, `K_v` in [0, 1] (1/s);
@@ -24,9 +25,10 @@ use rand_chacha::ChaCha8Rng;
 use crate::{
     error::SimError,
     scenario::{
-        CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig, Scenario,
-        SpacingRule,
+        ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
+        Scenario, SpacingRule,
     },
+    shield::separation_push,
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
 
@@ -51,6 +53,7 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
             ObsFeature::Heading => 2,
             ObsFeature::Bearings => 2 * (n - 1),
             ObsFeature::Gaps => 2,
+            ObsFeature::FrontHeading => 2,
         })
         .sum();
     5 + (n - 1) + extra
@@ -65,6 +68,28 @@ pub const PHI_OBS_SCALE_M: f64 = 25.0;
 #[inline]
 pub fn symlog(x: f64) -> f64 {
     x.signum() * x.abs().ln_1p()
+}
+
+/// The heading correction in world axes from an action's `(a0, a1)` (clamped to [-1, 1]) in
+/// `frame`, with the shield's `push` added: componentwise clamped to [-1, 1] in the world
+/// frame (paper eq. 9), length capped at √2 in the front frame. `t` is the front tangent.
+pub fn world_correction(frame: ActionFrame, a: (f64, f64), t: (f64, f64), push: (f64, f64)) -> (f64, f64) {
+    let (a0, a1) = (a.0.clamp(-1.0, 1.0), a.1.clamp(-1.0, 1.0));
+    match frame {
+        ActionFrame::World => ((a0 + push.0).clamp(-1.0, 1.0), (a1 + push.1).clamp(-1.0, 1.0)),
+        ActionFrame::Front => {
+            // Outward normal n with T = (-n_y, n_x).
+            let n = (t.1, -t.0);
+            let c = (a0 * t.0 + a1 * n.0 + push.0, a0 * t.1 + a1 * n.1 + push.1);
+            let len = c.0.hypot(c.1);
+            let cap = std::f64::consts::SQRT_2;
+            if len > cap {
+                (c.0 * cap / len, c.1 * cap / len)
+            } else {
+                c
+            }
+        }
+    }
 }
 
 /// Why an episode was terminated.
@@ -139,6 +164,7 @@ pub struct FireSwarmEnv {
     n: usize,
     obs_dim: usize,
     uavs: Vec<UavState>,
+    commands: Vec<Command>,
     samples: Vec<FireSample>,
     distances: Vec<f64>,
     observations: Vec<f32>,
@@ -171,6 +197,7 @@ impl FireSwarmEnv {
             n,
             obs_dim,
             uavs: vec![UavState { x_m: 0.0, y_m: 0.0, heading_rad: 0.0, speed_mps: 0.0 }; n],
+            commands: vec![Command { heading_rad: 0.0, speed_mps: 0.0, k_phi: 0.0, k_v: 0.0 }; n],
             samples: vec![FireSample { phi_m: 0.0, grad: (0.0, 0.0), tangent: (0.0, 0.0) }; n],
             distances: vec![0.0; n * n],
             observations: vec![0.0; n * obs_dim],
@@ -237,6 +264,11 @@ impl FireSwarmEnv {
     /// Fire time now, seconds since ignition.
     pub fn time_s(&self) -> f64 {
         self.env.start_s + self.step as f64 * self.env.dt_s
+    }
+
+    /// The frame of the actions' heading correction.
+    pub fn action_frame(&self) -> ActionFrame {
+        self.env.action_frame
     }
 
     /// UAV limits.
@@ -315,17 +347,23 @@ impl FireSwarmEnv {
         }
         let u = self.uav;
         let h = self.env.dt_s / self.env.substeps as f64;
+        // Set-points of every UAV from the state before any of them moves.
         for (i, a) in actions.iter().enumerate() {
-            let (a0, a1) = (a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0));
             let t = self.samples[i].tangent;
-            let cmd = Command {
+            let (px, py, pv) =
+                separation_push(&self.uavs, i, t, self.env.shield_m, |j| self.distances[i * self.n + j]);
+            let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, (px, py));
+            let v = (a[2].clamp(-1.0, 1.0) + pv).clamp(-1.0, 1.0);
+            self.commands[i] = Command {
                 heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),
-                speed_mps: u.v_min_mps + 0.5 * (a[2].clamp(-1.0, 1.0) + 1.0) * (u.v_max_mps - u.v_min_mps),
+                speed_mps: u.v_min_mps + 0.5 * (v + 1.0) * (u.v_max_mps - u.v_min_mps),
                 k_phi: u.gain(a[3]),
                 k_v: u.gain(a[4]),
             };
+        }
+        for (i, cmd) in self.commands.iter().enumerate() {
             for _ in 0..self.env.substeps {
-                self.uavs[i].advance(&cmd, &u, h);
+                self.uavs[i].advance(cmd, &u, h);
             }
             self.infos[i].heading_setpoint_rad = cmd.heading_rad;
             self.infos[i].speed_setpoint_mps = cmd.speed_mps;
@@ -474,6 +512,12 @@ impl FireSwarmEnv {
                         o[k + 1] = u.heading_rad.sin() as f32;
                         k += 2;
                     }
+                    ObsFeature::FrontHeading => {
+                        let rel = u.heading_rad - s.tangent.1.atan2(s.tangent.0);
+                        o[k] = rel.cos() as f32;
+                        o[k + 1] = rel.sin() as f32;
+                        k += 2;
+                    }
                     ObsFeature::Gaps => {
                         let (tx, ty) = s.tangent;
                         for j in [(i + n - 1) % n, (i + 1) % n] {
@@ -494,5 +538,25 @@ impl FireSwarmEnv {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corrections_turn_from_the_front_frame_into_the_world() {
+        // Tangent north: the outward normal is east.
+        let t = (0.0, 1.0);
+        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        assert!(close(world_correction(ActionFrame::Front, (1.0, 0.0), t, (0.0, 0.0)), (0.0, 1.0)));
+        assert!(close(world_correction(ActionFrame::Front, (0.0, 1.0), t, (0.0, 0.0)), (1.0, 0.0)));
+        // The push is in world axes; the length is capped at √2.
+        let c = world_correction(ActionFrame::Front, (1.0, 1.0), t, (1.0, 0.0));
+        assert!((c.0.hypot(c.1) - std::f64::consts::SQRT_2).abs() < 1e-12 && c.0 > c.1);
+        // The world frame is the paper's: components clamped.
+        assert_eq!(world_correction(ActionFrame::World, (3.0, -0.5), t, (0.0, -1.0)), (1.0, -1.0));
+        assert_eq!(symlog(-(std::f64::consts::E - 1.0)), -1.0);
     }
 }

@@ -30,6 +30,7 @@ pub mod policy;
 pub mod rollout;
 pub mod scenario;
 pub mod seeds;
+pub mod shield;
 pub mod uav;
 
 pub use env::{Action, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM};

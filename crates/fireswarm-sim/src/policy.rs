@@ -3,7 +3,8 @@
 
 use crate::{
     env::{Action, FireSwarmEnv},
-    scenario::GeometricConfig,
+    scenario::{ActionFrame, GeometricConfig},
+    shield::separation_push,
 };
 
 /// A policy for every agent of a [`FireSwarmEnv`]. Learned policies read only
@@ -60,19 +61,17 @@ impl Policy for Geometric {
                 let (ux, uy, d) = away(j);
                 push += (d / d_des - 1.0) * (ux * tx + uy * ty);
             }
-            let (mut rx, mut ry, mut speed_up) = (0.0, 0.0, 0.0);
-            for j in (0..uavs.len()).filter(|&j| j != i && env.distance(i, j) < self.cfg.separation_m) {
-                let (ux, uy, d) = away(j);
-                let w = 1.0 - d / self.cfg.separation_m;
-                rx += w * ux;
-                ry += w * uy;
-                speed_up += w * (ux * tx + uy * ty);
-            }
+            let (rx, ry, speed_up) =
+                separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.distance(i, j));
             // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
             let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
             let a0 = (pull * nx + rx).clamp(-1.0, 1.0);
             let a1 = (pull * ny + ry).clamp(-1.0, 1.0);
-            *action = [a0, a1, v, 1.0, 1.0];
+            *action = match env.action_frame() {
+                ActionFrame::World => [a0, a1, v, 1.0, 1.0],
+                // The same world correction, along the tangent and the normal (T, n ⊥).
+                ActionFrame::Front => [a0 * tx + a1 * ty, a0 * ty - a1 * tx, v, 1.0, 1.0],
+            };
         }
     }
 }

@@ -81,11 +81,28 @@ pub enum ObsFeature {
     Heading,
     /// `cos` and `sin` of the bearing to each other UAV, relative to the heading.
     Bearings,
+    /// `cos` and `sin` of the heading relative to the front tangent, `heading - atan2(T_y,
+    /// T_x)`: the same number wherever on the front a UAV is.
+    #[serde(rename = "front_heading")]
+    FrontHeading,
     /// The along-front offsets to the two index neighbours `i-1` and `i+1`:
     /// `(p_j - p_i) · T_i / d_des`, positive when `j` is ahead along the tangent. The paper's
     /// `d_ij` says how far a neighbour is, not whether it is ahead or behind, which is what a
     /// speed set-point must know to even the spacing.
     Gaps,
+}
+
+/// The frame of the heading correction `(a0, a1)` of the action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActionFrame {
+    /// World axes, as in paper eq. 9: `phi_d = atan2(U T_y + a1, U T_x + a0)`.
+    World,
+    /// Along the front tangent `T` and the outward normal `n` at the UAV: the world correction
+    /// is `a0 T + a1 n` (its length capped at √2, the world frame's largest), so that one
+    /// number steers toward or away from the front wherever the UAV is on it. Not in the
+    /// paper; a policy in the world frame must rotate its output by the tangent's angle.
+    Front,
 }
 
 /// What a pair of UAVs closer than `d_collision_m` does (SPEC §4: the paper has no collision
@@ -118,6 +135,13 @@ pub struct EnvConfig {
     pub d_collision_m: f64,
     /// What a near miss does: `"count"` (default) or `"terminate"` the episode.
     pub on_collision: CollisionRule,
+    /// Frame of the heading correction: `"world"` (default, the paper's) or `"front"`.
+    pub action_frame: ActionFrame,
+    /// Safety shield radius, metres: before the planner, every other UAV closer than this
+    /// pushes a UAV's heading correction and speed set-point away from it (the geometric
+    /// controller's separation term, `shield::separation_push`), whatever the policy. Not in
+    /// the paper; 0 turns it off. Default 0.
+    pub shield_m: f64,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
 }
@@ -132,6 +156,8 @@ impl Default for EnvConfig {
             d_des: DesiredSpacing::Fixed(100.0),
             d_collision_m: 5.0,
             on_collision: CollisionRule::Count,
+            action_frame: ActionFrame::World,
+            shield_m: 0.0,
             extra_obs: Vec::new(),
         }
     }
@@ -453,6 +479,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
         positive("env.d_des", d)?;
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
+    non_negative("env.shield_m", e.shield_m)?;
     let r = &c.reward;
     for (k, v) in
         [("reward.g1", r.g1), ("reward.g2", r.g2), ("reward.g3", r.g3), ("reward.c_burned", r.c_burned)]

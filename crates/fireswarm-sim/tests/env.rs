@@ -270,3 +270,33 @@ fn geometric_controller_keeps_a_large_fleet_from_colliding() {
         .count();
     assert!(crashed > 0, "the test should exercise the separation term");
 }
+
+#[test]
+fn the_shield_keeps_a_tangent_following_fleet_apart() {
+    // Twelve UAVs that only follow the tangent at one speed converge onto the front together.
+    struct Tangent;
+    impl Policy for Tangent {
+        fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [fireswarm_sim::Action]) {
+            actions.fill([0.0, 0.0, 0.0, 1.0, 1.0]);
+        }
+    }
+    let near_misses = |shield: &str| {
+        let set = [
+            "fleet.n_uavs=12".to_string(),
+            "fleet.spacing_m=10".to_string(),
+            format!("env.shield_m={shield}"),
+        ];
+        let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+        let fire = Arc::new(s.fire_history(&mut |_| {}));
+        let mut env = FireSwarmEnv::new(&s, fire);
+        (0..3)
+            .map(|seed| play_episode(&mut env, &mut Tangent, seed, s.config.eval, 0, &mut |_| {}).unwrap())
+            .map(|m| (m.near_misses, m.min_separation_m))
+            .fold((0, f64::INFINITY), |a, m| (a.0 + m.0, a.1.min(m.1)))
+    };
+    let (without, _) = near_misses("0");
+    let (with, closest) = near_misses("40");
+    assert!(without > 0, "the test must exercise the shield");
+    assert!(with < without, "{with} near misses with the shield, {without} without");
+    assert!(closest > 0.0);
+}

@@ -120,6 +120,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         "seed": args.seed,
         "n_uavs": n,
         "d_des_m": episodes.iter().map(|m| m.d_des_m).sum::<f64>() / episodes.len() as f64,
+        "departures_from_paper": departures(&scenario, learn.as_ref()),
         "eval": summarise(&episodes, n),
         "episodes": episodes,
     });
@@ -157,4 +158,53 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     );
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// What this run does that the paper (SPEC §3–5) does not, in words, for `summary.json`:
+/// opt-in observations, the shield, the gains' lower bound, a collision rule that ends
+/// episodes, and the learning-only settings.
+fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -> Vec<String> {
+    use fireswarm_learn::{DdpgConfig, OnTerminal};
+    let c = &scenario.config;
+    let mut out = Vec::new();
+    if !c.env.extra_obs.is_empty() {
+        let names: Vec<String> = c.env.extra_obs.iter().map(|f| format!("{f:?}").to_lowercase()).collect();
+        out.push(format!("extra observations: {}", names.join(", ")));
+    }
+    if c.env.shield_m > 0.0 {
+        out.push(format!("safety shield: separation push within {} m added to every action", c.env.shield_m));
+    }
+    if c.uav.gain_min > 0.0 {
+        out.push(format!("gains K_phi, K_v on [{}, 1] 1/s instead of [0, 1]", c.uav.gain_min));
+    }
+    if c.env.on_collision == fireswarm_sim::scenario::CollisionRule::Terminate {
+        out.push("a near miss ends the episode".into());
+    }
+    if let Some(l) = learn {
+        let d = &l.ddpg;
+        let paper = DdpgConfig::default();
+        // The paper's hyper-parameters (§4); it is silent on the rest.
+        for (key, ours, theirs) in [
+            ("gamma", d.gamma, paper.gamma),
+            ("tau", d.tau, paper.tau),
+            ("actor_lr", d.actor_lr, paper.actor_lr),
+            ("critic_lr", d.critic_lr, paper.critic_lr),
+            ("buffer", d.buffer as f64, paper.buffer as f64),
+            ("batch", d.batch as f64, paper.batch as f64),
+        ] {
+            if ours != theirs {
+                out.push(format!("ddpg.{key} = {ours} (paper {theirs})"));
+            }
+        }
+        if d.on_terminal != OnTerminal::Zero {
+            out.push(format!("terminal states learned as `{:?}`", d.on_terminal).to_lowercase());
+        }
+        if d.terminal_reward != 0.0 {
+            out.push(format!("learning-only terminal reward {}", d.terminal_reward));
+        }
+        if d.reward_scale != 1.0 {
+            out.push(format!("rewards scaled by {} for learning (reported unscaled)", d.reward_scale));
+        }
+    }
+    out
 }

@@ -1,0 +1,53 @@
+//! The separation push: every other UAV closer than a radius pushes a UAV's heading correction
+//! away from it and its speed set-point along the front away from it. The geometric controller
+//! uses it to keep non-neighbours apart; the environment can apply it to any policy's actions
+//! as a safety shield (`env.shield_m`, off by default: it is not in the paper).
+
+use crate::uav::UavState;
+
+/// The push on UAV `i` from every UAV within `radius_m`: `(da0, da1, dv)` in action units,
+/// each other UAV `j` at distance `d` adding `w (p_i - p_j) / d` to the heading correction and
+/// `w (p_i - p_j) · T / d` to `v_d`, with `w = 1 - d / radius_m` and `T` the front tangent at
+/// `i`. `distance(j)` is the distance from `i` to `j`, metres.
+pub fn separation_push(
+    uavs: &[UavState],
+    i: usize,
+    tangent: (f64, f64),
+    radius_m: f64,
+    distance: impl Fn(usize) -> f64,
+) -> (f64, f64, f64) {
+    let (mut dx, mut dy, mut dv) = (0.0, 0.0, 0.0);
+    if radius_m <= 0.0 {
+        return (dx, dy, dv);
+    }
+    for (j, other) in uavs.iter().enumerate() {
+        let d = distance(j);
+        if j == i || d >= radius_m {
+            continue;
+        }
+        let d = d.max(1e-6);
+        let (ux, uy) = ((uavs[i].x_m - other.x_m) / d, (uavs[i].y_m - other.y_m) / d);
+        let w = 1.0 - d / radius_m;
+        dx += w * ux;
+        dy += w * uy;
+        dv += w * (ux * tangent.0 + uy * tangent.1);
+    }
+    (dx, dy, dv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_close_uav_pushes_away_in_proportion_to_its_closeness() {
+        let at = |x_m, y_m| UavState { x_m, y_m, heading_rad: 0.0, speed_mps: 15.0 };
+        let uavs = [at(0.0, 0.0), at(10.0, 0.0), at(0.0, 100.0)];
+        let dist = |j: usize| (uavs[j].x_m).hypot(uavs[j].y_m);
+        // UAV 1 is 10 m ahead along the tangent (+x): w = 1 - 10/40, pushed back (-x) and
+        // slowed; UAV 2 is beyond the radius.
+        let (dx, dy, dv) = separation_push(&uavs, 0, (1.0, 0.0), 40.0, dist);
+        assert!((dx + 0.75).abs() < 1e-12 && dy.abs() < 1e-12 && (dv + 0.75).abs() < 1e-12);
+        assert_eq!(separation_push(&uavs, 0, (1.0, 0.0), 0.0, dist), (0.0, 0.0, 0.0));
+    }
+}
