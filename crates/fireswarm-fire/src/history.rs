@@ -72,10 +72,21 @@ impl FireHistory {
             FireModel::Simulated { grid, shape, ignitions, numerics } => {
                 let phi0 = initial_phi(grid, ignitions);
                 let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0);
+                let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
+                let mut phi = Vec::new();
                 for &t in times_s {
                     ls.advance_to(t);
                     ls.reinitialise();
-                    store(ls.phi(), &mut snapshots, &mut perimeter_m);
+                    // The solver's values inside the burned area are not a distance: for a
+                    // spreading front the viscosity solution keeps the ignition's depth
+                    // (Phi(x, t) = min over the reachable ball of Phi_0), a plateau at about
+                    // -radius_m, and the band keeps it. The stored snapshot gets the exact
+                    // distance everywhere but within two cells of the front, where the solver's
+                    // values (and so the front itself) are kept; the solver's state is untouched.
+                    phi.clear();
+                    phi.extend_from_slice(ls.phi());
+                    redistance(grid, &mut phi, far, 2.0 * grid.cell_m);
+                    store(&phi, &mut snapshots, &mut perimeter_m);
                     progress(t / t_end.max(1e-9));
                 }
                 Some(Reference { centre: (ignitions[0].x_m, ignitions[0].y_m), wind_dir: shape.wind_dir })

@@ -9,9 +9,11 @@
 //! scheme of Shu & Osher (1988) with `dt <= cfl / (alpha_x / dx + alpha_y / dy)`.
 //! Only nodes within a narrow band of the front are advanced (Adalsteinsson & Sethian,
 //! 1995). Every `reinit_every` steps the nodes outside the band get their exact distance to
-//! the front ([`redistance`]) and the band is rebuilt around the front's new position, so
-//! `Phi` is a signed distance everywhere: the reward needs a true distance far from the fire.
-//! Inside the band the solver's own values are kept. For a spreading front with this
+//! the front ([`redistance`]) and the band is rebuilt around the front's new position.
+//! Inside the band the solver's own values are kept; they are a distance outside the burned
+//! area but not inside it (there the viscosity solution keeps the ignition's depth), so the
+//! stored history re-distances everything beyond two cells of the front
+//! ([`crate::FireHistory::compute`]): the reward needs a true distance on both sides. For a spreading front with this
 //! convex, homogeneous Hamiltonian the exact solution stays a distance function outside the
 //! burned area, and the scheme keeps `|grad Phi|` near 1 there by itself (a test checks it);
 //! re-distancing the band as well was measured to slow the head of the 900 s test fire by 4–5

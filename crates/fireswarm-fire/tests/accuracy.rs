@@ -145,3 +145,23 @@ fn phi_stays_a_distance_near_the_front_and_samples_are_finite_everywhere() {
         }
     }
 }
+
+#[test]
+fn phi_is_a_signed_distance_inside_the_burned_area_too() {
+    // A circle of radius r0 + U t: Phi at a point d metres from the centre is d - r, on both
+    // sides of the front. (The solver's own values inside plateau near -r0; the stored
+    // snapshots are re-distanced.)
+    let cfg: FireConfig = toml::from_str(&format!(
+        "{}spread = {{ model = \"isotropic\", rate_mps = 1.0 }}",
+        grid_toml(201, 10.0)
+    ))
+    .unwrap();
+    let model = cfg.validate(std::path::Path::new(".")).unwrap();
+    let t = 300.0;
+    let history = FireHistory::compute(&model, &[t], &mut |_| {});
+    let (c, r) = (1000.0, R0 + t);
+    for d in [0.0, 60.0, 200.0, 330.0, 500.0] {
+        let phi = history.sample(c + d, c, t).phi_m;
+        assert!((phi - (d - r)).abs() < 3.0, "Phi {phi} at {d} m from the centre, want {}", d - r);
+    }
+}

@@ -4,7 +4,7 @@
 //!
 //! One step, in order:
 //! 1. each action is checked (finite) and clamped to its range; with `env.shield_m > 0` the
-//!    separation push of `shield` is added (from the positions before the step);
+//!    safety shield's push (`shield::shield_push`) is added, from the positions before the step;
 //! 2. the planner turns it into set-points: `phi_d = atan2(U T_y + a1, U T_x + a0)` with the
 //!    front tangent `T` at the UAV, `v_d` mapped from [-1, 1] onto `[v_min, v_max]`, gains
 //!    `K_phi`, `K_v` in [0, 1] (1/s);
@@ -28,7 +28,7 @@ use crate::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
         Scenario, SpacingRule,
     },
-    shield::separation_push,
+    shield::shield_push,
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
 
@@ -351,7 +351,7 @@ impl FireSwarmEnv {
         for (i, a) in actions.iter().enumerate() {
             let t = self.samples[i].tangent;
             let (px, py, pv) =
-                separation_push(&self.uavs, i, t, self.env.shield_m, |j| self.distances[i * self.n + j]);
+                shield_push(&self.uavs, i, t, self.env.shield_m, |j| self.distances[i * self.n + j]);
             let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, (px, py));
             let v = (a[2].clamp(-1.0, 1.0) + pv).clamp(-1.0, 1.0);
             self.commands[i] = Command {

@@ -138,9 +138,9 @@ pub struct EnvConfig {
     /// Frame of the heading correction: `"world"` (default, the paper's) or `"front"`.
     pub action_frame: ActionFrame,
     /// Safety shield radius, metres: before the planner, every other UAV closer than this
-    /// pushes a UAV's heading correction and speed set-point away from it (the geometric
-    /// controller's separation term, `shield::separation_push`), whatever the policy. Not in
-    /// the paper; 0 turns it off. Default 0.
+    /// pushes a UAV's speed set-point away from it along the front and, when one overtakes
+    /// another, the one behind outward (`shield::shield_push`), whatever the policy. Not in the
+    /// paper; 0 turns it off. Default 0.
     pub shield_m: f64,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,

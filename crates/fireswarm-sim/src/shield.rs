@@ -1,7 +1,9 @@
-//! The separation push: every other UAV closer than a radius pushes a UAV's heading correction
-//! away from it and its speed set-point along the front away from it. The geometric controller
-//! uses it to keep non-neighbours apart; the environment can apply it to any policy's actions
-//! as a safety shield (`env.shield_m`, off by default: it is not in the paper).
+//! Keeping UAVs apart. [`separation_push`]: every other UAV closer than a radius pushes a UAV's
+//! heading correction away from it and its speed set-point along the front away from it; the
+//! geometric controller uses it to keep non-neighbours apart. [`shield_push`]: the safety
+//! shield the environment can add to any policy's actions (`env.shield_m`, off by default: it is
+//! not in the paper), which also opens a lateral gap when one UAV overtakes another on the
+//! front.
 
 use crate::uav::UavState;
 
@@ -35,6 +37,50 @@ pub fn separation_push(
     (dx, dy, dv)
 }
 
+/// The shield's push on UAV `i`: `(da0, da1, dv)` in world axes and action units. Each other
+/// UAV `j` within `radius_m`, with `w = 1 - d / radius_m`, adds `2 w along` to `v_d`
+/// (`along = (p_i - p_j) · T / d`: the one behind slows, the one ahead speeds up) and
+/// `2 w side n` to the heading correction, `n` the outward normal: `side` is the sign of the
+/// lateral offset `(p_i - p_j) · n`, or, for UAVs nearly in line on the front (lateral offset
+/// under a fifth of the distance), `+1` for the one behind (it passes outside, over unburned
+/// ground) and 0 for the one ahead. Twice the separation push, so that it outweighs a policy's
+/// own set-points when two UAVs are close.
+pub fn shield_push(
+    uavs: &[UavState],
+    i: usize,
+    tangent: (f64, f64),
+    radius_m: f64,
+    distance: impl Fn(usize) -> f64,
+) -> (f64, f64, f64) {
+    let (mut dx, mut dy, mut dv) = (0.0, 0.0, 0.0);
+    if radius_m <= 0.0 {
+        return (dx, dy, dv);
+    }
+    let n = (tangent.1, -tangent.0);
+    for (j, other) in uavs.iter().enumerate() {
+        let d = distance(j);
+        if j == i || d >= radius_m {
+            continue;
+        }
+        let d = d.max(1e-6);
+        let (ux, uy) = ((uavs[i].x_m - other.x_m) / d, (uavs[i].y_m - other.y_m) / d);
+        let along = ux * tangent.0 + uy * tangent.1;
+        let lateral = ux * n.0 + uy * n.1;
+        let side = if lateral.abs() > 0.2 {
+            lateral.signum()
+        } else if along < 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        let w = 2.0 * (1.0 - d / radius_m);
+        dx += w * side * n.0;
+        dy += w * side * n.1;
+        dv += w * along;
+    }
+    (dx, dy, dv)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,5 +95,20 @@ mod tests {
         let (dx, dy, dv) = separation_push(&uavs, 0, (1.0, 0.0), 40.0, dist);
         assert!((dx + 0.75).abs() < 1e-12 && dy.abs() < 1e-12 && (dv + 0.75).abs() < 1e-12);
         assert_eq!(separation_push(&uavs, 0, (1.0, 0.0), 0.0, dist), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn the_shield_sends_an_overtaking_uav_outside_and_slows_it() {
+        let at = |x_m, y_m| UavState { x_m, y_m, heading_rad: 0.0, speed_mps: 15.0 };
+        // Tangent +x, so the outward normal is -y. UAV 0 is 10 m behind UAV 1, in line.
+        let uavs = [at(0.0, 0.0), at(10.0, 0.0)];
+        let dist = |i: usize| move |j: usize| (uavs[i].x_m - uavs[j].x_m).hypot(uavs[i].y_m - uavs[j].y_m);
+        let (dx, dy, dv) = shield_push(&uavs, 0, (1.0, 0.0), 40.0, dist(0));
+        assert!(dx.abs() < 1e-12 && (dy + 1.5).abs() < 1e-12 && (dv + 1.5).abs() < 1e-12);
+        let (dx, dy, dv) = shield_push(&uavs, 1, (1.0, 0.0), 40.0, dist(1));
+        assert!(
+            dx.abs() < 1e-12 && dy.abs() < 1e-12 && (dv - 1.5).abs() < 1e-12,
+            "the leader only speeds up"
+        );
     }
 }

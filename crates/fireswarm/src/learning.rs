@@ -21,7 +21,7 @@ use crate::{cli::Method, input::bad, tensorboard::EventWriter};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
-    /// Training episodes (`--episodes` overrides). Default 300 (README "Tuning").
+    /// Training episodes (`--episodes` overrides). Default 200 (README "Tuning").
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
     pub checkpoint_every: usize,
@@ -29,7 +29,7 @@ pub struct TrainConfig {
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { episodes: 300, checkpoint_every: 25 }
+        Self { episodes: 200, checkpoint_every: 25 }
     }
 }
 
@@ -52,6 +52,8 @@ pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
     DdpgConfig {
         reward_scale: 1e-4,
         gamma: 0.95,
+        actor_lr: 1e-3,
+        critic_lr: 1e-3,
         on_terminal: OnTerminal::Bootstrap,
         ..DdpgConfig::default()
     }
