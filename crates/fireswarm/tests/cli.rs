@@ -471,6 +471,54 @@ fn compare_runs_every_method_on_every_seed_and_tabulates_them() {
 }
 
 #[test]
+fn compare_sweeps_config_variants() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let args = |variants: &[&str], out: &str| {
+        let mut a: Vec<String> =
+            ["compare", "small.toml", "--methods", "geometric,ddpg", "--seeds", "2", "--episodes", "2"]
+                .map(String::from)
+                .to_vec();
+        a.extend(
+            ["--set", "ddpg.warmup_steps=100", "--set", "ddpg.batch=16", "--quiet", "--out", out]
+                .map(String::from),
+        );
+        for v in variants {
+            a.extend(["--variant".to_string(), v.to_string()]);
+        }
+        a
+    };
+    // A bad key inside a variant is refused up front, naming it; nothing is written.
+    let o = fireswarm(&args(&["ok:", "bad:ddpg.gama=0.9"], "bad"), tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("gama"), "{}", text(&o));
+    let o = fireswarm(&args(&["a b:env.shield_m=1"], "bad"), tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!tmp.path().join("bad").exists());
+
+    let o =
+        fireswarm(&args(&["base:", "wide:env.shield_m=60;geometric.separation_m=60"], "sweep"), tmp.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = tmp.path().join("sweep");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let rows: Vec<String> = results["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| format!("{}/{}", m["variant"].as_str().unwrap(), m["method"].as_str().unwrap()))
+        .collect();
+    assert_eq!(rows, ["base/geometric", "base/ddpg", "wide/geometric", "wide/ddpg"]);
+    // Each variant's runs carry its overrides, and only its own.
+    let config = |run: &str| std::fs::read_to_string(dir.join("runs").join(run).join("config.toml")).unwrap();
+    assert!(config("wide-ddpg-seed1").contains("shield_m = 60.0"));
+    assert!(config("base-ddpg-seed1").contains("shield_m = 0.0"));
+    let md = std::fs::read_to_string(dir.join("results.md")).unwrap();
+    assert!(md.contains("| wide/ddpg |") && md.contains("near miss"), "{md}");
+    assert!(dir.join("learning_bands.png").is_file());
+}
+
+#[test]
 fn a_killed_comparison_resumes_to_the_same_results() {
     use std::os::unix::process::CommandExt;
     let tmp = tempfile::tempdir().unwrap();
