@@ -233,9 +233,37 @@ pub fn unstack(stacked: &[NamedTensor], n: usize) -> Vec<Vec<NamedTensor>> {
         .collect()
 }
 
+/// How far `n` clients' stacked parameters are apart: the root-mean-square distance of each
+/// client's parameter vector from the clients' plain mean, over the mean's length (0 when all
+/// are equal; about 1 for unrelated vectors of similar size). Non-finite values count as they
+/// are (the result is then non-finite).
+pub fn relative_spread(stacked: &[NamedTensor], n: usize) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let (mut var, mut norm) = (0.0f64, 0.0f64);
+    for t in stacked {
+        let per = t.data.len() / n;
+        for k in 0..per {
+            let mean = (0..n).map(|i| t.data[i * per + k] as f64).sum::<f64>() / n as f64;
+            var += (0..n).map(|i| (t.data[i * per + k] as f64 - mean).powi(2)).sum::<f64>() / n as f64;
+            norm += mean * mean;
+        }
+    }
+    var.sqrt() / norm.sqrt().max(1e-12)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spread_is_zero_for_equal_clients_and_grows_with_their_distance() {
+        let stacked = |data: Vec<f32>| vec![NamedTensor { name: "w".into(), shape: vec![2, 2], data }];
+        assert_eq!(relative_spread(&stacked(vec![1.0, 2.0, 1.0, 2.0]), 2), 0.0);
+        // Mean (1, 0), each client 1 away from it: 1 / 1.
+        assert!((relative_spread(&stacked(vec![1.0, 1.0, 1.0, -1.0]), 2) - 1.0).abs() < 1e-12);
+    }
 
     fn client(w: &[f32], b: f32) -> Vec<NamedTensor> {
         vec![

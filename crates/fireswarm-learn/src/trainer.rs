@@ -13,7 +13,9 @@ use crate::{
     config::{DdpgConfig, Mixer, OnTerminal},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
-    federation::{aggregate, blend, unstack, FederationConfig, RoundReport, RoundUnit, Rule},
+    federation::{
+        aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit, Rule,
+    },
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
     noise::OuNoise,
     replay::Replay,
@@ -120,6 +122,9 @@ pub struct RoundLog {
     pub report: RoundReport,
     /// Parameter bytes sent up by the clients and back down to them.
     pub bytes: usize,
+    /// How far apart the clients' scoped parameters were before the round
+    /// ([`relative_spread`]): whether federation is pulling them together.
+    pub spread: f64,
 }
 
 /// What federation keeps between rounds.
@@ -227,6 +232,7 @@ impl<L: DdpgLearner> Trainer<L> {
             self.learner.parameters().into_iter().filter(|t| fed.cfg.scope.includes(&t.name)).collect();
         let template: Vec<(String, Vec<usize>)> =
             scoped.iter().map(|t| (t.name.clone(), t.shape[1..].to_vec())).collect();
+        let spread = relative_spread(&scoped, self.n);
         let (global, report) = aggregate(&template, &unstack(&scoped, self.n), &fed.cfg.log_weights(&inputs));
         if let Some(global) = &global {
             for (stacked, g) in scoped.iter_mut().zip(global) {
@@ -239,7 +245,7 @@ impl<L: DdpgLearner> Trainer<L> {
         }
         let per_client: usize = template.iter().map(|(_, s)| s.iter().product::<usize>()).sum();
         let bytes = if global.is_some() { 2 * 4 * per_client * report.included.len() } else { 0 };
-        let log = RoundLog { round: fed.rounds, env_step: self.env_steps, inputs, report, bytes };
+        let log = RoundLog { round: fed.rounds, env_step: self.env_steps, inputs, report, bytes, spread };
         fed.rounds += 1;
         Ok(Some(log))
     }
