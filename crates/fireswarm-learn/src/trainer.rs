@@ -390,8 +390,11 @@ impl<L: DdpgLearner> Trainer<L> {
             if out.terminated || out.truncated {
                 self.tick(RoundUnit::Episodes, &mut rounds)?;
                 let (action_mean, action_std) = column_stats(&taken, act_dim);
+                // Under `bootstrap` a terminal step is learned like a time limit: its return
+                // is not determined by the episode either.
+                let cut = out.terminated && self.cfg.on_terminal != OnTerminal::Bootstrap;
                 let (q_mean, observed_return) =
-                    value_check(&qs, &learned_rewards, self.n, self.cfg.gamma, out.terminated);
+                    value_check(&qs, &learned_rewards, self.n, self.cfg.gamma, cut);
                 let log = EpisodeLog {
                     episode: self.episodes,
                     steps,
