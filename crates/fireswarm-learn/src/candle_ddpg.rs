@@ -171,7 +171,8 @@ impl CandleDdpg {
     }
 
     /// The actor's gradients (in [`Group::tensors`] layout) for the loss
-    /// `-sum over agents of mean(Q(s, mu(s)))`, the critic's parameters held fixed, and
+    /// `sum over agents of mean(-Q(s, mu(s)) + preact_l2 * |z(s)|^2)` (`z` the pre-squash
+    /// head outputs), the critic's parameters held fixed, and
     /// `Q(s, mu(s))`, `[N, B, 1]`.
     fn actor_gradients(&self, obs: &Tensor, ones: &Tensor) -> candle_core::Result<(Vec<Tensor>, Tensor)> {
         let (n, b, o) = obs.dims3()?;
@@ -184,7 +185,10 @@ impl CandleDdpg {
         let Some(d_input) = d_input else { candle_core::bail!("no input gradient") };
         let d_actions = d_input.narrow(2, o, self.spec.dim())?;
         // a = out * tanh(in * z) + offset  =>  da/dz = in * out * (1 - tanh^2).
-        let d_z = (d_actions * pass.tanh.sqr()?.affine(-1.0, 1.0)?)?.broadcast_mul(&self.squash.gain)?;
+        let mut d_z = (d_actions * pass.tanh.sqr()?.affine(-1.0, 1.0)?)?.broadcast_mul(&self.squash.gain)?;
+        if self.cfg.preact_l2 > 0.0 {
+            d_z = (d_z + pass.trace.out.affine(2.0 * self.cfg.preact_l2 / b as f64, 0.0)?)?;
+        }
         let wanted = mlp::Wanted { params: true, input: false };
         let (grads, _) = mlp::backward(&self.actor.online_tensors, &pass.trace, &d_z, ones, wanted)?;
         Ok((grads, trace.out))
@@ -343,17 +347,22 @@ mod tests {
     /// The hand-derived DDPG gradients equal candle's autograd on the same losses.
     #[test]
     fn gradients_match_autograd() {
-        gradients_match_autograd_with(Mixer::None);
+        gradients_match_autograd_with(Mixer::None, 0.0);
     }
 
     #[test]
     fn vdn_gradients_match_autograd() {
-        gradients_match_autograd_with(Mixer::Vdn);
+        gradients_match_autograd_with(Mixer::Vdn, 0.0);
     }
 
-    fn gradients_match_autograd_with(mixer: Mixer) {
+    #[test]
+    fn preact_penalty_gradients_match_autograd() {
+        gradients_match_autograd_with(Mixer::None, 0.3);
+    }
+
+    fn gradients_match_autograd_with(mixer: Mixer, preact_l2: f64) {
         let (n, b, o) = (3, 16, 6);
-        let cfg = DdpgConfig { mixer, ..DdpgConfig::default() };
+        let cfg = DdpgConfig { mixer, preact_l2, ..DdpgConfig::default() };
         let mut ddpg = CandleDdpg::new(n, o, ActionSpec::fireswarm(), cfg, 3).unwrap();
         ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
         let a = ddpg.spec.dim();
@@ -396,10 +405,13 @@ mod tests {
         let (grads, _) = ddpg.actor_gradients(&obs, &ones).unwrap();
         let actor = vars(&ddpg.actor.online_tensors);
         let p: Vec<Tensor> = actor.iter().map(|v| v.as_tensor().clone()).collect();
-        let pi = ddpg.actor_forward(&p, &obs).unwrap().actions;
-        let q =
-            mlp::forward(&ddpg.critic.online_tensors, &Tensor::cat(&[&obs, &pi], 2).unwrap()).unwrap().out;
-        let reference = q.mean(1).unwrap().neg().unwrap().sum_all().unwrap().backward().unwrap();
+        let pass = ddpg.actor_forward(&p, &obs).unwrap();
+        let q = mlp::forward(&ddpg.critic.online_tensors, &Tensor::cat(&[&obs, &pass.actions], 2).unwrap())
+            .unwrap()
+            .out;
+        let penalty = (pass.trace.out.sqr().unwrap().sum_keepdim(2).unwrap() * preact_l2).unwrap();
+        let loss = (penalty - q).unwrap().mean(1).unwrap().sum_all().unwrap();
+        let reference = loss.backward().unwrap();
         assert_eq!(grads.len(), actor.len());
         for (g, v) in grads.iter().zip(&actor) {
             let d = max_diff(g, reference.get(v.as_tensor()).unwrap());

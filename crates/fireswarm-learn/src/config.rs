@@ -92,6 +92,14 @@ pub struct DdpgConfig {
     pub terminal_reward: f64,
     /// What a terminal state is worth to the critic (learning only). Default `zero`.
     pub on_terminal: OnTerminal,
+    /// Weight `λ` of a penalty `λ · mean over the batch of Σ_k z_k²` on the actor's
+    /// pre-squash outputs `z`, added to the actor's loss (learning only). DDPG's actor climbs
+    /// the critic's action gradient until `tanh`/`sigmoid` saturate, where the gradient
+    /// vanishes: every head then flies bang-bang (issue 8: every head's spread as flown was
+    /// 80–90 % of its half-range, and UAVs weaved ±50–100 m across the front). The penalty
+    /// keeps the heads in their smooth range unless the critic pays for more; the same idea
+    /// as the `action_l2` term of Andrychowicz et al. (2017). Default 0 (the paper's DDPG).
+    pub preact_l2: f64,
     /// Exploration noise.
     pub noise: NoiseConfig,
     /// How critics combine: `none` or `vdn`. Default `none` (`--method vdn` sets `vdn`).
@@ -113,6 +121,7 @@ impl Default for DdpgConfig {
             reward_scale: 1.0,
             terminal_reward: 0.0,
             on_terminal: OnTerminal::Zero,
+            preact_l2: 0.0,
             noise: NoiseConfig::default(),
             mixer: Mixer::None,
         }
@@ -144,6 +153,9 @@ impl DdpgConfig {
         positive("reward_scale", self.reward_scale)?;
         if self.on_terminal == OnTerminal::Absorb && self.gamma >= 1.0 {
             return Err((key("on_terminal"), "`absorb` needs gamma < 1".into()));
+        }
+        if !(self.preact_l2.is_finite() && self.preact_l2 >= 0.0) {
+            return Err((key("preact_l2"), format!("must be a finite number >= 0, got {}", self.preact_l2)));
         }
         if !self.terminal_reward.is_finite() {
             return Err((key("terminal_reward"), format!("must be finite, got {}", self.terminal_reward)));

@@ -202,6 +202,9 @@ fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -
         if d.terminal_reward != 0.0 {
             out.push(format!("learning-only terminal reward {}", d.terminal_reward));
         }
+        if d.preact_l2 > 0.0 {
+            out.push(format!("actor loss adds {} x the squared pre-squash head outputs", d.preact_l2));
+        }
         if d.reward_scale != 1.0 {
             out.push(format!("rewards scaled by {} for learning (reported unscaled)", d.reward_scale));
         }
