@@ -23,10 +23,27 @@ pub fn splitmix64(mut z: u64) -> u64 {
 mod tests {
     use super::*;
 
+    /// The first output of SplitMix64 seeded with 0 and 1, as published with the reference
+    /// implementation (Vigna's `splitmix64.c`): the finaliser is the published one.
     #[test]
-    fn streams_differ_by_name_and_seed_and_are_stable() {
+    fn splitmix64_matches_the_reference_sequence() {
+        assert_eq!(splitmix64(0), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(splitmix64(1), 0x910a_2dec_8902_5cc1);
+    }
+
+    /// Pinned stream seeds: a change here reseeds every run, so it must be deliberate
+    /// (values computed independently of this code, from the definition above).
+    #[test]
+    fn derived_seeds_are_pinned() {
+        assert_eq!(derive(0, "eval"), 0x8dc4_5cb0_7a5d_d690);
+        assert_eq!(derive(1, "train"), 0x8d07_2425_54d0_5788);
+        assert_eq!(derive(42, "fleet"), 0x11f3_d23e_f1e4_ebc5);
+        assert_eq!(derive(7, ""), 0x51d2_c1fa_2d95_49f9);
+    }
+
+    #[test]
+    fn streams_differ_by_name_and_seed() {
         assert_ne!(derive(1, "eval"), derive(1, "train"));
         assert_ne!(derive(1, "eval"), derive(2, "eval"));
-        assert_eq!(derive(7, "eval"), derive(7, "eval"));
     }
 }
