@@ -56,6 +56,15 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
     if ncols < 2.0 || nrows < 2.0 || ncols.fract() != 0.0 || nrows.fract() != 0.0 {
         return Err(err(None, format!("ncols and nrows must be integers >= 2, got {ncols} x {nrows}")));
     }
+    // Every value takes at least two bytes (a digit and a separator), so a header that
+    // promises more values than the file could hold is refused before anything is allocated.
+    let room = (text.len() / 2 + 1) as f64;
+    if ncols * nrows > room {
+        return Err(err(
+            None,
+            format!("ncols x nrows = {ncols} x {nrows} values cannot fit in a file of {} bytes", text.len()),
+        ));
+    }
     if cell <= 0.0 {
         return Err(err(None, format!("cellsize must be > 0, got {cell}")));
     }
@@ -125,5 +134,18 @@ mod tests {
         assert!(e.contains("line 8") && e.contains("`x`"), "{e}");
         let e = parse_asc(&SMALL.replace("cellsize 10", "cellsize -1"), Path::new("t.asc"));
         assert!(e.unwrap_err().to_string().contains("cellsize"));
+    }
+
+    /// Headers from a mutation fuzz of `fireswarm fire` (issue 9): `1e20` once panicked and
+    /// `3000000000` allocated until the process was killed.
+    #[test]
+    fn refuses_headers_larger_than_the_file_before_allocating() {
+        for (cols, rows) in [("1e20", "2"), ("3000000000", "2"), ("3", "1e300"), ("100000", "100000")] {
+            let text = SMALL
+                .replace("ncols 3", &format!("ncols {cols}"))
+                .replace("nrows 2", &format!("nrows {rows}"));
+            let e = parse_asc(&text, Path::new("t.asc")).unwrap_err().to_string();
+            assert!(e.contains("cannot fit") && e.contains("t.asc"), "{cols} x {rows}: {e}");
+        }
     }
 }
