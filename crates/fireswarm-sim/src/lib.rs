@@ -23,6 +23,7 @@
 //! }
 //! ```
 
+pub mod budget;
 pub mod env;
 pub mod error;
 pub mod metrics;

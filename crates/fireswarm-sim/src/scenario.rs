@@ -472,8 +472,23 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     non_negative("env.start_s", e.start_s)?;
     positive("env.duration_s", e.duration_s)?;
+    if e.duration_s > MAX_DURATION_S {
+        return Err((
+            "env.duration_s",
+            format!("must be at most {MAX_DURATION_S} s (a day), got {:e}", e.duration_s),
+        ));
+    }
     if e.max_steps() == 0 {
         return Err(("env.duration_s", "must be at least one step (dt_s)".into()));
+    }
+    if e.max_steps() > MAX_STEPS {
+        return Err((
+            "env.duration_s",
+            format!(
+                "duration_s / dt_s = {} steps, more than the {MAX_STEPS} an episode may have",
+                e.max_steps()
+            ),
+        ));
     }
     if let DesiredSpacing::Fixed(d) = e.d_des {
         positive("env.d_des", d)?;
@@ -498,8 +513,24 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     non_negative("geometric.spacing_gain", c.geometric.spacing_gain)?;
     non_negative("geometric.separation_m", c.geometric.separation_m)?;
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
+    // The history holds one f32 per node and snapshot; the solver works on about six f64
+    // arrays of the grid while it computes them.
+    let snapshots = (e.duration_s / c.fire.snapshot_s).floor() + 2.0;
+    let nodes = (grid.nx * grid.ny) as f64;
+    crate::budget::check(&format!("a fire grid of {} x {} nodes", grid.nx, grid.ny), nodes * 52.0)
+        .map_err(|reason| ("fire.nx", reason))?;
+    crate::budget::check(
+        &format!("the fire history ({snapshots} snapshots of {} x {} nodes)", grid.nx, grid.ny),
+        nodes * (4.0 * snapshots + 48.0),
+    )
+    .map_err(|reason| ("fire.snapshot_s", reason))?;
     Ok(())
 }
+
+/// Longest episode, seconds.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+/// Most steps in an episode.
+pub const MAX_STEPS: usize = 1_000_000;
 
 #[cfg(test)]
 mod tests {
@@ -539,6 +570,24 @@ mod tests {
         let cwd_spec = dir.join("paper-3uav");
         assert!(Scenario::load(cwd_spec.to_str().unwrap(), &[]).is_err(), "a folder path is not a scenario");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Inputs that once panicked or allocated without bound (issue 9) are refused up front.
+    #[test]
+    fn sizes_that_cannot_run_are_refused_before_allocating() {
+        let err = |o: &[&str]| {
+            let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+            Scenario::load("paper-3uav", &o).unwrap_err().to_string()
+        };
+        let e = err(&["env.duration_s=1e300"]);
+        assert!(e.contains("`env.duration_s`") && e.contains("at most 86400"), "{e}");
+        let e = err(&["env.duration_s=1e7"]);
+        assert!(e.contains("`env.duration_s`"), "{e}");
+        let e = err(&["env.dt_s=1e-6"]);
+        assert!(e.contains("`env.duration_s`") && e.contains("steps"), "{e}");
+        // 86 401 snapshots of 4e8 nodes: far beyond any machine's memory.
+        let e = err(&["fire.nx=20000", "fire.ny=20000", "fire.snapshot_s=1", "env.duration_s=86400"]);
+        assert!(e.contains("GiB") && e.contains("memory budget"), "{e}");
     }
 
     #[test]
