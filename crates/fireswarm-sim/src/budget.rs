@@ -30,7 +30,7 @@ pub fn check(what: &str, bytes: f64) -> Result<(), String> {
     let budget = memory_budget_bytes()?;
     if bytes > budget {
         let source = if std::env::var_os(BUDGET_ENV).is_some() {
-            format!("{BUDGET_ENV}")
+            BUDGET_ENV.to_string()
         } else {
             format!("half this machine's memory; set {BUDGET_ENV} to change it")
         };
