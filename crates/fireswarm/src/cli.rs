@@ -169,6 +169,10 @@ pub struct CheckArgs {
     /// Scenario and overrides.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
+    /// Also refuse what `run --method METHOD` would (a `ddpg.mixer` or `federation.rule`
+    /// that conflicts with the method).
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
 }
 
 /// `fireswarm eval`.

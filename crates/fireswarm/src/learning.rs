@@ -165,27 +165,87 @@ fn merge(base: &mut toml::Table, top: &toml::Table) {
 
 impl LearnConfig {
     /// Reads and validates `[ddpg]`, `[train]` and `[federation]` for `method` (bad input
-    /// names file and key). The method decides what it decides: `ddpg.mixer` (`vdn` for `vdn`,
-    /// `none` otherwise) and `federation.rule`; a scenario value for either is overridden.
+    /// names file and key). The method decides `ddpg.mixer` (`vdn` for `vdn`, `none`
+    /// otherwise) and `federation.rule` (`fedavg` or `weighted`): a scenario value for either
+    /// that differs from the method's is refused ([`LearnConfig::check_method`]).
     pub fn from_scenario(scenario: &Scenario, method: Method) -> anyhow::Result<Self> {
-        let mut ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
+        Self::check_method(scenario, method)?;
+        let mut cfg = Self::read(scenario)?;
+        cfg.ddpg.mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
+        if let Some(f) = &mut cfg.federation {
+            f.rule = if method == Method::Fedavg { Rule::FedAvg } else { Rule::Weighted };
+        }
+        if !matches!(method, Method::Fedavg | Method::Weighted) {
+            cfg.federation = None;
+        }
+        Ok(cfg)
+    }
+
+    /// Every learner section read and checked, whatever the method: what `fireswarm check`
+    /// and a geometric run validate, so that a bad key is refused by every command.
+    pub fn read(scenario: &Scenario) -> anyhow::Result<Self> {
+        let ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
         let train = section(scenario, "train", TrainConfig::default(), &scenario.config.train)?;
-        let mut federation =
+        let federation =
             section(scenario, "federation", FederationConfig::default(), &scenario.config.federation)?;
         let invalid =
             |(key, reason): (String, String)| bad(format!("{}: key `{key}`: {reason}", scenario.origin));
         ddpg.validate("ddpg").map_err(invalid)?;
         federation.validate("federation").map_err(invalid)?;
-        ddpg.mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
-        federation.rule = if method == Method::Fedavg { Rule::FedAvg } else { Rule::Weighted };
-        let federation = matches!(method, Method::Fedavg | Method::Weighted).then_some(federation);
         if train.episodes == 0 || train.checkpoint_every == 0 {
             return Err(bad(format!(
                 "{}: key `train`: episodes and checkpoint_every must be >= 1",
                 scenario.origin
             )));
         }
-        Ok(Self { ddpg, train, federation })
+        let n = scenario.config.fleet.n_uavs as f64;
+        let obs =
+            fireswarm_sim::env::observation_dim(&scenario.config.env, scenario.config.fleet.n_uavs) as f64;
+        // obs, next obs, action, reward and flag per transition, f32, per agent.
+        let replay = n * ddpg.buffer as f64 * (2.0 * obs + fireswarm_sim::ACTION_DIM as f64 + 2.0) * 4.0;
+        fireswarm_sim::budget::check(
+            &format!("the replay buffers ({} transitions x {n} UAVs)", ddpg.buffer),
+            replay,
+        )
+        .map_err(|reason| bad(format!("{}: key `ddpg.buffer`: {reason}", scenario.origin)))?;
+        Ok(Self { ddpg, train, federation: Some(federation) })
+    }
+
+    /// Refuses a scenario whose `ddpg.mixer` or `federation.rule` names something other than
+    /// what `method` is (`--method fedavg` with `federation.rule = "weighted"` would otherwise
+    /// silently train FedAvg).
+    pub fn check_method(scenario: &Scenario, method: Method) -> anyhow::Result<()> {
+        let given = |table: &Option<toml::Table>, key: &str| {
+            table.as_ref().and_then(|t| t.get(key)).and_then(|v| v.as_str()).map(str::to_string)
+        };
+        let conflict = |key: &str, value: &str, rule: &str| {
+            bad(format!(
+                "{}: key `{key}`: `{value}` conflicts with --method {} ({rule})",
+                scenario.origin,
+                method.name()
+            ))
+        };
+        if let Some(m) = given(&scenario.config.ddpg, "mixer") {
+            let wanted = if method == Method::Vdn { "vdn" } else { "none" };
+            if method.learns() && m != wanted {
+                return Err(conflict(
+                    "ddpg.mixer",
+                    &m,
+                    "the method sets it: `vdn` for vdn, `none` otherwise",
+                ));
+            }
+        }
+        if let Some(r) = given(&scenario.config.federation, "rule") {
+            let wanted = match method {
+                Method::Fedavg => Some("fedavg"),
+                Method::Weighted => Some("weighted"),
+                _ => None,
+            };
+            if wanted.is_some_and(|w| w != r) {
+                return Err(conflict("federation.rule", &r, "the method sets it: `fedavg` or `weighted`"));
+            }
+        }
+        Ok(())
     }
 
     /// Writes the resolved sections back into the scenario, for `config.toml` (`[federation]`

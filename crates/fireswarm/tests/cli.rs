@@ -192,6 +192,32 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("env.dt_s"));
     let o = fireswarm(&["fire", "paper-3uav", "--times", "100,-5", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // Defects found by a review (issue 9): each once panicked, allocated without bound, or
+    // exited 0 with a bad or ignored key.
+    for (method, set, key) in [
+        ("geometric", "env.duration_s=1e300", "env.duration_s"),
+        ("geometric", "env.duration_s=1e7", "env.duration_s"),
+        ("geometric", "ddpg.gama=0.9", "ddpg.gama"),
+        ("geometric", "federation.sigma=0", "federation.sigma"),
+        ("fedavg", "federation.rule=weighted", "federation.rule"),
+        ("ddpg", "ddpg.mixer=vdn", "ddpg.mixer"),
+        ("ddpg", "ddpg.buffer=100000000000", "ddpg.buffer"),
+    ] {
+        let o = fireswarm(&["run", "paper-3uav", "--method", method, "--set", set, "--quiet"], tmp.path());
+        assert_eq!(o.status.code(), Some(2), "{method} {set}: {}", text(&o));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(key), "{method} {set}: {}", text(&o));
+    }
+    let o = fireswarm(
+        &["run", "paper-3uav", "--set", "fire.nx=20000", "--set", "fire.ny=20000", "--quiet"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("memory budget"), "{}", text(&o));
+    let o = fireswarm(
+        &["check", "paper-3uav", "--method", "fedavg", "--set", "federation.rule=weighted"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "check refuses what run refuses: {}", text(&o));
     // A folder that is not a run folder is never replaced.
     std::fs::create_dir(tmp.path().join("mine")).unwrap();
     std::fs::write(tmp.path().join("mine/notes.txt"), "keep").unwrap();

@@ -27,9 +27,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let mut scenario = input::scenario(&args.scenario.scenario, &set)?;
     let method = args.method;
+    // Every section is checked whatever the method (so `check` and `run` refuse the same
+    // keys); a geometric run's config.toml then holds no learner sections.
+    LearnConfig::read(&scenario)?;
     let learn = if method.learns() { Some(LearnConfig::from_scenario(&scenario, method)?) } else { None };
-    if let Some(l) = &learn {
-        l.resolve_into(&mut scenario)?;
+    match &learn {
+        Some(l) => l.resolve_into(&mut scenario)?,
+        None => {
+            scenario.config.ddpg = None;
+            scenario.config.train = None;
+            scenario.config.federation = None;
+        }
     }
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-{}-seed{}", scenario.name, method.name(), args.seed))
@@ -42,6 +50,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let dir = staging.path().to_path_buf();
     let resolved = scenario.to_toml();
     let mut resume_from = None;
+    // A run killed before its config.toml was in place left nothing to continue.
+    let resumed = resumed && dir.join("config.toml").is_file();
     if resumed {
         if std::fs::read_to_string(dir.join("config.toml")).ok().as_deref() != Some(resolved.as_str()) {
             return Err(input::bad(format!(
@@ -57,7 +67,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         if args.resume && learn.is_some() {
             eprintln!("--resume: no interrupted run of {} found; starting afresh", out.display());
         }
-        std::fs::write(dir.join("config.toml"), &resolved)?;
+        // Written whole or not at all (a run killed here must not leave half a config).
+        let tmp = dir.join("config.toml.tmp");
+        std::fs::write(&tmp, &resolved)?;
+        std::fs::rename(&tmp, dir.join("config.toml"))?;
     }
     if learn.is_some() {
         staging.keep_on_failure();
