@@ -10,14 +10,18 @@ use fireswarm_learn::{
     MultiAgentEnv, NamedTensor, OnTerminal, Rule, Trainer, Transition,
 };
 use fireswarm_sim::{
-    metrics::EpisodeMetrics, policy::Policy, scenario::EvalConfig, seeds, uav::UavConfig, Action,
-    EpisodeRecorder, Event, FireSwarmEnv, Scenario,
+    metrics::EpisodeMetrics,
+    policy::Policy,
+    scenario::{EvalConfig, RewardConfig},
+    seeds,
+    uav::UavConfig,
+    Action, EpisodeRecorder, Event, FireSwarmEnv, Scenario,
 };
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 use crate::{cli::Method, input::bad, tensorboard::EventWriter};
 
-/// The training budget.
+/// The training budget, and the reward the learners are trained on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
@@ -25,11 +29,55 @@ pub struct TrainConfig {
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
     pub checkpoint_every: usize,
+    /// Reward weights for training only, over the scenario's `[reward]`; evaluation (and every
+    /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
+    pub reward: RewardWeights,
 }
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { episodes: 200, checkpoint_every: 25 }
+        Self { episodes: 200, checkpoint_every: 25, reward: RewardWeights::default() }
+    }
+}
+
+/// Weights of paper eq. 10 that replace the scenario's while learning (README "Tuning":
+/// with the paper's γ3 the learners settle 35–45 m off the front; trained on γ3 = 10 they
+/// track to about 10 m and score better on the paper's own reward). Unset keys keep the
+/// scenario's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardWeights {
+    /// Replaces `reward.g1`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g1: Option<f64>,
+    /// Replaces `reward.g2`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g2: Option<f64>,
+    /// Replaces `reward.g3`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g3: Option<f64>,
+    /// Replaces `reward.c_burned`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_burned: Option<f64>,
+}
+
+impl RewardWeights {
+    /// `base` with every weight set here replaced.
+    pub fn over(&self, base: RewardConfig) -> RewardConfig {
+        RewardConfig {
+            g1: self.g1.unwrap_or(base.g1),
+            g2: self.g2.unwrap_or(base.g2),
+            g3: self.g3.unwrap_or(base.g3),
+            c_burned: self.c_burned.unwrap_or(base.c_burned),
+        }
+    }
+
+    /// The weights set, as `(key, value)`.
+    pub fn set(&self) -> Vec<(&'static str, f64)> {
+        [("g1", self.g1), ("g2", self.g2), ("g3", self.g3), ("c_burned", self.c_burned)]
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k, v)))
+            .collect()
     }
 }
 
@@ -197,6 +245,14 @@ impl LearnConfig {
                 "{}: key `train`: episodes and checkpoint_every must be >= 1",
                 scenario.origin
             )));
+        }
+        for (k, v) in train.reward.set() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(format!(
+                    "{}: key `train.reward.{k}`: must be a finite number >= 0, got {v}",
+                    scenario.origin
+                )));
+            }
         }
         let n = scenario.config.fleet.n_uavs as f64;
         let obs =
@@ -466,4 +522,25 @@ pub fn train(
     events.flush()?;
     let env_steps = trainer.env_steps();
     Ok((trainer.learner, env_steps))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_reward_weights_replace_only_the_keys_set() {
+        let paper = RewardConfig::default();
+        let w = RewardWeights { g3: Some(10.0), ..RewardWeights::default() };
+        assert_eq!(w.over(paper), RewardConfig { g3: 10.0, ..paper });
+        assert_eq!(RewardWeights::default().over(paper), paper);
+        assert_eq!(w.set(), vec![("g3", 10.0)]);
+    }
+
+    #[test]
+    fn a_negative_training_weight_is_refused_with_its_key() {
+        let s = Scenario::load("paper-3uav", &["train.reward.g3=-1".to_string()]).unwrap();
+        let e = LearnConfig::read(&s).unwrap_err().to_string();
+        assert!(e.contains("train.reward.g3") && e.contains(">= 0"), "{e}");
+    }
 }

@@ -88,7 +88,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let learner = match &learn {
         Some(cfg) => {
             let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
-            let env = FireSwarmEnv::new(&scenario, fire.clone());
+            // The learners' reward: `[reward]` with `train.reward` over it.
+            let mut train_scenario = scenario.clone();
+            train_scenario.config.reward = cfg.train.reward.over(scenario.config.reward);
+            let env = FireSwarmEnv::new(&train_scenario, fire.clone());
             let (learner, steps) =
                 learning::train(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
                     bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
@@ -181,7 +184,15 @@ fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -
     let c = &scenario.config;
     let mut out = Vec::new();
     if !c.env.extra_obs.is_empty() {
-        let names: Vec<String> = c.env.extra_obs.iter().map(|f| format!("{f:?}").to_lowercase()).collect();
+        // As the scenario file spells them.
+        let names: Vec<String> = c
+            .env
+            .extra_obs
+            .iter()
+            .map(|f| {
+                serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+            })
+            .collect();
         out.push(format!("extra observations: {}", names.join(", ")));
     }
     if c.env.shield_m > 0.0 {
@@ -214,6 +225,9 @@ fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -
         }
         if d.terminal_reward != 0.0 {
             out.push(format!("learning-only terminal reward {}", d.terminal_reward));
+        }
+        for (k, v) in l.train.reward.set() {
+            out.push(format!("trained on reward.{k} = {v} (evaluated on the scenario's [reward])"));
         }
         if d.preact_l2 > 0.0 {
             out.push(format!("actor loss adds {} x the squared pre-squash head outputs", d.preact_l2));
