@@ -65,8 +65,9 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
             format!("ncols x nrows = {ncols} x {nrows} values cannot fit in a file of {} bytes", text.len()),
         ));
     }
-    if cell <= 0.0 {
-        return Err(err(None, format!("cellsize must be > 0, got {cell}")));
+    use crate::config::{MAX_CELL_M, MAX_COORD_M, MIN_CELL_M};
+    if !(MIN_CELL_M..=MAX_CELL_M).contains(&cell) {
+        return Err(err(None, format!("cellsize must be between {MIN_CELL_M} and {MAX_CELL_M}, got {cell}")));
     }
     let centre = |corner: &str, center: &str| match (get(corner), get(center)) {
         (Some(c), None) => Ok(c + 0.5 * cell),
@@ -74,6 +75,9 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
         _ => Err(err(None, format!("exactly one of `{corner}` and `{center}` is needed"))),
     };
     let (x0, y0) = (centre("xllcorner", "xllcenter")?, centre("yllcorner", "yllcenter")?);
+    if x0.abs() > MAX_COORD_M || y0.abs() > MAX_COORD_M {
+        return Err(err(None, format!("the lower-left corner ({x0}, {y0}) is beyond ±{MAX_COORD_M:e} m")));
+    }
     let nodata = get("nodata_value");
     let (nx, ny) = (ncols as usize, nrows as usize);
     let grid = Grid { nx, ny, cell_m: cell, x0_m: x0, y0_m: y0 };

@@ -193,6 +193,14 @@ impl FireModel {
     }
 }
 
+/// Smallest grid cell, metres.
+pub const MIN_CELL_M: f64 = 0.01;
+/// Largest grid cell, metres (a 20 000-node side then spans 200 000 km; beyond it distances
+/// overflow into non-finite numbers).
+pub const MAX_CELL_M: f64 = 10_000.0;
+/// Largest |coordinate| of a raster's corner, metres (projected coordinates are well inside).
+pub const MAX_COORD_M: f64 = 1e9;
+
 fn finite_positive(key: &str, v: f64) -> Result<f64, FireError> {
     if !v.is_finite() || v <= 0.0 {
         return Err(FireError::config(key, format!("must be a finite number > 0, got {v}")));
@@ -297,6 +305,12 @@ impl FireConfig {
             }
         }
         let cell_m = finite_positive("fire.cell_m", self.cell_m.unwrap_or(10.0))?;
+        if !(MIN_CELL_M..=MAX_CELL_M).contains(&cell_m) {
+            return Err(FireError::config(
+                "fire.cell_m",
+                format!("must be between {MIN_CELL_M} and {MAX_CELL_M} m, got {cell_m}"),
+            ));
+        }
         let grid = Grid { nx, ny, cell_m, x0_m: 0.0, y0_m: 0.0 };
         let ignitions = match &self.ignition {
             Some(i) => i.as_slice().to_vec(),

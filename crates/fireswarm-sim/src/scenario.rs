@@ -467,8 +467,8 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     non_negative("fleet.jitter_m", f.jitter_m)?;
     let e = &c.env;
     positive("env.dt_s", e.dt_s)?;
-    if e.substeps == 0 {
-        return Err(("env.substeps", "must be >= 1".into()));
+    if !(1..=MAX_SUBSTEPS).contains(&e.substeps) {
+        return Err(("env.substeps", format!("must be between 1 and {MAX_SUBSTEPS}, got {}", e.substeps)));
     }
     non_negative("env.start_s", e.start_s)?;
     positive("env.duration_s", e.duration_s)?;
@@ -513,6 +513,24 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     non_negative("geometric.spacing_gain", c.geometric.spacing_gain)?;
     non_negative("geometric.separation_m", c.geometric.separation_m)?;
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
+    // Solver steps to the end of the history: dt = cfl * cell / (|alpha_x| + |alpha_y|) <=
+    // cfl * cell / max_rate (the solver's CFL step), so this is a lower bound on the work.
+    if let FireModel::Simulated { shape, numerics, .. } = fire {
+        let steps = (e.start_s + e.duration_s) * shape.max_rate_mps() / (numerics.cfl * grid.cell_m);
+        if steps > MAX_SOLVER_STEPS {
+            return Err((
+                "fire.spread",
+                format!(
+                    "the fire solver would need more than {steps:.3e} steps to reach {} s (at most \
+                     {MAX_SOLVER_STEPS:e}): spread rate {} m/s on {} m cells with cfl {}",
+                    e.start_s + e.duration_s,
+                    shape.max_rate_mps(),
+                    grid.cell_m,
+                    numerics.cfl
+                ),
+            ));
+        }
+    }
     // The history holds one f32 per node and snapshot; the solver works on about six f64
     // arrays of the grid while it computes them.
     let snapshots = (e.duration_s / c.fire.snapshot_s).floor() + 2.0;
@@ -531,6 +549,10 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// Most steps in an episode.
 pub const MAX_STEPS: usize = 1_000_000;
+/// Most level-set solver steps a fire history may take (the built-ins take a few hundred).
+pub const MAX_SOLVER_STEPS: f64 = 1e5;
+/// Most integration sub-steps per environment step.
+pub const MAX_SUBSTEPS: usize = 1000;
 
 #[cfg(test)]
 mod tests {

@@ -29,55 +29,65 @@ pub struct TrainConfig {
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
     pub checkpoint_every: usize,
-    /// Reward weights for training only, over the scenario's `[reward]`; evaluation (and every
+    /// Factors on the scenario's `[reward]` weights while learning; evaluation (and every
     /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
-    pub reward: RewardWeights,
+    pub reward_factors: RewardFactors,
 }
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { episodes: 200, checkpoint_every: 25, reward: RewardWeights::default() }
+        Self {
+            episodes: 200,
+            checkpoint_every: 25,
+            reward_factors: RewardFactors { g3: 0.5, ..RewardFactors::default() },
+        }
     }
 }
 
-/// Weights of paper eq. 10 that replace the scenario's while learning (README "Tuning":
-/// with the paper's γ3 the learners settle 35–45 m off the front; trained on γ3 = 10 they
-/// track to about 10 m and score better on the paper's own reward). Unset keys keep the
-/// scenario's.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+/// Factors on the weights of paper eq. 10 for learning only (README "Tuning": trained on
+/// the paper's γ3 the learners settle 35–50 m off the front; on half of it they track to about
+/// 10 m and, in 5 of 7 tuning probes, also score better on the paper's own reward). Default
+/// 1 each; the binary's `[train]` default halves `g3`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct RewardWeights {
-    /// Replaces `reward.g1`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub g1: Option<f64>,
-    /// Replaces `reward.g2`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub g2: Option<f64>,
-    /// Replaces `reward.g3`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub g3: Option<f64>,
-    /// Replaces `reward.c_burned`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub c_burned: Option<f64>,
+pub struct RewardFactors {
+    /// Factor on `reward.g1`.
+    pub g1: f64,
+    /// Factor on `reward.g2`.
+    pub g2: f64,
+    /// Factor on `reward.g3`.
+    pub g3: f64,
+    /// Factor on `reward.c_burned`.
+    pub c_burned: f64,
 }
 
-impl RewardWeights {
-    /// `base` with every weight set here replaced.
+impl Default for RewardFactors {
+    fn default() -> Self {
+        Self { g1: 1.0, g2: 1.0, g3: 1.0, c_burned: 1.0 }
+    }
+}
+
+impl RewardFactors {
+    /// `base` with every weight multiplied by its factor.
     pub fn over(&self, base: RewardConfig) -> RewardConfig {
         RewardConfig {
-            g1: self.g1.unwrap_or(base.g1),
-            g2: self.g2.unwrap_or(base.g2),
-            g3: self.g3.unwrap_or(base.g3),
-            c_burned: self.c_burned.unwrap_or(base.c_burned),
+            g1: self.g1 * base.g1,
+            g2: self.g2 * base.g2,
+            g3: self.g3 * base.g3,
+            c_burned: self.c_burned * base.c_burned,
         }
     }
 
-    /// The weights set, as `(key, value)`.
+    /// The factors other than 1, as `(key, value)`.
     pub fn set(&self) -> Vec<(&'static str, f64)> {
         [("g1", self.g1), ("g2", self.g2), ("g3", self.g3), ("c_burned", self.c_burned)]
             .into_iter()
-            .filter_map(|(k, v)| v.map(|v| (k, v)))
+            .filter(|&(_, v)| v != 1.0)
             .collect()
+    }
+
+    fn all(&self) -> [(&'static str, f64); 4] {
+        [("g1", self.g1), ("g2", self.g2), ("g3", self.g3), ("c_burned", self.c_burned)]
     }
 }
 
@@ -246,10 +256,10 @@ impl LearnConfig {
                 scenario.origin
             )));
         }
-        for (k, v) in train.reward.set() {
+        for (k, v) in train.reward_factors.all() {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(format!(
-                    "{}: key `train.reward.{k}`: must be a finite number >= 0, got {v}",
+                    "{}: key `train.reward_factors.{k}`: must be a finite number >= 0, got {v}",
                     scenario.origin
                 )));
             }
@@ -259,11 +269,27 @@ impl LearnConfig {
             fireswarm_sim::env::observation_dim(&scenario.config.env, scenario.config.fleet.n_uavs) as f64;
         // obs, next obs, action, reward and flag per transition, f32, per agent.
         let replay = n * ddpg.buffer as f64 * (2.0 * obs + fireswarm_sim::ACTION_DIM as f64 + 2.0) * 4.0;
+        let over = |key: &'static str| {
+            move |reason: String| bad(format!("{}: key `{key}`: {reason}", scenario.origin))
+        };
         fireswarm_sim::budget::check(
             &format!("the replay buffers ({} transitions x {n} UAVs)", ddpg.buffer),
             replay,
         )
-        .map_err(|reason| bad(format!("{}: key `ddpg.buffer`: {reason}", scenario.origin)))?;
+        .map_err(over("ddpg.buffer"))?;
+        // Actor and critic: two hidden layers each, every parameter held about eight times
+        // (online, target, Adam's two moments, gradients, tensors in flight).
+        let (h, a) = (ddpg.hidden as f64, fireswarm_sim::ACTION_DIM as f64);
+        let params = 2.0 * (h * h + h) + h * (2.0 * obs + a + 1.0) + h * (a + 1.0) + 2.0 * h;
+        fireswarm_sim::budget::check(
+            &format!("the networks (hidden {})", ddpg.hidden),
+            n * params * 8.0 * 4.0,
+        )
+        .map_err(over("ddpg.hidden"))?;
+        // A minibatch's activations: observations, actions and hidden layers per sample.
+        let batch = n * ddpg.batch as f64 * (4.0 * obs + 8.0 * h) * 4.0 * 4.0;
+        fireswarm_sim::budget::check(&format!("a minibatch of {}", ddpg.batch), batch)
+            .map_err(over("ddpg.batch"))?;
         Ok(Self { ddpg, train, federation: Some(federation) })
     }
 
@@ -529,18 +555,90 @@ mod tests {
     use super::*;
 
     #[test]
-    fn training_reward_weights_replace_only_the_keys_set() {
+    fn training_reward_factors_scale_the_scenario_weights() {
         let paper = RewardConfig::default();
-        let w = RewardWeights { g3: Some(10.0), ..RewardWeights::default() };
-        assert_eq!(w.over(paper), RewardConfig { g3: 10.0, ..paper });
-        assert_eq!(RewardWeights::default().over(paper), paper);
-        assert_eq!(w.set(), vec![("g3", 10.0)]);
+        let f = RewardFactors { g3: 0.5, ..RewardFactors::default() };
+        assert_eq!(f.over(paper), RewardConfig { g3: 10.0, ..paper });
+        assert_eq!(RewardFactors::default().over(paper), paper);
+        assert_eq!(f.set(), vec![("g3", 0.5)]);
     }
 
     #[test]
-    fn a_negative_training_weight_is_refused_with_its_key() {
-        let s = Scenario::load("paper-3uav", &["train.reward.g3=-1".to_string()]).unwrap();
+    fn a_negative_training_factor_is_refused_with_its_key() {
+        let s = Scenario::load("paper-3uav", &["train.reward_factors.g3=-1".to_string()]).unwrap();
         let e = LearnConfig::read(&s).unwrap_err().to_string();
-        assert!(e.contains("train.reward.g3") && e.contains(">= 0"), "{e}");
+        assert!(e.contains("train.reward_factors.g3") && e.contains(">= 0"), "{e}");
+    }
+
+    /// Mutation fuzz of the learner sections (issue 9): hostile values on every key load or
+    /// are refused naming the key, never a panic. `PROPTEST_CASES=20000` for a longer run.
+    mod fuzz {
+        use super::*;
+        use proptest::prelude::*;
+
+        const KEYS: [&str; 26] = [
+            "ddpg.hidden",
+            "ddpg.gamma",
+            "ddpg.tau",
+            "ddpg.actor_lr",
+            "ddpg.critic_lr",
+            "ddpg.buffer",
+            "ddpg.batch",
+            "ddpg.warmup_steps",
+            "ddpg.updates_per_step",
+            "ddpg.reward_scale",
+            "ddpg.terminal_reward",
+            "ddpg.on_terminal",
+            "ddpg.preact_l2",
+            "ddpg.noise.theta",
+            "ddpg.noise.sigma_start",
+            "ddpg.noise.sigma_end",
+            "ddpg.noise.decay_steps",
+            "ddpg.mixer",
+            "train.episodes",
+            "train.checkpoint_every",
+            "train.reward_factors.g3",
+            "federation.rule",
+            "federation.scope",
+            "federation.round_every",
+            "federation.tau_g",
+            "federation.sigma",
+        ];
+        const VALUES: [&str; 17] = [
+            "0",
+            "-1",
+            "1",
+            "1e300",
+            "-1e300",
+            "nan",
+            "inf",
+            "1e-300",
+            "3000000000",
+            "100000000",
+            "18446744073709551615",
+            "true",
+            "\"vdn\"",
+            "\"fedavg\"",
+            "[]",
+            "{ a = 1 }",
+            "0.5",
+        ];
+
+        proptest! {
+            #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+            #[test]
+            fn learner_sections_load_or_are_refused_never_a_panic(
+                edits in prop::collection::vec((0..KEYS.len(), 0..VALUES.len()), 1..4),
+                method in 1..Method::ALL.len(),
+            ) {
+                let set: Vec<String> = edits.iter().map(|&(k, v)| format!("{}={}", KEYS[k], VALUES[v])).collect();
+                let Ok(s) = Scenario::load("paper-3uav", &set) else { return Ok(()) };
+                if let Err(e) = LearnConfig::read(&s).and_then(|_| LearnConfig::from_scenario(&s, Method::ALL[method])) {
+                    let e = e.to_string();
+                    prop_assert!(e.contains("key `"), "{set:?}: {e}");
+                }
+            }
+        }
     }
 }

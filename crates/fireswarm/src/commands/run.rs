@@ -88,9 +88,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let learner = match &learn {
         Some(cfg) => {
             let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
-            // The learners' reward: `[reward]` with `train.reward` over it.
+            // The learners' reward: `[reward]` times `train.reward_factors`.
             let mut train_scenario = scenario.clone();
-            train_scenario.config.reward = cfg.train.reward.over(scenario.config.reward);
+            train_scenario.config.reward = cfg.train.reward_factors.over(scenario.config.reward);
             let env = FireSwarmEnv::new(&train_scenario, fire.clone());
             let (learner, steps) =
                 learning::train(&scenario, env, cfg, args.seed, &dir, resume_from, &mut |log| {
@@ -226,8 +226,8 @@ fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -
         if d.terminal_reward != 0.0 {
             out.push(format!("learning-only terminal reward {}", d.terminal_reward));
         }
-        for (k, v) in l.train.reward.set() {
-            out.push(format!("trained on reward.{k} = {v} (evaluated on the scenario's [reward])"));
+        for (k, v) in l.train.reward_factors.set() {
+            out.push(format!("trained on {v} x reward.{k} (evaluated on the scenario's [reward])"));
         }
         if d.preact_l2 > 0.0 {
             out.push(format!("actor loss adds {} x the squared pre-squash head outputs", d.preact_l2));
