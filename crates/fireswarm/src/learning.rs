@@ -80,10 +80,7 @@ impl RewardFactors {
 
     /// The factors other than 1, as `(key, value)`.
     pub fn set(&self) -> Vec<(&'static str, f64)> {
-        [("g1", self.g1), ("g2", self.g2), ("g3", self.g3), ("c_burned", self.c_burned)]
-            .into_iter()
-            .filter(|&(_, v)| v != 1.0)
-            .collect()
+        self.all().into_iter().filter(|&(_, v)| v != 1.0).collect()
     }
 
     fn all(&self) -> [(&'static str, f64); 4] {
