@@ -8,7 +8,10 @@
 use std::path::Path;
 
 use fireswarm_fire::asc::parse_asc;
-use proptest::{prelude::*, test_runner::FileFailurePersistence};
+use proptest::{
+    prelude::*,
+    test_runner::{FileFailurePersistence, RngSeed},
+};
 
 const VALID: &str = "ncols 4\nnrows 3\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n\
                      1 2 3 4\n5 -9999 7 8\n9 10 11 12\n";
@@ -98,8 +101,11 @@ fn apply(text: &str, e: &Edit) -> String {
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 2000,
-        // Failures are saved beside this file (`*.regressions`) and replayed first.
+        // Failures are saved beside this file (`*.regressions`) and replayed first; the cases
+        // themselves come from a fixed seed, so CI replays the same corpus every time
+        // (`FUZZ_SEED=N` draws another).
         failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("regressions"))),
+        rng_seed: RngSeed::Fixed(std::env::var("FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(9)),
         ..ProptestConfig::default()
     })]
 

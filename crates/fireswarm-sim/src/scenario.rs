@@ -463,8 +463,12 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
             format!("must be within [v_min_mps, v_max_mps], got {}", f.speed_mps),
         ));
     }
-    non_negative("fleet.spacing_m", f.spacing_m)?;
-    non_negative("fleet.jitter_m", f.jitter_m)?;
+    for (key, v) in [("fleet.spacing_m", f.spacing_m), ("fleet.jitter_m", f.jitter_m)] {
+        non_negative(key, v)?;
+        if v > MAX_DISTANCE_M {
+            return Err((key, format!("must be at most {MAX_DISTANCE_M:e} m, got {v}")));
+        }
+    }
     let e = &c.env;
     positive("env.dt_s", e.dt_s)?;
     if !(1..=MAX_SUBSTEPS).contains(&e.substeps) {
@@ -491,7 +495,9 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
         ));
     }
     if let DesiredSpacing::Fixed(d) = e.d_des {
-        positive("env.d_des", d)?;
+        if !(d.is_finite() && (1.0..=MAX_DISTANCE_M).contains(&d)) {
+            return Err(("env.d_des", format!("must be between 1 and {MAX_DISTANCE_M:e} m, got {d}")));
+        }
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
     non_negative("env.shield_m", e.shield_m)?;
@@ -545,6 +551,8 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     Ok(())
 }
 
+/// Largest distance setting (`env.d_des`, fleet spacing and jitter), metres.
+pub const MAX_DISTANCE_M: f64 = 1e6;
 /// Longest episode, seconds.
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// Most steps in an episode.

@@ -12,7 +12,10 @@ use fireswarm_sim::{
     policy::{Geometric, Policy},
     FireSwarmEnv, Scenario,
 };
-use proptest::{prelude::*, test_runner::FileFailurePersistence};
+use proptest::{
+    prelude::*,
+    test_runner::{FileFailurePersistence, RngSeed},
+};
 
 /// Every dotted key of the resolved built-in `paper-5uav`.
 fn keys() -> Vec<String> {
@@ -96,8 +99,11 @@ const SMALL: [&str; 3] = ["fire.nx=40", "fire.ny=40", "fire.cell_m=100"];
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 300,
-        // Failures are saved beside this file (`*.regressions`) and replayed first.
+        // Failures are saved beside this file (`*.regressions`) and replayed first; the cases
+        // themselves come from a fixed seed, so CI replays the same corpus every time
+        // (`FUZZ_SEED=N` draws another).
         failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("regressions"))),
+        rng_seed: RngSeed::Fixed(std::env::var("FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(9)),
         ..ProptestConfig::default()
     })]
 
@@ -150,6 +156,8 @@ fn inputs_the_fuzz_found_are_refused_with_their_key() {
         ("env.substeps=3000000000", "env.substeps"),
         ("env.duration_s=1e300", "env.duration_s"),
         ("fire.numerics.cfl=1e-300", "fire.spread"),
+        ("env.d_des=1e-300", "env.d_des"),
+        ("fleet.jitter_m=1e20", "fleet.jitter_m"),
     ] {
         let e = Scenario::load("paper-5uav", &[set.to_string()]).unwrap_err().to_string();
         assert!(e.contains(&format!("`{key}`")), "{set}: {e}");

@@ -622,7 +622,15 @@ mod tests {
         ];
 
         proptest! {
-            #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+            #![proptest_config(ProptestConfig {
+                cases: 400,
+                // The same corpus in CI every time; `FUZZ_SEED=N` draws another.
+                rng_seed: proptest::test_runner::RngSeed::Fixed(
+                    std::env::var("FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(9),
+                ),
+                failure_persistence: None,
+                ..ProptestConfig::default()
+            })]
 
             #[test]
             fn learner_sections_load_or_are_refused_never_a_panic(
