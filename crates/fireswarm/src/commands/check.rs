@@ -6,10 +6,10 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
     // The learner sections too, though only learning methods read them, and with `--method`
     // what `run` would refuse for that method.
-    crate::learning::LearnConfig::read(&s)?;
-    if let Some(m) = args.method {
-        crate::learning::LearnConfig::from_scenario(&s, m)?;
-    }
+    match args.method {
+        Some(m) => crate::learning::LearnConfig::from_scenario(&s, m)?,
+        None => crate::learning::LearnConfig::read(&s)?,
+    };
     let c = &s.config;
     let g = s.fire.grid();
     println!(

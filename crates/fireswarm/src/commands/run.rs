@@ -29,8 +29,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let method = args.method;
     // Every section is checked whatever the method (so `check` and `run` refuse the same
     // keys); a geometric run's config.toml then holds no learner sections.
-    LearnConfig::read(&scenario)?;
-    let learn = if method.learns() { Some(LearnConfig::from_scenario(&scenario, method)?) } else { None };
+    let learn = if method.learns() {
+        Some(LearnConfig::from_scenario(&scenario, method)?)
+    } else {
+        LearnConfig::read(&scenario)?;
+        None
+    };
     match &learn {
         Some(l) => l.resolve_into(&mut scenario)?,
         None => {
