@@ -350,15 +350,17 @@ impl FireSwarmEnv {
         // Set-points of every UAV from the state before any of them moves.
         for (i, a) in actions.iter().enumerate() {
             let t = self.samples[i].tangent;
-            let (px, py, pv) =
-                shield_push(&self.uavs, i, t, self.env.shield_m, |j| self.distances[i * self.n + j]);
-            let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, (px, py));
-            let v = (a[2].clamp(-1.0, 1.0) + pv).clamp(-1.0, 1.0);
+            let push = shield_push(&self.uavs, i, t, self.env.shield_m, self.env.shield_rule, |j| {
+                self.distances[i * self.n + j]
+            });
+            let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, push.da);
+            let v = (a[2].clamp(-1.0, 1.0) + push.dv).clamp(-1.0, 1.0);
+            let gain = |action: f64| u.gain(if push.max_gains { 1.0 } else { action });
             self.commands[i] = Command {
                 heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),
                 speed_mps: u.v_min_mps + 0.5 * (v + 1.0) * (u.v_max_mps - u.v_min_mps),
-                k_phi: u.gain(a[3]),
-                k_v: u.gain(a[4]),
+                k_phi: gain(a[3]),
+                k_v: gain(a[4]),
             };
         }
         for (i, cmd) in self.commands.iter().enumerate() {

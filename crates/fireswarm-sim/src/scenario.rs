@@ -116,6 +116,19 @@ pub enum CollisionRule {
     Terminate,
 }
 
+/// How hard the safety shield (`env.shield_m`) acts (`shield::shield_push`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShieldRule {
+    /// The push grows linearly from 0 at the radius to its full strength at contact; the
+    /// policy's gains are kept.
+    Push,
+    /// The push is at full strength inside half the radius, and while another UAV is inside
+    /// the radius both low-level gains are at their maximum (the shield takes the loop: a UAV
+    /// whose policy chose a slow speed response cannot brake in time otherwise).
+    Firm,
+}
+
 /// The environment (SPEC §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -142,6 +155,8 @@ pub struct EnvConfig {
     /// another, the one behind outward (`shield::shield_push`), whatever the policy. Not in the
     /// paper; 0 turns it off. Default 0.
     pub shield_m: f64,
+    /// How hard the shield acts: `"push"` (default) or `"firm"` (`ShieldRule`).
+    pub shield_rule: ShieldRule,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
 }
@@ -158,6 +173,7 @@ impl Default for EnvConfig {
             on_collision: CollisionRule::Count,
             action_frame: ActionFrame::World,
             shield_m: 0.0,
+            shield_rule: ShieldRule::Push,
             extra_obs: Vec::new(),
         }
     }

@@ -5,7 +5,7 @@
 //! not in the paper), which also opens a lateral gap when one UAV overtakes another on the
 //! front.
 
-use crate::uav::UavState;
+use crate::{scenario::ShieldRule, uav::UavState};
 
 /// The push on UAV `i` from every UAV within `radius_m`: `(da0, da1, dv)` in action units,
 /// each other UAV `j` at distance `d` adding `w (p_i - p_j) / d` to the heading correction and
@@ -37,24 +37,37 @@ pub fn separation_push(
     (dx, dy, dv)
 }
 
-/// The shield's push on UAV `i`: `(da0, da1, dv)` in world axes and action units. Each other
-/// UAV `j` within `radius_m`, with `w = 1 - d / radius_m`, adds `2 w along` to `v_d`
-/// (`along = (p_i - p_j) · T / d`: the one behind slows, the one ahead speeds up) and
-/// `2 w side n` to the heading correction, `n` the outward normal: `side` is the sign of the
-/// lateral offset `(p_i - p_j) · n`, or, for UAVs nearly in line on the front (lateral offset
-/// under a fifth of the distance), `+1` for the one behind (it passes outside, over unburned
-/// ground) and 0 for the one ahead. Twice the separation push, so that it outweighs a policy's
-/// own set-points when two UAVs are close.
+/// The shield's push on one UAV, in world axes and action units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ShieldPush {
+    /// Added to the heading correction, world x and y.
+    pub da: (f64, f64),
+    /// Added to the speed set-point's action.
+    pub dv: f64,
+    /// Another UAV is inside the radius and the rule is [`ShieldRule::Firm`]: fly with both
+    /// gains at their maximum.
+    pub max_gains: bool,
+}
+
+/// The shield's push on UAV `i`. Each other UAV `j` within `radius_m`, with `w = 2 (1 - d /
+/// radius_m)` (`Firm`: `w = min(2, 4 (1 - d / radius_m))`, full inside half the radius), adds
+/// `w along` to `v_d` (`along = (p_i - p_j) · T / d`: the one behind slows, the one ahead
+/// speeds up) and `w side n` to the heading correction, `n` the outward normal: `side` is the
+/// sign of the lateral offset `(p_i - p_j) · n`, or, for UAVs nearly in line on the front
+/// (lateral offset under a fifth of the distance), `+1` for the one behind (it passes outside,
+/// over unburned ground) and 0 for the one ahead. Up to twice the separation push, so that it
+/// outweighs a policy's own set-points when two UAVs are close.
 pub fn shield_push(
     uavs: &[UavState],
     i: usize,
     tangent: (f64, f64),
     radius_m: f64,
+    rule: ShieldRule,
     distance: impl Fn(usize) -> f64,
-) -> (f64, f64, f64) {
-    let (mut dx, mut dy, mut dv) = (0.0, 0.0, 0.0);
+) -> ShieldPush {
+    let mut push = ShieldPush::default();
     if radius_m <= 0.0 {
-        return (dx, dy, dv);
+        return push;
     }
     let n = (tangent.1, -tangent.0);
     for (j, other) in uavs.iter().enumerate() {
@@ -73,12 +86,16 @@ pub fn shield_push(
         } else {
             0.0
         };
-        let w = 2.0 * (1.0 - d / radius_m);
-        dx += w * side * n.0;
-        dy += w * side * n.1;
-        dv += w * along;
+        let w = match rule {
+            ShieldRule::Push => 2.0 * (1.0 - d / radius_m),
+            ShieldRule::Firm => (4.0 * (1.0 - d / radius_m)).min(2.0),
+        };
+        push.da.0 += w * side * n.0;
+        push.da.1 += w * side * n.1;
+        push.dv += w * along;
+        push.max_gains |= rule == ShieldRule::Firm;
     }
-    (dx, dy, dv)
+    push
 }
 
 #[cfg(test)]
@@ -103,12 +120,31 @@ mod tests {
         // Tangent +x, so the outward normal is -y. UAV 0 is 10 m behind UAV 1, in line.
         let uavs = [at(0.0, 0.0), at(10.0, 0.0)];
         let dist = |i: usize| move |j: usize| (uavs[i].x_m - uavs[j].x_m).hypot(uavs[i].y_m - uavs[j].y_m);
-        let (dx, dy, dv) = shield_push(&uavs, 0, (1.0, 0.0), 40.0, dist(0));
-        assert!(dx.abs() < 1e-12 && (dy + 1.5).abs() < 1e-12 && (dv + 1.5).abs() < 1e-12);
-        let (dx, dy, dv) = shield_push(&uavs, 1, (1.0, 0.0), 40.0, dist(1));
+        let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Push, dist(0));
+        assert!(p.da.0.abs() < 1e-12 && (p.da.1 + 1.5).abs() < 1e-12 && (p.dv + 1.5).abs() < 1e-12);
+        assert!(!p.max_gains);
+        let p = shield_push(&uavs, 1, (1.0, 0.0), 40.0, ShieldRule::Push, dist(1));
         assert!(
-            dx.abs() < 1e-12 && dy.abs() < 1e-12 && (dv - 1.5).abs() < 1e-12,
+            p.da.0.abs() < 1e-12 && p.da.1.abs() < 1e-12 && (p.dv - 1.5).abs() < 1e-12,
             "the leader only speeds up"
         );
+    }
+
+    #[test]
+    fn the_firm_shield_pushes_fully_inside_half_its_radius_and_takes_the_gains() {
+        let at = |x_m, y_m| UavState { x_m, y_m, heading_rad: 0.0, speed_mps: 15.0 };
+        let dist = |uavs: [UavState; 2]| move |j: usize| (uavs[0].x_m - uavs[j].x_m).abs();
+        // 10 m behind in line: inside half of 40 m, full push.
+        let uavs = [at(0.0, 0.0), at(10.0, 0.0)];
+        let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(uavs));
+        assert!((p.da.1 + 2.0).abs() < 1e-12 && (p.dv + 2.0).abs() < 1e-12 && p.max_gains);
+        // 30 m behind: w = 4 (1 - 30/40) = 1.
+        let uavs = [at(0.0, 0.0), at(30.0, 0.0)];
+        let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(uavs));
+        assert!((p.dv + 1.0).abs() < 1e-12 && p.max_gains);
+        // Outside the radius nothing, gains kept.
+        let uavs = [at(0.0, 0.0), at(50.0, 0.0)];
+        let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(uavs));
+        assert_eq!(p, ShieldPush::default());
     }
 }

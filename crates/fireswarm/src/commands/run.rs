@@ -200,7 +200,15 @@ fn departures(scenario: &fireswarm_sim::Scenario, learn: Option<&LearnConfig>) -
         out.push(format!("extra observations: {}", names.join(", ")));
     }
     if c.env.shield_m > 0.0 {
-        out.push(format!("safety shield: separation push within {} m added to every action", c.env.shield_m));
+        let firm = if c.env.shield_rule == fireswarm_sim::scenario::ShieldRule::Firm {
+            " (firm: full inside half of it, gains at their maximum)"
+        } else {
+            ""
+        };
+        out.push(format!(
+            "safety shield: separation push within {} m added to every action{firm}",
+            c.env.shield_m
+        ));
     }
     if c.uav.gain_min > 0.0 {
         out.push(format!("gains K_phi, K_v on [{}, 1] 1/s instead of [0, 1]", c.uav.gain_min));
