@@ -93,7 +93,7 @@ pub fn world_correction(frame: ActionFrame, a: (f64, f64), t: (f64, f64), push: 
 }
 
 /// Why an episode was terminated.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
     /// Two UAVs came closer than `d_collision_m` (ends the episode only with
@@ -185,6 +185,12 @@ pub struct FireSwarmEnv {
 impl FireSwarmEnv {
     /// An environment for `scenario` over the shared, precomputed `fire`.
     pub fn new(scenario: &Scenario, fire: Arc<FireHistory>) -> Self {
+        Self::with_reward(scenario, fire, scenario.config.reward)
+    }
+
+    /// Like [`FireSwarmEnv::new`], with reward weights other than the scenario's (learners
+    /// train on `train.reward_factors` times them; evaluation uses the scenario's own).
+    pub fn with_reward(scenario: &Scenario, fire: Arc<FireHistory>, reward: RewardConfig) -> Self {
         let c = &scenario.config;
         let n = c.fleet.n_uavs;
         let obs_dim = observation_dim(&c.env, n);
@@ -193,7 +199,7 @@ impl FireSwarmEnv {
             env: c.env.clone(),
             fleet: c.fleet,
             uav: c.uav,
-            reward: c.reward,
+            reward,
             n,
             obs_dim,
             uavs: vec![UavState { x_m: 0.0, y_m: 0.0, heading_rad: 0.0, speed_mps: 0.0 }; n],

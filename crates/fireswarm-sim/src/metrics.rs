@@ -1,7 +1,7 @@
 //! Per-episode metrics (SPEC §4): spacing over the end of the episode, tracking error,
 //! time over burned ground, front coverage and returns.
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::{
     env::{FireSwarmEnv, StepOutput},
@@ -9,7 +9,7 @@ use crate::{
 };
 
 /// Metrics of one evaluation episode.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// Steps played.
     pub steps: usize,
@@ -38,9 +38,15 @@ pub struct EpisodeMetrics {
     pub near_misses: usize,
     /// The smallest distance between two UAVs at any step, metres (infinite for one UAV,
     /// written as `null` in JSON).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub min_separation_m: f64,
     /// What ended the episode early, if anything.
     pub event: Option<crate::env::Event>,
+}
+
+/// Reads a distance that JSON writes as `null` when it is infinite (no other UAV).
+pub fn null_as_infinity<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// Accumulates an episode's metrics step by step.

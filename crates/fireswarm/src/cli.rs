@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{builder::PossibleValue, Args, Parser, Subcommand, ValueEnum};
+use fireswarm_experiment::Method;
 
 /// Multi-UAV wildfire-front tracking (FL-DDPG system; see README.md).
 #[derive(Debug, Parser)]
@@ -45,40 +46,25 @@ pub struct ScenarioArgs {
     pub quiet: bool,
 }
 
-/// How the fleet is controlled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Method {
-    /// The non-learning geometric controller (tangent tracking + spacing regulation).
-    Geometric,
-    /// Independent DDPG learners, one per UAV (no federation).
-    Ddpg,
-    /// FL-DDPG with FedAvg: rounds weighted by replay size.
-    Fedavg,
-    /// FL-DDPG with the paper's performance weights (eq. 12): the paper's method.
-    Weighted,
-    /// Value decomposition: per-UAV critics summed into a team critic, decentralised actors.
-    Vdn,
-}
+/// A method on the command line: [`fireswarm_experiment::Method`] with its names and
+/// descriptions as possible values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MethodArg(pub Method);
 
-impl Method {
-    /// Every method, in the order tables list them.
-    pub const ALL: [Method; 5] =
-        [Method::Geometric, Method::Ddpg, Method::Fedavg, Method::Weighted, Method::Vdn];
-
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Geometric => "geometric",
-            Method::Ddpg => "ddpg",
-            Method::Fedavg => "fedavg",
-            Method::Weighted => "weighted",
-            Method::Vdn => "vdn",
-        }
+impl ValueEnum for MethodArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [MethodArg; 5] = [
+            MethodArg(Method::ALL[0]),
+            MethodArg(Method::ALL[1]),
+            MethodArg(Method::ALL[2]),
+            MethodArg(Method::ALL[3]),
+            MethodArg(Method::ALL[4]),
+        ];
+        &ALL
     }
 
-    /// Whether it trains (every method but the geometric controller).
-    pub fn learns(self) -> bool {
-        self != Method::Geometric
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()).help(self.0.about()))
     }
 }
 
@@ -90,7 +76,7 @@ pub struct RunArgs {
     pub scenario: ScenarioArgs,
     /// Control method.
     #[arg(long, value_enum, default_value = "geometric")]
-    pub method: Method,
+    pub method: MethodArg,
     /// Run seed: every random stream of the run derives from it.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -118,7 +104,7 @@ pub struct CompareArgs {
     pub scenario: ScenarioArgs,
     /// Methods, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "geometric,ddpg,fedavg,weighted,vdn")]
-    pub methods: Vec<Method>,
+    pub methods: Vec<MethodArg>,
     /// Number of seeds per method.
     #[arg(long, default_value_t = 5)]
     pub seeds: usize,
@@ -172,7 +158,7 @@ pub struct CheckArgs {
     /// Also refuse what `run --method METHOD` would (a `ddpg.mixer` or `federation.rule`
     /// that conflicts with the method).
     #[arg(long, value_enum)]
-    pub method: Option<Method>,
+    pub method: Option<MethodArg>,
 }
 
 /// `fireswarm eval`.

@@ -1,19 +1,11 @@
 //! `fireswarm`: simulate a wildfire front, fly a UAV fleet along it, and write run folders.
 //!
-//! `main` only parses arguments and maps errors to exit codes: 2 for bad input (a scenario,
+//! The work is done by `fireswarm_experiment`; the commands parse arguments, call it and
+//! print. `main` maps errors to exit codes: 2 for bad input (a scenario,
 //! flag or folder that is refused before any work), 1 for anything else.
 
 mod cli;
 mod commands;
-mod curves;
-mod evaluation;
-mod input;
-mod learning;
-mod plots;
-mod progress;
-mod rundir;
-mod stats;
-mod tensorboard;
 
 use std::process::ExitCode;
 
@@ -33,7 +25,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("error: {err:#}");
-            if err.downcast_ref::<input::InputError>().is_some() {
+            if err.downcast_ref::<fireswarm_experiment::InputError>().is_some() {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)

@@ -1,14 +1,16 @@
 //! `fireswarm check`: validate a scenario and say what it holds.
 
-use crate::{cli::CheckArgs, input};
+use fireswarm_experiment::{input, LearnConfig};
+
+use crate::cli::CheckArgs;
 
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
     // The learner sections too, though only learning methods read them, and with `--method`
     // what `run` would refuse for that method.
     match args.method {
-        Some(m) => crate::learning::LearnConfig::from_scenario(&s, m)?,
-        None => crate::learning::LearnConfig::read(&s)?,
+        Some(m) => LearnConfig::from_scenario(&s, m.0)?,
+        None => LearnConfig::read(&s)?,
     };
     let c = &s.config;
     let g = s.fire.grid();

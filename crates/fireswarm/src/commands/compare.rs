@@ -10,18 +10,20 @@ use std::{
 };
 
 use anyhow::Context;
+use fireswarm_experiment::{
+    curves::{draw_bands, Columns},
+    files,
+    input::{self, bad},
+    plots, progress,
+    records::{round_bytes, Summary, Timing},
+    rundir::Staging,
+    stats::{mean_ci95, MeanCi},
+    LearnConfig, Method,
+};
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::{
-    cli::{CompareArgs, Method},
-    curves::{draw_bands, Columns},
-    input::{self, bad},
-    learning::LearnConfig,
-    plots, progress,
-    rundir::Staging,
-    stats::{mean_ci95, MeanCi},
-};
+use crate::cli::CompareArgs;
 
 /// One run's figures.
 #[derive(Debug, Clone, Serialize)]
@@ -87,13 +89,14 @@ fn parse_variant(text: &str) -> anyhow::Result<Variant> {
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let methods: Vec<Method> = args.methods.iter().map(|m| m.0).collect();
     let mut set = args.scenario.set.clone();
     if let Some(k) = args.episodes {
         set.push(format!("train.episodes={k}"));
     }
     // Everything is validated before any run starts.
     let scenario = input::scenario(&args.scenario.scenario, &set)?;
-    if args.methods.is_empty() || args.seeds == 0 {
+    if methods.is_empty() || args.seeds == 0 {
         return Err(bad("--methods and --seeds: need at least one method and one seed"));
     }
     let named = !args.variants.is_empty();
@@ -108,7 +111,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         }
         let all: Vec<String> = set.iter().chain(&v.set).cloned().collect();
         let scenario = input::scenario(&args.scenario.scenario, &all)?;
-        for &m in &args.methods {
+        for &m in &methods {
             if m.learns() {
                 LearnConfig::from_scenario(&scenario, m)?;
             }
@@ -121,7 +124,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let request = serde_json::to_string_pretty(&serde_json::json!({
         "scenario": scenario.to_toml(),
         "set": set,
-        "methods": args.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "seeds": seeds,
         "variants": if named { serde_json::to_value(&variants)? } else { Value::Null },
     }))?;
@@ -130,7 +133,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     staging.keep_on_failure();
     let dir = staging.path().to_path_buf();
     if resumed {
-        if std::fs::read_to_string(dir.join("compare.json")).ok().as_deref() != Some(request.as_str()) {
+        if std::fs::read_to_string(dir.join(files::COMPARE)).ok().as_deref() != Some(request.as_str()) {
             return Err(bad(format!(
                 "--resume: {} was started with another scenario, overrides, methods or seeds (see its compare.json)",
                 out.display()
@@ -140,13 +143,13 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         if args.resume {
             eprintln!("--resume: no interrupted comparison of {} found; starting afresh", out.display());
         }
-        std::fs::write(dir.join("compare.json"), &request)?;
+        std::fs::write(dir.join(files::COMPARE), &request)?;
     }
-    std::fs::create_dir_all(dir.join("runs"))?;
+    std::fs::create_dir_all(dir.join(files::RUNS))?;
 
     let mut jobs: Vec<(&Variant, Method, u64)> = Vec::new();
     for v in &variants {
-        for &m in &args.methods {
+        for &m in &methods {
             jobs.extend(seeds.iter().map(|&s| (v, m, s)));
         }
     }
@@ -161,9 +164,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             let (exe, dir, args, set) = (&exe, &dir, &args, &set);
             scope.spawn(move || loop {
                 let Some((variant, method, seed)) = queue.lock().expect("queue").next() else { break };
-                let run_dir = dir.join("runs").join(run_name(variant, method, seed));
+                let run_dir = dir.join(files::RUNS).join(run_name(variant, method, seed));
                 let label = format!("{}{} seed {seed}", prefix(variant), method.name());
-                if run_dir.join("summary.json").is_file() {
+                if run_dir.join(files::SUMMARY).is_file() {
                     // Finished before an interruption (run folders appear whole).
                     bar.inc(1);
                     continue;
@@ -197,10 +200,10 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
 
     let rows: Vec<SeedRow> = jobs
         .iter()
-        .map(|&(v, m, s)| read_row(&dir.join("runs").join(run_name(v, m, s)), &v.name, m, s))
+        .map(|&(v, m, s)| read_row(&dir.join(files::RUNS).join(run_name(v, m, s)), &v.name, m, s))
         .collect::<Result<_, _>>()?;
     let results: Vec<MethodResult> =
-        variants.iter().flat_map(|v| args.methods.iter().map(|&m| over_seeds(&v.name, m, &rows))).collect();
+        variants.iter().flat_map(|v| methods.iter().map(|&m| over_seeds(&v.name, m, &rows))).collect();
     let json = serde_json::json!({
         "scenario": scenario.name,
         "seeds": seeds,
@@ -208,15 +211,17 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         "methods": results,
         "runs": rows,
     });
-    std::fs::write(dir.join("results.json"), serde_json::to_vec_pretty(&json)?)?;
+    std::fs::write(dir.join(files::RESULTS_JSON), serde_json::to_vec_pretty(&json)?)?;
     std::fs::write(
-        dir.join("results.md"),
+        dir.join(files::RESULTS_MD),
         markdown(&scenario.name, scenario.config.fleet.n_uavs, &results, &seeds),
     )?;
     let panels: Vec<(String, PathBuf)> = variants
         .iter()
-        .flat_map(|v| args.methods.iter().map(move |&m| (v, m)))
-        .map(|(v, m)| (format!("{}{}", prefix(v), m.name()), dir.join("runs").join(run_name(v, m, seeds[0]))))
+        .flat_map(|v| methods.iter().map(move |&m| (v, m)))
+        .map(|(v, m)| {
+            (format!("{}{}", prefix(v), m.name()), dir.join(files::RUNS).join(run_name(v, m, seeds[0])))
+        })
         .collect();
     plots::draw_comparison(&dir, &panels, &format!("{}, seed {}", scenario.name, seeds[0]))?;
     let bars: Vec<(String, MeanCi)> =
@@ -231,10 +236,10 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     // Training curves over seeds, for the learning methods.
     let mut groups = Vec::new();
     for v in &variants {
-        for &m in args.methods.iter().filter(|m| m.learns()) {
+        for &m in methods.iter().filter(|m| m.learns()) {
             let runs = seeds
                 .iter()
-                .map(|&s| Columns::read(&dir.join("runs").join(run_name(v, m, s)).join("metrics.csv")))
+                .map(|&s| Columns::read(&dir.join(files::RUNS).join(run_name(v, m, s)).join(files::METRICS)))
                 .collect::<anyhow::Result<Vec<_>>>()?;
             groups.push((label(&v.name, m.name()), runs));
         }
@@ -249,7 +254,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         ),
     )?;
     let out = staging.commit()?;
-    print!("{}", std::fs::read_to_string(out.join("results.md"))?);
+    print!("{}", std::fs::read_to_string(out.join(files::RESULTS_MD))?);
     println!("wrote {}", out.display());
     Ok(())
 }
@@ -279,40 +284,29 @@ fn run_name(variant: &Variant, method: Method, seed: u64) -> String {
     }
 }
 
-fn read_json(path: &Path) -> anyhow::Result<Value> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
-}
-
 fn read_row(dir: &Path, variant: &str, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
-    let summary = read_json(&dir.join("summary.json"))?;
-    let timing = read_json(&dir.join("timing.json"))?;
-    let e = &summary["eval"];
-    let f = |v: &Value, k: &str| v[k].as_f64().with_context(|| format!("{}: no number `{k}`", dir.display()));
-    let d_des = f(&summary, "d_des_m")?;
-    let steps = timing["training_env_steps"].as_f64().unwrap_or(0.0);
-    let rounds = std::fs::read_to_string(dir.join("federation.jsonl")).unwrap_or_default();
-    let bytes: Vec<f64> =
-        rounds.lines().filter_map(|l| serde_json::from_str::<Value>(l).ok()?["bytes"].as_f64()).collect();
+    let summary = Summary::read(dir)?;
+    let timing = Timing::read(dir)?;
+    let e = &summary.eval;
+    let bytes = round_bytes(dir)?;
+    let steps = timing.training_env_steps;
     Ok(SeedRow {
         variant: variant.to_string(),
         method: method.name(),
         seed,
-        spacing_cv: f(e, "spacing_cv")?,
-        spacing_mean_over_d_des: f(e, "spacing_mean_m")? / d_des,
-        spacing_mean_m: f(e, "spacing_mean_m")?,
-        d_des_m: d_des,
-        tracking_error_m: f(e, "tracking_error_m")?,
-        burned_fraction: f(e, "burned_fraction")?,
-        avg_episode_reward: f(e, "avg_episode_reward")?,
-        near_misses: f(e, "near_misses")?,
-        left_domain: f(e, "left_domain")?,
-        // `null` (infinite) for a single UAV.
-        min_separation_m: e["min_separation_m"].as_f64().unwrap_or(f64::INFINITY),
-        cpu_s_per_env_step: (steps > 0.0)
-            .then(|| timing["training_cpu_s"].as_f64().unwrap_or(f64::NAN) / steps),
+        spacing_cv: e.spacing_cv,
+        spacing_mean_over_d_des: e.spacing_mean_m / summary.d_des_m,
+        spacing_mean_m: e.spacing_mean_m,
+        d_des_m: summary.d_des_m,
+        tracking_error_m: e.tracking_error_m,
+        burned_fraction: e.burned_fraction,
+        avg_episode_reward: e.avg_episode_reward,
+        near_misses: e.near_misses as f64,
+        left_domain: e.left_domain as f64,
+        min_separation_m: e.min_separation_m,
+        cpu_s_per_env_step: (steps > 0).then(|| timing.training_cpu_s / steps as f64),
         bytes_per_round: if bytes.is_empty() { 0.0 } else { bytes.iter().sum::<f64>() / bytes.len() as f64 },
-        training_wall_s: timing["training_s"].as_f64().unwrap_or(0.0),
+        training_wall_s: timing.training_s,
     })
 }
 

@@ -2,7 +2,9 @@
 
 use fireswarm_fire::{export::fronts_geojson, FireHistory};
 
-use crate::{cli::FireArgs, input, plots, progress, rundir::Staging};
+use fireswarm_experiment::{input, plots, progress, rundir::Staging};
+
+use crate::cli::FireArgs;
 
 pub fn run(args: FireArgs) -> anyhow::Result<()> {
     let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;

@@ -7,7 +7,7 @@ use std::{path::Path, sync::Once};
 use anyhow::{anyhow, Context};
 use fireswarm_sim::rollout::TrajectoryRow;
 
-use crate::curves::draw_learning;
+use crate::{curves::draw_learning, files};
 use plotters::{
     coord::{types::RangedCoordf64, Shift},
     prelude::*,
@@ -97,14 +97,14 @@ pub fn read_trajectories(path: &Path) -> anyhow::Result<Vec<TrajectoryRow>> {
 /// Draws every picture of a run folder from its files.
 pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
     register_fonts();
-    let fronts = read_fronts(&dir.join("fronts.geojson"))?;
-    let rows = read_trajectories(&dir.join("trajectories.csv"))?;
+    let fronts = read_fronts(&dir.join(files::FRONTS))?;
+    let rows = read_trajectories(&dir.join(files::TRAJECTORIES))?;
     let first: Vec<TrajectoryRow> = rows.into_iter().filter(|r| r.episode == 0).collect();
     let n = first.iter().map(|r| r.agent + 1).max().unwrap_or(0);
     png_and_svg!(dir, "trajectories", (900, 900), draw_map(&fronts, &first, n, title));
     png_and_svg!(dir, "profiles", (1000, 700), draw_profiles(&first, n, title));
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
-    let metrics = dir.join("metrics.csv");
+    let metrics = dir.join(files::METRICS);
     if metrics.exists() {
         let table = crate::curves::Columns::read(&metrics)?;
         png_and_svg!(dir, "learning", (2000, 820), draw_learning(&table, title));
@@ -130,8 +130,8 @@ pub fn draw_comparison(
     register_fonts();
     let mut runs = Vec::with_capacity(panels.len());
     for (label, run) in panels {
-        let fronts = read_fronts(&run.join("fronts.geojson"))?;
-        let rows: Vec<TrajectoryRow> = read_trajectories(&run.join("trajectories.csv"))?
+        let fronts = read_fronts(&run.join(files::FRONTS))?;
+        let rows: Vec<TrajectoryRow> = read_trajectories(&run.join(files::TRAJECTORIES))?
             .into_iter()
             .filter(|r| r.episode == 0)
             .collect();

@@ -14,6 +14,8 @@ use std::{
 
 use prost::Message;
 
+use crate::files;
+
 /// `tensorflow.Event`, reduced to what is written here.
 #[derive(Clone, PartialEq, Message)]
 pub struct Event {
@@ -67,7 +69,7 @@ fn now() -> f64 {
 impl EventWriter {
     /// Creates `dir/events.out.tfevents.fireswarm` and writes its version record.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
-        Self::create_file(&dir.join("events.out.tfevents.fireswarm"))
+        Self::create_file(&dir.join(files::EVENTS))
     }
 
     fn create_file(path: &Path) -> std::io::Result<Self> {
@@ -87,14 +89,12 @@ impl EventWriter {
     /// it is not appended to; TensorBoard reads the files in order and drops the steps that the
     /// resumed run writes again, as it does after any restart.
     pub fn create_next(dir: &Path) -> std::io::Result<Self> {
-        let first = dir.join("events.out.tfevents.fireswarm");
+        let first = dir.join(files::EVENTS);
         if !first.exists() {
             return Self::create(dir);
         }
-        let k = (1..)
-            .find(|k| !dir.join(format!("events.out.tfevents.fireswarm.{k}")).exists())
-            .expect("a free name");
-        Self::create_file(&dir.join(format!("events.out.tfevents.fireswarm.{k}")))
+        let k = (1..).find(|k| !dir.join(format!("{}.{k}", files::EVENTS)).exists()).expect("a free name");
+        Self::create_file(&dir.join(format!("{}.{k}", files::EVENTS)))
     }
 
     fn write(&mut self, event: &Event) -> std::io::Result<()> {

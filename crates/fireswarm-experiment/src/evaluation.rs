@@ -4,7 +4,7 @@ use fireswarm_sim::{
     metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow, seeds, Event,
     FireSwarmEnv, Scenario,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
@@ -21,7 +21,7 @@ pub fn fire_history(scenario: &Scenario, quiet: bool) -> Arc<FireHistory> {
 }
 
 /// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalSummary {
     /// Mean neighbour spacing, metres.
     pub spacing_mean_m: f64,
@@ -42,6 +42,7 @@ pub struct EvalSummary {
     /// Near misses (pairs closer than `env.d_collision_m`), summed over episodes.
     pub near_misses: usize,
     /// The smallest separation of two UAVs in any episode, metres (`null` for one UAV).
+    #[serde(deserialize_with = "fireswarm_sim::metrics::null_as_infinity")]
     pub min_separation_m: f64,
     /// Episodes that ended because a UAV left the domain.
     pub left_domain: usize,

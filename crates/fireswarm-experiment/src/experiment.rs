@@ -1,0 +1,359 @@
+//! One run, from its request to its folder: the scenario with its overrides, the method's
+//! learner sections checked and resolved, training, evaluation, and every file of the run
+//! folder written atomically (README "Run folders"). `fireswarm run` is a thin front end.
+
+use std::{
+    path::{Path, PathBuf},
+    time::Instant,
+};
+
+use fireswarm_fire::export::fronts_geojson;
+use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal};
+use fireswarm_sim::{
+    scenario::{CollisionRule, ShieldRule},
+    FireSwarmEnv, Scenario,
+};
+
+use crate::{
+    backend::{self, Learner},
+    config::LearnConfig,
+    evaluation::{evaluate, fire_history, summarise},
+    files,
+    input::{self, bad},
+    plots, policy, progress,
+    records::{EvalRecord, Summary, Timing},
+    rundir::Staging,
+    train, Method,
+};
+
+/// What a run is asked to be: what `fireswarm run` takes from its flags.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRequest {
+    /// A scenario file, or a built-in name.
+    pub scenario: String,
+    /// `key=value` overrides, applied in order (the same as `--set`).
+    pub set: Vec<String>,
+    /// How the fleet is flown.
+    pub method: Method,
+    /// The seed every random stream derives from.
+    pub seed: u64,
+    /// Training episodes, over `train.episodes`.
+    pub episodes: Option<usize>,
+    /// Evaluation episodes, over `eval.episodes`.
+    pub eval_episodes: Option<usize>,
+}
+
+impl RunRequest {
+    /// `method` on `scenario` with seed 0 and nothing overridden.
+    pub fn new(scenario: impl Into<String>, method: Method) -> Self {
+        Self {
+            scenario: scenario.into(),
+            set: Vec::new(),
+            method,
+            seed: 0,
+            episodes: None,
+            eval_episodes: None,
+        }
+    }
+}
+
+/// A run checked and resolved, ready to fly: nothing is computed or written yet.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The scenario as `config.toml` will hold it: the method's learner sections with every
+    /// default written in (none for the geometric controller).
+    pub scenario: Scenario,
+    /// How the fleet is flown.
+    pub method: Method,
+    /// The run's seed.
+    pub seed: u64,
+    /// The learner settings (`None` for the geometric controller).
+    pub learn: Option<LearnConfig>,
+}
+
+/// What [`Experiment::run`] leaves: the folder and its summary.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// Its `summary.json`.
+    pub summary: Summary,
+}
+
+impl Experiment {
+    /// Loads and checks everything a run needs (bad input names the file or flag, the key
+    /// and the reason). Every learner section is checked whatever the method, so that
+    /// `fireswarm check` and `fireswarm run` refuse the same files.
+    pub fn load(request: &RunRequest) -> anyhow::Result<Self> {
+        let mut scenario = input::scenario(&request.scenario, &request.set)?;
+        if let Some(k) = request.eval_episodes {
+            if k == 0 {
+                return Err(bad("--eval-episodes: must be >= 1"));
+            }
+            scenario.config.eval.episodes = k;
+        }
+        let method = request.method;
+        let learn = if method.learns() {
+            let mut cfg = LearnConfig::from_scenario(&scenario, method)?;
+            if let Some(k) = request.episodes {
+                if k == 0 {
+                    return Err(bad("--episodes: must be >= 1"));
+                }
+                cfg.train.episodes = k;
+            }
+            cfg.resolve_into(&mut scenario)?;
+            Some(cfg)
+        } else {
+            LearnConfig::read(&scenario)?;
+            scenario.config.ddpg = None;
+            scenario.config.train = None;
+            scenario.config.federation = None;
+            None
+        };
+        Ok(Self { scenario, method, seed: request.seed, learn })
+    }
+
+    /// `runs/SCENARIO-METHOD-seedS`.
+    pub fn default_dir(&self) -> PathBuf {
+        PathBuf::from("runs").join(format!("{}-{}-seed{}", self.scenario.name, self.method.name(), self.seed))
+    }
+
+    /// Trains (for a learning method), evaluates and writes the run folder `out`, replacing
+    /// a folder fireswarm wrote there before. With `resume`, an interrupted run of the same
+    /// configuration continues from its last checkpoint.
+    pub fn run(&self, out: &Path, resume: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
+        let (scenario, method, seed) = (&self.scenario, self.method, self.seed);
+        let learns = self.learn.is_some();
+        let (mut staging, resumed) = Staging::begin_or_resume(out, "run", resume && learns)?;
+        if learns && resumed {
+            // Whatever goes wrong from here, the interrupted run's checkpoints stay.
+            staging.keep_on_failure();
+        }
+        let dir = staging.path().to_path_buf();
+        let resolved = scenario.to_toml();
+        let mut resume_from = None;
+        // A run killed before its config.toml was in place left nothing to continue.
+        let resumed = resumed && dir.join(files::CONFIG).is_file();
+        if resumed {
+            if std::fs::read_to_string(dir.join(files::CONFIG)).ok().as_deref() != Some(resolved.as_str()) {
+                return Err(bad(format!(
+                    "--resume: {} was started with a different configuration (see its config.toml)",
+                    dir.display()
+                )));
+            }
+            let ckpt = dir.join(files::CHECKPOINT);
+            if ckpt.is_file() {
+                resume_from = Some(checkpoint::load(&ckpt)?);
+            }
+        } else {
+            if resume && learns {
+                eprintln!("--resume: no interrupted run of {} found; starting afresh", out.display());
+            }
+            // Written whole or not at all (a run killed here must not leave half a config).
+            let tmp = dir.join(format!("{}.tmp", files::CONFIG));
+            std::fs::write(&tmp, &resolved)?;
+            std::fs::rename(&tmp, dir.join(files::CONFIG))?;
+        }
+        if learns {
+            staging.keep_on_failure();
+        }
+
+        let started = Instant::now();
+        let fire = fire_history(scenario, quiet);
+        let fire_s = started.elapsed().as_secs_f64();
+
+        let n = scenario.config.fleet.n_uavs;
+        let train_started = Instant::now();
+        let train_cpu = cpu_time::ProcessTime::now();
+        let mut training_env_steps = 0;
+        let learner = match &self.learn {
+            Some(cfg) => {
+                let (learner, steps) = self.train(cfg, fire.clone(), &dir, resume_from, quiet)?;
+                training_env_steps = steps;
+                Some(learner)
+            }
+            None => None,
+        };
+        let training_s = train_started.elapsed().as_secs_f64();
+        let training_cpu_s = train_cpu.elapsed().as_secs_f64();
+
+        let mut env = FireSwarmEnv::new(scenario, fire.clone());
+        let mut policy = policy::policy(scenario, learner.as_ref());
+        let mut writer = csv::Writer::from_path(dir.join(files::TRAJECTORIES))?;
+        let mut csv_error = None;
+        let eval_started = Instant::now();
+        let episodes = evaluate(&mut env, policy.as_mut(), scenario, seed, quiet, &mut |row| {
+            if let Err(e) = writer.serialize(row) {
+                csv_error.get_or_insert(e);
+            }
+        })?;
+        if let Some(e) = csv_error {
+            return Err(e.into());
+        }
+        writer.flush()?;
+        let evaluation_s = eval_started.elapsed().as_secs_f64();
+
+        // Fronts at six times across the episode, for the pictures.
+        let times = fire.times_s();
+        let which: Vec<usize> = (0..6)
+            .map(|i| i * (times.len() - 1) / 5)
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
+
+        let summary = Summary {
+            scenario: scenario.name.clone(),
+            method,
+            seed,
+            n_uavs: n,
+            d_des_m: episodes.iter().map(|m| m.d_des_m).sum::<f64>() / episodes.len() as f64,
+            departures_from_paper: departures(scenario, self.learn.as_ref()),
+            eval: summarise(&episodes, n),
+            episodes,
+        };
+        summary.write(&dir)?;
+        let agent_steps: usize = summary.episodes.iter().map(|m| m.steps * n).sum();
+        Timing {
+            fire_history_s: fire_s,
+            training_s,
+            training_cpu_s,
+            training_env_steps,
+            evaluation_s,
+            agent_steps,
+            agent_steps_per_s: agent_steps as f64 / evaluation_s.max(1e-9),
+        }
+        .write(&dir)?;
+        plots::draw_run(&dir, &format!("{} — {} (seed {seed})", scenario.name, method.name()))?;
+        let dir = staging.commit()?;
+        Ok(RunOutcome { dir, summary })
+    }
+
+    /// Trains on `[reward]` times `train.reward_factors` (evaluation uses `[reward]`).
+    fn train(
+        &self,
+        cfg: &LearnConfig,
+        fire: std::sync::Arc<fireswarm_fire::FireHistory>,
+        dir: &Path,
+        resume_from: Option<Vec<NamedTensor>>,
+        quiet: bool,
+    ) -> anyhow::Result<(Learner, usize)> {
+        let n = self.scenario.config.fleet.n_uavs;
+        let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
+        let reward = cfg.train.reward_factors.over(self.scenario.config.reward);
+        let env = FireSwarmEnv::with_reward(&self.scenario, fire, reward);
+        let trained = train::train(&self.scenario, env, cfg, self.seed, dir, resume_from, &mut |log| {
+            bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
+            bar.set_position(log.episode as u64 + 1);
+        })?;
+        bar.finish_and_clear();
+        Ok(trained)
+    }
+}
+
+/// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, its last
+/// checkpoint) with `seed` (default the run's) over `episodes` (default the run's), and writes
+/// `eval.json` next to its summary. Everything is checked before the fire is computed.
+pub fn reevaluate(
+    dir: &Path,
+    seed: Option<u64>,
+    episodes: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<EvalRecord> {
+    let config = dir.join(files::CONFIG);
+    if !config.is_file() || !dir.join(files::SUMMARY).is_file() {
+        return Err(bad(format!("{}: not a run folder (needs config.toml and summary.json)", dir.display())));
+    }
+    let summary = Summary::read(dir)?;
+    let seed = seed.unwrap_or(summary.seed);
+    let set: Vec<String> = episodes.map(|k| format!("eval.episodes={k}")).into_iter().collect();
+    let scenario = input::scenario(&config.display().to_string(), &set)?;
+    let n = scenario.config.fleet.n_uavs;
+    let learner = if summary.method.learns() {
+        let cfg = LearnConfig::from_scenario(&scenario, summary.method)?;
+        let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
+        let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
+        let path = dir.join(files::CHECKPOINT);
+        let state = checkpoint::load(&path).map_err(bad)?;
+        learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        Some(learner)
+    } else {
+        None
+    };
+    let mut env = FireSwarmEnv::new(&scenario, fire_history(&scenario, quiet));
+    let mut policy = policy::policy(&scenario, learner.as_ref());
+    let episodes = evaluate(&mut env, policy.as_mut(), &scenario, seed, quiet, &mut |_| {})?;
+    let record = EvalRecord { method: summary.method, seed, eval: summarise(&episodes, n), episodes };
+    record.write(dir)?;
+    Ok(record)
+}
+
+/// What a run does that the paper (SPEC §3–5) does not, in words, for `summary.json`:
+/// opt-in observations, the shield, the gains' lower bound, a collision rule that ends
+/// episodes, and the learning-only settings.
+pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<String> {
+    let c = &scenario.config;
+    let mut out = Vec::new();
+    if !c.env.extra_obs.is_empty() {
+        // As the scenario file spells them.
+        let names: Vec<String> = c
+            .env
+            .extra_obs
+            .iter()
+            .map(|f| {
+                serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+            })
+            .collect();
+        out.push(format!("extra observations: {}", names.join(", ")));
+    }
+    if c.env.shield_m > 0.0 {
+        let firm = if c.env.shield_rule == ShieldRule::Firm {
+            " (firm: full inside half of it, gains at their maximum)"
+        } else {
+            ""
+        };
+        out.push(format!(
+            "safety shield: separation push within {} m added to every action{firm}",
+            c.env.shield_m
+        ));
+    }
+    if c.uav.gain_min > 0.0 {
+        out.push(format!("gains K_phi, K_v on [{}, 1] 1/s instead of [0, 1]", c.uav.gain_min));
+    }
+    if c.env.on_collision == CollisionRule::Terminate {
+        out.push("a near miss ends the episode".into());
+    }
+    if let Some(l) = learn {
+        let d = &l.ddpg;
+        let paper = DdpgConfig::default();
+        // The paper's hyper-parameters (§4); it is silent on the rest.
+        for (key, ours, theirs) in [
+            ("gamma", d.gamma, paper.gamma),
+            ("tau", d.tau, paper.tau),
+            ("actor_lr", d.actor_lr, paper.actor_lr),
+            ("critic_lr", d.critic_lr, paper.critic_lr),
+            ("buffer", d.buffer as f64, paper.buffer as f64),
+            ("batch", d.batch as f64, paper.batch as f64),
+        ] {
+            if ours != theirs {
+                out.push(format!("ddpg.{key} = {ours} (paper {theirs})"));
+            }
+        }
+        if d.on_terminal != OnTerminal::Zero {
+            out.push(format!("terminal states learned as `{:?}`", d.on_terminal).to_lowercase());
+        }
+        if d.terminal_reward != 0.0 {
+            out.push(format!("learning-only terminal reward {}", d.terminal_reward));
+        }
+        for (k, v) in l.train.reward_factors.set() {
+            out.push(format!("trained on {v} x reward.{k} (evaluated on the scenario's [reward])"));
+        }
+        if d.preact_l2 > 0.0 {
+            out.push(format!("actor loss adds {} x the squared pre-squash head outputs", d.preact_l2));
+        }
+        if d.reward_scale != 1.0 {
+            out.push(format!("rewards scaled by {} for learning (reported unscaled)", d.reward_scale));
+        }
+    }
+    out
+}

@@ -1,0 +1,30 @@
+//! The names of the files in run and comparison folders, in one place (README "Run folders").
+
+/// The resolved scenario, every default written out (written first).
+pub const CONFIG: &str = "config.toml";
+/// The evaluation: [`crate::records::Summary`].
+pub const SUMMARY: &str = "summary.json";
+/// Wall and CPU times: [`crate::records::Timing`].
+pub const TIMING: &str = "timing.json";
+/// Every evaluation step of every UAV (`fireswarm_sim::rollout::TrajectoryRow`).
+pub const TRAJECTORIES: &str = "trajectories.csv";
+/// Fire fronts at six times of the episode (GeoJSON).
+pub const FRONTS: &str = "fronts.geojson";
+/// One row per training episode ([`crate::training_log::columns`]).
+pub const METRICS: &str = "metrics.csv";
+/// One line per federation round.
+pub const FEDERATION: &str = "federation.jsonl";
+/// The TensorBoard event file (further ones after a resume get a numeric suffix).
+pub const EVENTS: &str = "events.out.tfevents.fireswarm";
+/// The learners' last checkpoint, relative to the run folder.
+pub const CHECKPOINT: &str = "checkpoints/latest.safetensors";
+/// `fireswarm eval`'s re-evaluation: [`crate::records::EvalRecord`].
+pub const EVAL: &str = "eval.json";
+/// A comparison's request (what `--resume` must match).
+pub const COMPARE: &str = "compare.json";
+/// A comparison's table over seeds, as JSON and as markdown.
+pub const RESULTS_JSON: &str = "results.json";
+/// See [`RESULTS_JSON`].
+pub const RESULTS_MD: &str = "results.md";
+/// A comparison's run folders.
+pub const RUNS: &str = "runs";

@@ -1,0 +1,39 @@
+//! One fireswarm experiment, from its config to its run folder: the layer between the front
+//! ends (the `fireswarm` command line; later the Python package and the Flower app) and the
+//! crates below (fire, sim, learn).
+//!
+//! - [`Experiment`]: a run request checked and resolved (scenario, method, seed, learner
+//!   sections) — [`Experiment::run`] trains, evaluates and writes the folder;
+//! - [`config`]: the typed `[ddpg]`, `[train]`, `[federation]` sections for a method;
+//! - [`train`], [`fleet_env`], [`policy`], [`evaluation`]: the training driver, the env adapter,
+//!   the learned policy and the evaluation episodes;
+//! - [`records`], [`files`], [`training_log`]: the run folder's typed records, file names and
+//!   `metrics.csv` columns; [`plots`] and [`curves`] draw from those files.
+//!
+//! The learner backend is chosen in [`backend`] alone. Bad input is an [`InputError`]
+//! (the command line's exit code 2), naming the file or flag, the key and the reason.
+
+pub mod backend;
+pub mod config;
+pub mod curves;
+pub mod evaluation;
+pub mod experiment;
+pub mod files;
+pub mod fleet_env;
+pub mod input;
+pub mod method;
+pub mod plots;
+pub mod policy;
+pub mod progress;
+pub mod records;
+pub mod rundir;
+pub mod stats;
+pub mod tensorboard;
+pub mod train;
+pub mod training_log;
+
+pub use config::LearnConfig;
+pub use experiment::{Experiment, RunOutcome, RunRequest};
+pub use input::InputError;
+pub use method::Method;
+pub use records::{EvalRecord, Summary, Timing};

@@ -1,0 +1,132 @@
+//! The training loop: episodes of a `Trainer` on the environment, writing `metrics.csv`, the
+//! TensorBoard event file, `federation.jsonl` and checkpoints into a run folder.
+
+use std::{io::Write, path::Path, time::Instant};
+
+use anyhow::Context;
+use fireswarm_learn::{checkpoint, EpisodeLog, NamedTensor, Trainer};
+use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
+
+use crate::{
+    backend::{self, Learner},
+    config::LearnConfig,
+    files,
+    fleet_env::FleetEnv,
+    tensorboard::EventWriter,
+    training_log::{columns, episode_values},
+};
+
+/// The lines of `federation.jsonl` for rounds held by environment step `env_steps` (those a
+/// checkpoint taken then already includes).
+fn rounds_before(jsonl: &str, env_steps: usize) -> String {
+    let mut kept = String::new();
+    for line in jsonl.lines() {
+        let step = serde_json::from_str::<serde_json::Value>(line).ok().and_then(|v| v["env_step"].as_u64());
+        if step.is_some_and(|s| s as usize <= env_steps) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    kept
+}
+
+/// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`
+/// episodes, writing `metrics.csv` (one row per episode), the same scalars as a TensorBoard
+/// event file, `federation.jsonl` (one line per round) where rounds are held, and
+/// `checkpoints/latest.safetensors` into `dir`; returns the trained learner and its number of
+/// environment steps.
+pub fn train(
+    scenario: &Scenario,
+    env: FireSwarmEnv,
+    cfg: &LearnConfig,
+    seed: u64,
+    dir: &Path,
+    resume: Option<Vec<NamedTensor>>,
+    on_episode: &mut dyn FnMut(&EpisodeLog),
+) -> anyhow::Result<(Learner, usize)> {
+    let n = env.n_agents();
+    let obs_dim = env.obs_dim();
+    let spec = backend::action_spec();
+    let learner = backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, "init"))?;
+    let mut trainer = Trainer::new(
+        learner,
+        obs_dim,
+        &spec,
+        cfg.ddpg,
+        seeds::derive(seed, "noise"),
+        seeds::derive(seed, "replay"),
+    );
+    if let Some(fed) = cfg.federation {
+        trainer = trainer.with_federation(fed);
+    }
+    let mut fleet = FleetEnv::new(env, scenario.config.eval);
+    std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;
+    let uav = *fleet.env.uav_config();
+    let header = columns(n);
+    // On resume: the rows up to the checkpoint stay, later ones (from the killed attempt) go.
+    let mut kept = header.join(",") + "\n";
+    let mut kept_rounds = String::new();
+    let mut events = match resume {
+        Some(state) => {
+            trainer.load_state(&state)?;
+            let old = std::fs::read_to_string(dir.join(files::METRICS)).unwrap_or_default();
+            for line in old.lines().skip(1).take(trainer.episodes()) {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+            let old = std::fs::read_to_string(dir.join(files::FEDERATION)).unwrap_or_default();
+            kept_rounds = rounds_before(&old, trainer.env_steps());
+            EventWriter::create_next(dir)?
+        }
+        None => EventWriter::create(dir)?,
+    };
+    let mut metrics = std::fs::File::create(dir.join(files::METRICS)).context("creating metrics.csv")?;
+    metrics.write_all(kept.as_bytes())?;
+    let mut rounds = match cfg.federation {
+        Some(_) => {
+            let mut f =
+                std::fs::File::create(dir.join(files::FEDERATION)).context("creating federation.jsonl")?;
+            f.write_all(kept_rounds.as_bytes())?;
+            Some(f)
+        }
+        None => None,
+    };
+    let started = Instant::now();
+    for episode in trainer.episodes()..cfg.train.episodes {
+        let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
+        let m = fleet.last.take().context("the episode ended without metrics")?;
+        let values = episode_values(&log, &m, &uav, started.elapsed().as_secs_f64());
+        let row: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
+        writeln!(metrics, "{}", row.join(","))?;
+        if let Some(f) = rounds.as_mut() {
+            for r in &log.rounds {
+                writeln!(f, "{}", serde_json::to_string(r)?)?;
+            }
+        }
+        // Every column but the counters and the clock, as train/NAME.
+        let tags: Vec<String> = header.iter().map(|h| format!("train/{h}")).collect();
+        let scalars: Vec<(&str, f64)> = tags
+            .iter()
+            .zip(&values)
+            .zip(&header)
+            .filter(|(_, h)| !matches!(h.as_str(), "episode" | "env_steps" | "wall_s"))
+            .map(|((t, &v), _)| (t.as_str(), v))
+            .collect();
+        events.scalars(episode as i64, &scalars)?;
+        on_episode(&log);
+        if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
+            // metrics.csv first: a kill between the two leaves rows the resume drops, never a
+            // checkpoint ahead of its rows.
+            metrics.flush()?;
+            events.flush()?;
+            if let Some(f) = rounds.as_mut() {
+                f.flush()?;
+            }
+            checkpoint::save(&dir.join(files::CHECKPOINT), &trainer.state()?)?;
+        }
+    }
+    metrics.flush()?;
+    events.flush()?;
+    let env_steps = trainer.env_steps();
+    Ok((trainer.learner, env_steps))
+}

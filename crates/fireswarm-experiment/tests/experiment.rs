@@ -1,0 +1,67 @@
+//! The library alone, without the command line: a request becomes a run folder whose typed
+//! records read back, the same seed gives the same run, and bad input writes nothing.
+
+use fireswarm_experiment::{files, Experiment, InputError, Method, RunRequest, Summary, Timing};
+
+/// A short weighted FL-DDPG run on the 3-UAV built-in: two 60-step training episodes.
+fn tiny(seed: u64) -> RunRequest {
+    RunRequest {
+        set: vec!["env.duration_s=60".into(), "ddpg.warmup_steps=50".into()],
+        seed,
+        episodes: Some(2),
+        eval_episodes: Some(1),
+        ..RunRequest::new("paper-3uav", Method::Weighted)
+    }
+}
+
+#[test]
+fn a_request_trains_evaluates_and_leaves_a_folder_whose_records_read_back() {
+    let root = tempfile::tempdir().unwrap();
+    let experiment = Experiment::load(&tiny(3)).unwrap();
+    assert_eq!(experiment.learn.unwrap().train.episodes, 2, "--episodes is a typed field");
+    let out = root.path().join("run");
+    let outcome = experiment.run(&out, false, true).unwrap();
+    assert_eq!(outcome.dir, out);
+    for f in
+        [files::CONFIG, files::SUMMARY, files::TIMING, files::TRAJECTORIES, files::FRONTS, files::METRICS]
+    {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    assert!(out.join(files::FEDERATION).is_file() && out.join(files::CHECKPOINT).is_file());
+    let summary = Summary::read(&out).unwrap();
+    assert_eq!(summary, outcome.summary);
+    assert_eq!(
+        (summary.method, summary.seed, summary.n_uavs, summary.episodes.len()),
+        (Method::Weighted, 3, 3, 1)
+    );
+    assert_eq!(Timing::read(&out).unwrap().training_env_steps, 120);
+
+    // The same seed again: the same evaluation (training included), to the bit.
+    let again = Experiment::load(&tiny(3)).unwrap().run(&root.path().join("again"), false, true).unwrap();
+    assert_eq!(again.summary, summary);
+}
+
+#[test]
+fn a_key_that_conflicts_with_the_method_is_bad_input_and_writes_nothing() {
+    let root = tempfile::tempdir().unwrap();
+    let mut request = tiny(0);
+    request.set.push("federation.rule=fedavg".into());
+    let e = Experiment::load(&request).unwrap_err();
+    assert!(e.downcast_ref::<InputError>().is_some(), "{e}");
+    assert!(e.to_string().contains("federation.rule"), "{e}");
+    let e = Experiment::load(&RunRequest { episodes: Some(0), ..tiny(0) }).unwrap_err();
+    assert!(e.to_string().contains("--episodes"), "{e}");
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn a_geometric_run_has_no_learner_sections() {
+    let request = RunRequest { eval_episodes: Some(1), ..RunRequest::new("paper-3uav", Method::Geometric) };
+    let e = Experiment::load(&request).unwrap();
+    assert!(e.learn.is_none());
+    let toml = e.scenario.to_toml();
+    assert!(
+        !toml.contains("[ddpg]") && !toml.contains("[train]") && !toml.contains("[federation]"),
+        "{toml}"
+    );
+}
