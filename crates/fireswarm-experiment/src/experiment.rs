@@ -308,7 +308,7 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
     }
     if c.env.shield_m > 0.0 {
         let firm = if c.env.shield_rule == ShieldRule::Firm {
-            " (firm: full inside half of it, gains at their maximum)"
+            " (firm: on the closest approach 4 s ahead, full inside half of it, gains at their maximum)"
         } else {
             ""
         };

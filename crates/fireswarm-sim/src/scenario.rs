@@ -123,9 +123,10 @@ pub enum ShieldRule {
     /// The push grows linearly from 0 at the radius to its full strength at contact; the
     /// policy's gains are kept.
     Push,
-    /// The push is at full strength inside half the radius, and while another UAV is inside
-    /// the radius both low-level gains are at their maximum (the shield takes the loop: a UAV
-    /// whose policy chose a slow speed response cannot brake in time otherwise).
+    /// The push acts on each pair's closest approach in the next few seconds at their present
+    /// velocities (`shield::LOOKAHEAD_S`), is at full strength inside half the radius, and
+    /// while it acts both low-level gains are at their maximum (the shield takes the loop: a
+    /// UAV whose policy chose a slow speed response cannot brake in time otherwise).
     Firm,
 }
 

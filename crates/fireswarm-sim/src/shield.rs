@@ -49,14 +49,22 @@ pub struct ShieldPush {
     pub max_gains: bool,
 }
 
+/// How far ahead the firm shield looks for the closest approach of two UAVs, seconds: about
+/// the time a UAV needs to shed 8 m/s of closing speed at `a_max` = 2 m/s².
+pub const LOOKAHEAD_S: f64 = 4.0;
+
 /// The shield's push on UAV `i`. Each other UAV `j` within `radius_m`, with `w = 2 (1 - d /
-/// radius_m)` (`Firm`: `w = min(2, 4 (1 - d / radius_m))`, full inside half the radius), adds
-/// `w along` to `v_d` (`along = (p_i - p_j) · T / d`: the one behind slows, the one ahead
-/// speeds up) and `w side n` to the heading correction, `n` the outward normal: `side` is the
-/// sign of the lateral offset `(p_i - p_j) · n`, or, for UAVs nearly in line on the front
-/// (lateral offset under a fifth of the distance), `+1` for the one behind (it passes outside,
-/// over unburned ground) and 0 for the one ahead. Up to twice the separation push, so that it
-/// outweighs a policy's own set-points when two UAVs are close.
+/// radius_m)`, adds `w along` to `v_d` (`along = (p_i - p_j) · T / d`: the one behind slows,
+/// the one ahead speeds up) and `w side n` to the heading correction, `n` the outward normal:
+/// `side` is the sign of the lateral offset `(p_i - p_j) · n`, or, for UAVs nearly in line on
+/// the front (lateral offset under a fifth of the distance), `+1` for the one behind (it passes
+/// outside, over unburned ground) and 0 for the one ahead. Up to twice the separation push, so
+/// that it outweighs a policy's own set-points when two UAVs are close.
+///
+/// `Firm` acts on the pair's closest approach within [`LOOKAHEAD_S`] at their present
+/// velocities instead of on where they are (`d` and the offset are the predicted ones: two
+/// UAVs closing fast are pushed apart before they are near), with `w = min(2, 4 (1 - d /
+/// radius_m))`, and flies both gains at their maximum while any push acts.
 pub fn shield_push(
     uavs: &[UavState],
     i: usize,
@@ -70,13 +78,35 @@ pub fn shield_push(
         return push;
     }
     let n = (tangent.1, -tangent.0);
+    let velocity = |u: &UavState| {
+        let (s, c) = u.heading_rad.sin_cos();
+        (u.speed_mps * c, u.speed_mps * s)
+    };
     for (j, other) in uavs.iter().enumerate() {
-        let d = distance(j);
-        if j == i || d >= radius_m {
+        if j == i {
             continue;
         }
+        let now = distance(j);
+        let (mut ox, mut oy) = (uavs[i].x_m - other.x_m, uavs[i].y_m - other.y_m);
+        let mut d = now;
+        if rule == ShieldRule::Firm {
+            let ((vx, vy), (wx, wy)) = (velocity(&uavs[i]), velocity(other));
+            let (rx, ry) = (vx - wx, vy - wy);
+            let rr = rx * rx + ry * ry;
+            let tau = if rr > 1e-12 { (-(ox * rx + oy * ry) / rr).clamp(0.0, LOOKAHEAD_S) } else { 0.0 };
+            let (px, py) = (ox + rx * tau, oy + ry * tau);
+            d = px.hypot(py);
+            // A predicted hit head-on gives no direction: keep the present offset's.
+            if d > 1e-3 {
+                (ox, oy) = (px, py);
+            }
+        }
+        if d >= radius_m {
+            continue;
+        }
+        let len = ox.hypot(oy).max(1e-6);
+        let (ux, uy) = (ox / len, oy / len);
         let d = d.max(1e-6);
-        let (ux, uy) = ((uavs[i].x_m - other.x_m) / d, (uavs[i].y_m - other.y_m) / d);
         let along = ux * tangent.0 + uy * tangent.1;
         let lateral = ux * n.0 + uy * n.1;
         let side = if lateral.abs() > 0.2 {
@@ -146,5 +176,22 @@ mod tests {
         let uavs = [at(0.0, 0.0), at(50.0, 0.0)];
         let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(uavs));
         assert_eq!(p, ShieldPush::default());
+    }
+
+    #[test]
+    fn the_firm_shield_acts_on_the_closest_approach_ahead() {
+        let fly = |x_m, y_m, heading_rad, speed_mps| UavState { x_m, y_m, heading_rad, speed_mps };
+        // 100 m apart, 10 m to the side, closing head-on at 30 m/s: in 10/3 s they pass 10 m
+        // apart. Far outside the 40 m radius now, so the plain push does nothing.
+        let uavs = [fly(0.0, 0.0, 0.0, 15.0), fly(100.0, 10.0, std::f64::consts::PI, 15.0)];
+        let dist = |j: usize| (uavs[0].x_m - uavs[j].x_m).hypot(uavs[0].y_m - uavs[j].y_m);
+        assert_eq!(shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Push, dist), ShieldPush::default());
+        let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist);
+        // Predicted offset (0, -10): full push away from the other's side (-y is outward).
+        assert!(p.max_gains && (p.da.1 + 2.0).abs() < 1e-9 && p.da.0.abs() < 1e-9 && p.dv.abs() < 1e-9, "{p:?}");
+        // Flying apart: the closest approach is now, 100 m: nothing.
+        let apart = [fly(0.0, 0.0, std::f64::consts::PI, 15.0), fly(100.0, 10.0, 0.0, 15.0)];
+        let dist = |j: usize| (apart[0].x_m - apart[j].x_m).hypot(apart[0].y_m - apart[j].y_m);
+        assert_eq!(shield_push(&apart, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist), ShieldPush::default());
     }
 }
