@@ -2,6 +2,7 @@
 //! `fireswarm eval` hold a [`Learner`] and use it through the `DdpgLearner` trait.
 
 use fireswarm_learn::{ActionSpec, CandleDdpg, DdpgConfig};
+use fireswarm_sim::ACTION_HEADS;
 
 /// The DDPG implementation every run trains (candle, on the CPU).
 pub type Learner = CandleDdpg;
@@ -12,7 +13,23 @@ pub fn new_learner(n_agents: usize, obs_dim: usize, ddpg: DdpgConfig, seed: u64)
     Ok(CandleDdpg::new(n_agents, obs_dim, action_spec(), ddpg, seed)?)
 }
 
-/// The action layout the learners are built for (bounds and head names).
+/// The environment's action layout (`fireswarm_sim::ACTION_HEADS`) as the learners' heads.
 pub fn action_spec() -> ActionSpec {
-    ActionSpec::fireswarm()
+    let ranges: Vec<(&str, usize, f64, f64)> =
+        ACTION_HEADS.iter().map(|h| (h.name, h.components.len(), h.low, h.high)).collect();
+    ActionSpec::from_ranges(&ranges).expect("the environment's heads are [-1, 1] or [0, 1]")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_learners_heads_are_the_environments() {
+        let spec = action_spec();
+        assert_eq!(spec.dim(), fireswarm_sim::ACTION_DIM);
+        let names: Vec<&str> = spec.heads.iter().map(|h| h.name.as_str()).collect();
+        assert_eq!(names, ["heading", "v_d", "k_phi", "k_v"]);
+        assert_eq!(spec.bounds()[3], (0.0, 1.0));
+    }
 }

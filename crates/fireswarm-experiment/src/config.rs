@@ -158,6 +158,10 @@ impl LearnConfig {
             |(key, reason): (String, String)| bad(format!("{}: key `{key}`: {reason}", scenario.origin));
         ddpg.validate("ddpg").map_err(invalid)?;
         federation.validate("federation").map_err(invalid)?;
+        federation
+            .scope
+            .check(&crate::backend::action_spec())
+            .map_err(|reason| invalid(("federation.scope".into(), reason)))?;
         if train.episodes == 0 || train.checkpoint_every == 0 {
             return Err(bad(format!(
                 "{}: key `train`: episodes and checkpoint_every must be >= 1",
@@ -176,7 +180,8 @@ impl LearnConfig {
         let obs =
             fireswarm_sim::env::observation_dim(&scenario.config.env, scenario.config.fleet.n_uavs) as f64;
         // obs, next obs, action, reward and flag per transition, f32, per agent.
-        let replay = n * ddpg.buffer as f64 * (2.0 * obs + fireswarm_sim::ACTION_DIM as f64 + 2.0) * 4.0;
+        let replay =
+            n * ddpg.buffer as f64 * (2.0 * obs + crate::backend::action_spec().dim() as f64 + 2.0) * 4.0;
         let over = |key: &'static str| {
             move |reason: String| bad(format!("{}: key `{key}`: {reason}", scenario.origin))
         };
@@ -187,7 +192,7 @@ impl LearnConfig {
         .map_err(over("ddpg.buffer"))?;
         // Actor and critic: two hidden layers each, every parameter held about eight times
         // (online, target, Adam's two moments, gradients, tensors in flight).
-        let (h, a) = (ddpg.hidden as f64, fireswarm_sim::ACTION_DIM as f64);
+        let (h, a) = (ddpg.hidden as f64, crate::backend::action_spec().dim() as f64);
         let params = 2.0 * (h * h + h) + h * (2.0 * obs + a + 1.0) + h * (a + 1.0) + 2.0 * h;
         fireswarm_sim::budget::check(
             &format!("the networks (hidden {})", ddpg.hidden),

@@ -1,11 +1,13 @@
 //! `FireSwarmEnv` as the learners' `MultiAgentEnv`.
 
 use fireswarm_learn::{MultiAgentEnv, Transition};
-use fireswarm_sim::{metrics::EpisodeMetrics, scenario::EvalConfig, Action, EpisodeRecorder, FireSwarmEnv};
+use fireswarm_sim::{
+    metrics::EpisodeMetrics, scenario::EvalConfig, Action, EpisodeRecorder, FireSwarmEnv, ACTION_DIM,
+};
 
-/// Learner actions (flat `f32`, five per agent) as environment actions.
+/// Learner actions (flat `f32`, `ACTION_DIM` per agent) as environment actions.
 pub(crate) fn to_env_actions(src: &[f32], dst: &mut [Action]) {
-    for (a, chunk) in dst.iter_mut().zip(src.chunks(5)) {
+    for (a, chunk) in dst.iter_mut().zip(src.chunks(ACTION_DIM)) {
         for (x, &v) in a.iter_mut().zip(chunk) {
             *x = v as f64;
         }
@@ -27,7 +29,7 @@ impl FleetEnv {
     /// Wraps `env`.
     pub fn new(env: FireSwarmEnv, eval: EvalConfig) -> Self {
         let n = env.n_agents();
-        Self { env, eval, actions: vec![[0.0; 5]; n], recorder: None, last: None }
+        Self { env, eval, actions: vec![[0.0; ACTION_DIM]; n], recorder: None, last: None }
     }
 }
 

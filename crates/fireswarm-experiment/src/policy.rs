@@ -1,7 +1,7 @@
 //! The policies a run folder is evaluated with: a trained actor, or the geometric controller.
 
 use fireswarm_learn::DdpgLearner;
-use fireswarm_sim::{policy::Policy, Action, FireSwarmEnv, Scenario};
+use fireswarm_sim::{policy::Policy, Action, FireSwarmEnv, Scenario, ACTION_DIM};
 
 use crate::{backend::Learner, fleet_env::to_env_actions};
 
@@ -22,7 +22,7 @@ pub struct LearnedPolicy<'a, L> {
 impl<'a, L: DdpgLearner> LearnedPolicy<'a, L> {
     /// The deterministic policy of `learner`.
     pub fn new(learner: &'a L, n_agents: usize) -> Self {
-        Self { learner, buffer: vec![0.0; n_agents * 5] }
+        Self { learner, buffer: vec![0.0; n_agents * ACTION_DIM] }
     }
 }
 

@@ -57,7 +57,7 @@ pub fn train(
         seeds::derive(seed, "replay"),
     );
     if let Some(fed) = cfg.federation {
-        trainer = trainer.with_federation(fed);
+        trainer = trainer.with_federation(fed)?;
     }
     let mut fleet = FleetEnv::new(env, scenario.config.eval);
     std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;

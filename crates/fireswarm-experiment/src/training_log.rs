@@ -30,7 +30,7 @@ pub fn columns(n: usize) -> Vec<String> {
         ]
         .map(String::from),
     );
-    for head in ACTION_HEADS {
+    for head in ACTION_COLUMNS {
         c.push(format!("{head}_mean"));
         c.push(format!("{head}_std"));
     }
@@ -41,7 +41,7 @@ pub fn columns(n: usize) -> Vec<String> {
 /// Names of the action components in `metrics.csv`, with their physical units: the heading
 /// corrections `a0`, `a1` (unitless), the speed set-point in m/s and the gains in 1/s as the
 /// controller applies them (SPEC §4, `uav.gain_min`).
-const ACTION_HEADS: [&str; 5] = ["a0", "a1", "v_d_mps", "k_phi", "k_v"];
+const ACTION_COLUMNS: [&str; fireswarm_sim::ACTION_DIM] = ["a0", "a1", "v_d_mps", "k_phi", "k_v"];
 
 /// One `metrics.csv` row, in the order of [`columns`].
 pub fn episode_values(log: &EpisodeLog, m: &EpisodeMetrics, uav: &UavConfig, wall_s: f64) -> Vec<f64> {

@@ -32,6 +32,14 @@ pub enum LearnError {
         /// Why.
         reason: String,
     },
+    /// A setting that does not fit the learner (e.g. a scope naming a missing head).
+    #[error("{key}: {reason}")]
+    Config {
+        /// The setting.
+        key: String,
+        /// Why it was refused.
+        reason: String,
+    },
     /// The environment refused a step.
     #[error("environment: {0}")]
     Env(String),

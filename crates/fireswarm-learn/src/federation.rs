@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::learner::NamedTensor;
+use crate::{learner::NamedTensor, spec::ActionSpec};
 
 /// How clients are weighted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,12 +40,38 @@ pub enum Scope {
 }
 
 impl Scope {
+    /// The actor heads the paper federates.
+    pub const PAPER_HEADS: [&'static str; 2] = ["v_d", "k_v"];
+
+    /// The action heads the scope is made of, or `None` for whole networks.
+    pub fn heads(self) -> Option<&'static [&'static str]> {
+        match self {
+            Scope::Paper => Some(&Self::PAPER_HEADS),
+            Scope::Actor | Scope::All => None,
+        }
+    }
+
     /// Whether parameter `name` (e.g. `actor.head.v_d.weight`) is federated.
     pub fn includes(self, name: &str) -> bool {
-        match self {
-            Scope::Paper => name.starts_with("actor.head.v_d.") || name.starts_with("actor.head.k_v."),
-            Scope::Actor => name.starts_with("actor."),
-            Scope::All => name.starts_with("actor.") || name.starts_with("critic."),
+        match self.heads() {
+            Some(heads) => name.strip_prefix("actor.head.").is_some_and(|rest| {
+                heads.iter().any(|h| rest.strip_prefix(h).is_some_and(|r| r.starts_with('.')))
+            }),
+            None => name.starts_with("actor.") || (self == Scope::All && name.starts_with("critic.")),
+        }
+    }
+
+    /// Refuses a scope that names a head `spec` does not have.
+    pub fn check(self, spec: &ActionSpec) -> Result<(), String> {
+        match self.heads().and_then(|heads| heads.iter().find(|h| !spec.has_head(h))) {
+            Some(missing) => {
+                let names: Vec<&str> = spec.heads.iter().map(|h| h.name.as_str()).collect();
+                Err(format!(
+                    "names the head `{missing}`, which the action does not have (heads: {})",
+                    names.join(", ")
+                ))
+            }
+            None => Ok(()),
         }
     }
 }
@@ -381,6 +407,15 @@ mod tests {
         assert_eq!(picked(Scope::Actor), 4);
         assert_eq!(picked(Scope::All), 5);
         assert!(!Scope::Paper.includes("actor.head.v_d_extra.weight"));
+        assert!(!Scope::Actor.includes("critic.l1.weight") && Scope::All.includes("critic.l1.weight"));
+    }
+
+    #[test]
+    fn a_scope_naming_a_head_the_action_lacks_is_refused() {
+        let pendulum = ActionSpec::from_ranges(&[("torque", 1, -2.0, 2.0)]).unwrap();
+        let e = Scope::Paper.check(&pendulum).unwrap_err();
+        assert!(e.contains("`v_d`") && e.contains("torque"), "{e}");
+        assert!(Scope::Actor.check(&pendulum).is_ok() && Scope::All.check(&pendulum).is_ok());
     }
 
     #[test]

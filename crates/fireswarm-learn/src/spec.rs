@@ -1,6 +1,7 @@
 //! What the actor outputs: groups of action components ("heads"), each with its own
 //! parameters, activation and scale, so that a group's parameters can be selected by name
-//! (federation of the paper's v_d and K_v heads, SPEC §5–6).
+//! (federation of the paper's v_d and K_v heads, SPEC §5–6). The environment defines the
+//! heads; this crate knows nothing of UAVs.
 
 use serde::{Deserialize, Serialize};
 
@@ -53,17 +54,55 @@ impl ActionSpec {
             .collect()
     }
 
-    /// The fireswarm action (SPEC §4): heading correction `(a0, a1)` and `v_d` in [-1, 1],
-    /// `K_phi` and `K_v` in [0, 1], one head each.
-    pub fn fireswarm() -> Self {
-        let head = |name: &str, size, squash| Head { name: name.into(), size, squash, scale: 1.0 };
-        Self {
-            heads: vec![
-                head("heading", 2, Squash::Tanh),
-                head("v_d", 1, Squash::Tanh),
-                head("k_phi", 1, Squash::Sigmoid),
-                head("k_v", 1, Squash::Sigmoid),
-            ],
-        }
+    /// Heads from `(name, components, low, high)`: `tanh` for a range symmetric about 0,
+    /// the sigmoid for one from 0; any other range is refused.
+    pub fn from_ranges(ranges: &[(&str, usize, f64, f64)]) -> Result<Self, String> {
+        let heads = ranges
+            .iter()
+            .map(|&(name, size, low, high)| {
+                if !(high > 0.0 && high.is_finite()) {
+                    Err(format!("head `{name}`: the upper bound must be finite and > 0, got {high}"))
+                } else if low == -high {
+                    Ok(Head::tanh(name, size, high as f32))
+                } else if low == 0.0 {
+                    Ok(Head::sigmoid(name, size, high as f32))
+                } else {
+                    Err(format!("head `{name}`: range [{low}, {high}] is neither [-h, h] nor [0, h]"))
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { heads })
+    }
+
+    /// Whether the spec has a head called `name`.
+    pub fn has_head(&self, name: &str) -> bool {
+        self.heads.iter().any(|h| h.name == name)
+    }
+}
+
+impl Head {
+    /// `size` components in (-scale, scale).
+    pub fn tanh(name: &str, size: usize, scale: f32) -> Self {
+        Self { name: name.into(), size, squash: Squash::Tanh, scale }
+    }
+
+    /// `size` components in (0, scale).
+    pub fn sigmoid(name: &str, size: usize, scale: f32) -> Self {
+        Self { name: name.into(), size, squash: Squash::Sigmoid, scale }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_pick_the_squash_and_keep_the_bounds() {
+        let spec = ActionSpec::from_ranges(&[("steer", 2, -1.0, 1.0), ("gain", 1, 0.0, 2.0)]).unwrap();
+        assert_eq!(spec.dim(), 3);
+        assert_eq!(spec.bounds(), vec![(-1.0, 1.0), (-1.0, 1.0), (0.0, 2.0)]);
+        assert!(spec.has_head("gain") && !spec.has_head("k_v"));
+        let e = ActionSpec::from_ranges(&[("odd", 1, 0.5, 1.0)]).unwrap_err();
+        assert!(e.contains("`odd`"), "{e}");
     }
 }

@@ -148,6 +148,8 @@ pub struct Trainer<L> {
     n: usize,
     obs_dim: usize,
     bounds: Vec<(f32, f32)>,
+    /// The action layout (a federation scope is checked against its heads).
+    spec: ActionSpec,
     replay: Replay,
     noise: OuNoise,
     explore_rng: ChaCha8Rng,
@@ -196,6 +198,7 @@ impl<L: DdpgLearner> Trainer<L> {
             n,
             obs_dim,
             bounds: spec.bounds(),
+            spec: spec.clone(),
             replay: Replay::new(cfg.buffer, n, obs_dim, act_dim),
             noise: OuNoise::new(n * act_dim, cfg.noise.theta),
             explore_rng: ChaCha8Rng::seed_from_u64(noise_seed),
@@ -210,11 +213,15 @@ impl<L: DdpgLearner> Trainer<L> {
     /// Holds a federation round (SPEC §6) every `cfg.round_every` steps or episodes: the
     /// agents are the clients, each sends the parameters `cfg.scope` selects, and those that
     /// took part blend towards the weighted mean.
-    pub fn with_federation(mut self, cfg: FederationConfig) -> Self {
+    /// A scope naming a head the action lacks is refused.
+    pub fn with_federation(mut self, cfg: FederationConfig) -> Result<Self, LearnError> {
+        cfg.scope
+            .check(&self.spec)
+            .map_err(|reason| LearnError::Config { key: "federation.scope".into(), reason })?;
         let n = self.n;
         self.federation =
             Some(Federation { cfg, deviation_sum: vec![0.0; n], deviation_steps: 0, since: 0, rounds: 0 });
-        self
+        Ok(self)
     }
 
     /// One federation round; `None` without federation.

@@ -7,6 +7,17 @@ use fireswarm_learn::{
 };
 use rand::{RngExt, SeedableRng};
 
+/// Five components in four heads, shaped like a UAV planner's action.
+fn spec() -> ActionSpec {
+    ActionSpec::from_ranges(&[
+        ("heading", 2, -1.0, 1.0),
+        ("v_d", 1, -1.0, 1.0),
+        ("k_phi", 1, 0.0, 1.0),
+        ("k_v", 1, 0.0, 1.0),
+    ])
+    .unwrap()
+}
+
 const OBS: usize = 4;
 
 fn cfg() -> DdpgConfig {
@@ -17,7 +28,7 @@ fn random_batch(n: usize, size: usize, seed: u64) -> Batch {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut v =
         |len: usize, lo: f32, hi: f32| (0..len).map(|_| rng.random_range(lo..hi)).collect::<Vec<f32>>();
-    let a = ActionSpec::fireswarm().dim();
+    let a = spec().dim();
     Batch {
         size,
         obs: v(n * size * OBS, -1.0, 1.0),
@@ -51,7 +62,7 @@ fn max_abs_diff(a: &NamedTensor, b: &NamedTensor) -> f32 {
 #[test]
 fn stacked_agents_update_exactly_like_separate_agents() {
     let n = 3;
-    let spec = ActionSpec::fireswarm();
+    let spec = spec();
     let mut stacked = CandleDdpg::new(n, OBS, spec.clone(), cfg(), 7).unwrap();
     let initial = stacked.state().unwrap();
     let mut singles: Vec<CandleDdpg> = (0..n)
@@ -86,8 +97,7 @@ fn stacked_agents_update_exactly_like_separate_agents() {
 
 #[test]
 fn soft_update_with_tau_one_copies_the_online_networks() {
-    let mut l =
-        CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), DdpgConfig { tau: 1.0, ..cfg() }, 3).unwrap();
+    let mut l = CandleDdpg::new(2, OBS, spec(), DdpgConfig { tau: 1.0, ..cfg() }, 3).unwrap();
     l.update(&random_batch(2, 8, 1)).unwrap();
     let state = l.state().unwrap();
     for t in state.iter().filter(|t| t.name.starts_with("actor.") || t.name.starts_with("critic.")) {
@@ -95,7 +105,7 @@ fn soft_update_with_tau_one_copies_the_online_networks() {
         assert_eq!(t.data, target.data, "{}", t.name);
     }
     // With tau = 0.01 (the default) they separate.
-    let mut l = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 3).unwrap();
+    let mut l = CandleDdpg::new(2, OBS, spec(), cfg(), 3).unwrap();
     l.update(&random_batch(2, 8, 1)).unwrap();
     let state = l.state().unwrap();
     let w = state.iter().find(|t| t.name == "critic.l1.weight").unwrap();
@@ -106,7 +116,7 @@ fn soft_update_with_tau_one_copies_the_online_networks() {
 #[test]
 fn actions_respect_each_heads_range() {
     let n = 4;
-    let l = CandleDdpg::new(n, OBS, ActionSpec::fireswarm(), cfg(), 5).unwrap();
+    let l = CandleDdpg::new(n, OBS, spec(), cfg(), 5).unwrap();
     let obs: Vec<f32> = (0..n * OBS).map(|k| (k as f32 * 0.37).sin() * 5.0).collect();
     let mut out = vec![0.0; n * 5];
     l.act(&obs, &mut out).unwrap();
@@ -119,10 +129,10 @@ fn actions_respect_each_heads_range() {
 
 #[test]
 fn state_round_trips_and_bad_state_is_refused_without_change() {
-    let mut a = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 1).unwrap();
+    let mut a = CandleDdpg::new(2, OBS, spec(), cfg(), 1).unwrap();
     a.update(&random_batch(2, 8, 9)).unwrap();
     let saved = a.state().unwrap();
-    let mut b = CandleDdpg::new(2, OBS, ActionSpec::fireswarm(), cfg(), 2).unwrap();
+    let mut b = CandleDdpg::new(2, OBS, spec(), cfg(), 2).unwrap();
     b.load_state(&saved).unwrap();
     assert_eq!(b.state().unwrap(), saved);
     // Both continue identically.

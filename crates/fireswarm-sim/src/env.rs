@@ -38,6 +38,29 @@ pub const ACTION_DIM: usize = 5;
 /// Names of the action components, for errors and logs.
 pub const ACTION_NAMES: [&str; ACTION_DIM] = ["a0", "a1", "v_d", "K_phi", "K_v"];
 
+/// A group of action components with one range: the environment's action layout, which the
+/// learners are built from (one actor head each; federation scopes name them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionHead {
+    /// The head's name (`actor.head.NAME.*` in a learner's parameters).
+    pub name: &'static str,
+    /// Its components, in action order (names as in [`ACTION_NAMES`]).
+    pub components: &'static [&'static str],
+    /// Lowest value of each component.
+    pub low: f64,
+    /// Highest value of each component.
+    pub high: f64,
+}
+
+/// The action layout, head by head (SPEC §4): the heading correction, the speed set-point and
+/// the two gains.
+pub const ACTION_HEADS: [ActionHead; 4] = [
+    ActionHead { name: "heading", components: &["a0", "a1"], low: -1.0, high: 1.0 },
+    ActionHead { name: "v_d", components: &["v_d"], low: -1.0, high: 1.0 },
+    ActionHead { name: "k_phi", components: &["K_phi"], low: 0.0, high: 1.0 },
+    ActionHead { name: "k_v", components: &["K_v"], low: 0.0, high: 1.0 },
+];
+
 /// One agent's action (paper eq. 7–8): heading corrections `a0`, `a1` and speed set-point
 /// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
 pub type Action = [f64; ACTION_DIM];
@@ -552,6 +575,12 @@ impl FireSwarmEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_heads_list_every_action_component_once_in_order() {
+        let components: Vec<&str> = ACTION_HEADS.iter().flat_map(|h| h.components.iter().copied()).collect();
+        assert_eq!(components, ACTION_NAMES);
+    }
 
     #[test]
     fn corrections_turn_from_the_front_frame_into_the_world() {

@@ -34,7 +34,7 @@ pub mod seeds;
 pub mod shield;
 pub mod uav;
 
-pub use env::{Action, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM};
+pub use env::{Action, ActionHead, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM, ACTION_HEADS};
 pub use error::SimError;
 pub use metrics::{EpisodeMetrics, EpisodeRecorder};
 pub use scenario::Scenario;

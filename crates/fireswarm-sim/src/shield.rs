@@ -188,7 +188,10 @@ mod tests {
         assert_eq!(shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Push, dist), ShieldPush::default());
         let p = shield_push(&uavs, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist);
         // Predicted offset (0, -10): full push away from the other's side (-y is outward).
-        assert!(p.max_gains && (p.da.1 + 2.0).abs() < 1e-9 && p.da.0.abs() < 1e-9 && p.dv.abs() < 1e-9, "{p:?}");
+        assert!(
+            p.max_gains && (p.da.1 + 2.0).abs() < 1e-9 && p.da.0.abs() < 1e-9 && p.dv.abs() < 1e-9,
+            "{p:?}"
+        );
         // Flying apart: the closest approach is now, 100 m: nothing.
         let apart = [fly(0.0, 0.0, std::f64::consts::PI, 15.0), fly(100.0, 10.0, 0.0, 15.0)];
         let dist = |j: usize| (apart[0].x_m - apart[j].x_m).hypot(apart[0].y_m - apart[j].y_m);
