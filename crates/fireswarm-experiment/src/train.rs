@@ -13,7 +13,7 @@ use crate::{
     files,
     fleet_env::FleetEnv,
     tensorboard::EventWriter,
-    training_log::{columns, episode_values},
+    training_log::{columns, row, NOT_SCALARS},
 };
 
 /// The lines of `federation.jsonl` for rounds held by environment step `env_steps` (those a
@@ -95,23 +95,20 @@ pub fn train(
     for episode in trainer.episodes()..cfg.train.episodes {
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
         let m = fleet.last.take().context("the episode ended without metrics")?;
-        let values = episode_values(&log, &m, &uav, started.elapsed().as_secs_f64());
-        let row: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
-        writeln!(metrics, "{}", row.join(","))?;
+        let values = row(&log, &m, &uav, started.elapsed().as_secs_f64());
+        let cells: Vec<String> = values.iter().map(|(_, v)| format!("{v}")).collect();
+        writeln!(metrics, "{}", cells.join(","))?;
         if let Some(f) = rounds.as_mut() {
             for r in &log.rounds {
                 writeln!(f, "{}", serde_json::to_string(r)?)?;
             }
         }
-        // Every column but the counters and the clock, as train/NAME.
-        let tags: Vec<String> = header.iter().map(|h| format!("train/{h}")).collect();
-        let scalars: Vec<(&str, f64)> = tags
+        let tags: Vec<(String, f64)> = values
             .iter()
-            .zip(&values)
-            .zip(&header)
-            .filter(|(_, h)| !matches!(h.as_str(), "episode" | "env_steps" | "wall_s"))
-            .map(|((t, &v), _)| (t.as_str(), v))
+            .filter(|(name, _)| !NOT_SCALARS.contains(&name.as_str()))
+            .map(|(name, v)| (format!("train/{name}"), *v))
             .collect();
+        let scalars: Vec<(&str, f64)> = tags.iter().map(|(t, v)| (t.as_str(), *v)).collect();
         events.scalars(episode as i64, &scalars)?;
         on_episode(&log);
         if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
