@@ -64,7 +64,8 @@ pub const LOOKAHEAD_S: f64 = 4.0;
 /// `Firm` acts on the pair's closest approach within [`LOOKAHEAD_S`] at their present
 /// velocities instead of on where they are (`d` and the offset are the predicted ones: two
 /// UAVs closing fast are pushed apart before they are near), with `w = min(2, 4 (1 - d /
-/// radius_m))`, and flies both gains at their maximum while any push acts.
+/// radius_m))`, sends two UAVs nearly in line that fly toward each other each to its own right,
+/// and flies both gains at their maximum while any push acts.
 pub fn shield_push(
     uavs: &[UavState],
     i: usize,
@@ -109,8 +110,16 @@ pub fn shield_push(
         let d = d.max(1e-6);
         let along = ux * tangent.0 + uy * tangent.1;
         let lateral = ux * n.0 + uy * n.1;
+        let (vi, vj) = (velocity(&uavs[i]), velocity(other));
+        let head_on = rule == ShieldRule::Firm && vi.0 * vj.0 + vi.1 * vj.1 < 0.0;
         let side = if lateral.abs() > 0.2 {
             lateral.signum()
+        } else if head_on {
+            // Nearly in line and flying toward each other: each turns to its own right, so
+            // the two go to opposite sides.
+            let (s, c) = uavs[i].heading_rad.sin_cos();
+            let right = (s, -c);
+            (right.0 * n.0 + right.1 * n.1).signum()
         } else if along < 0.0 {
             1.0
         } else {
@@ -196,5 +205,16 @@ mod tests {
         let apart = [fly(0.0, 0.0, std::f64::consts::PI, 15.0), fly(100.0, 10.0, 0.0, 15.0)];
         let dist = |j: usize| (apart[0].x_m - apart[j].x_m).hypot(apart[0].y_m - apart[j].y_m);
         assert_eq!(shield_push(&apart, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist), ShieldPush::default());
+        // Exactly head-on along the tangent: each turns to its own right, to opposite sides.
+        let head_on = [fly(0.0, 0.0, 0.0, 15.0), fly(60.0, 0.0, std::f64::consts::PI, 15.0)];
+        let dist = |i: usize| {
+            move |j: usize| (head_on[i].x_m - head_on[j].x_m).hypot(head_on[i].y_m - head_on[j].y_m)
+        };
+        let (a, b) = (
+            shield_push(&head_on, 0, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(0)),
+            shield_push(&head_on, 1, (1.0, 0.0), 40.0, ShieldRule::Firm, dist(1)),
+        );
+        // UAV 0 flies +x: its right is -y; UAV 1 flies -x: its right is +y.
+        assert!(a.da.1 < -1.0 && b.da.1 > 1.0, "{a:?} {b:?}");
     }
 }
