@@ -14,6 +14,7 @@
 //! (the command line's exit code 2), naming the file or flag, the key and the reason.
 
 pub mod backend;
+pub mod comparison;
 pub mod config;
 pub mod curves;
 pub mod evaluation;

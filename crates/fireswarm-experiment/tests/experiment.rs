@@ -65,3 +65,39 @@ fn a_geometric_run_has_no_learner_sections() {
         "{toml}"
     );
 }
+
+#[test]
+fn a_comparison_runs_in_process_and_tabulates_over_seeds() {
+    use fireswarm_experiment::comparison::{compare, CompareRequest, Job};
+    let root = tempfile::tempdir().unwrap();
+    let request = CompareRequest {
+        scenario: "paper-3uav".into(),
+        set: vec!["env.duration_s=40".into(), "eval.episodes=1".into(), "ddpg.warmup_steps=20".into()],
+        methods: vec![Method::Geometric, Method::Ddpg],
+        seeds: 2,
+        first_seed: 5,
+        episodes: Some(1),
+        jobs: Some(2),
+        variants: Vec::new(),
+        out: Some(root.path().join("cmp")),
+        resume: false,
+        quiet: true,
+    };
+    // The runner a Python front end would give: the library's own run, in this process.
+    let runner = |job: &Job| {
+        let run =
+            RunRequest { set: job.set.clone(), seed: job.seed, ..RunRequest::new(&job.scenario, job.method) };
+        Experiment::load(&run)
+            .and_then(|e| e.run(&job.dir, job.resume, true))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    let out = compare(&request, &runner).unwrap();
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap()).unwrap();
+    assert_eq!(results["seeds"], serde_json::json!([5, 6]));
+    assert_eq!(results["runs"].as_array().unwrap().len(), 4);
+    let ddpg = Summary::read(&out.join(files::RUNS).join("ddpg-seed6")).unwrap();
+    assert_eq!((ddpg.method, ddpg.seed), (Method::Ddpg, 6));
+    assert!(std::fs::read_to_string(out.join(files::RESULTS_MD)).unwrap().contains("| ddpg |"));
+}

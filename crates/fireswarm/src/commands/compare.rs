@@ -1,379 +1,49 @@
-//! `fireswarm compare`: every method on every seed (and every config variant: a sweep), one
-//! `fireswarm run` process per core, then the paper's table over seeds (SPEC §8):
-//! `results.json`, `results.md` and pictures side by side, all in one folder written
-//! atomically. A killed comparison keeps its finished runs and continues with `--resume`.
+//! `fireswarm compare`: every method on every seed (and variant), one `fireswarm run`
+//! process per job (`fireswarm_experiment::comparison`), then the table over seeds.
 
-use std::{
-    path::{Path, PathBuf},
-    process::Command,
-    sync::{Arc, Mutex},
-};
+use std::process::Command;
 
-use anyhow::Context;
 use fireswarm_experiment::{
-    curves::{draw_bands, Columns},
+    comparison::{compare, CompareRequest, Job},
     files,
-    input::{self, bad},
-    plots, progress,
-    records::{round_bytes, Summary, Timing},
-    rundir::Staging,
-    stats::{mean_ci95, MeanCi},
-    LearnConfig, Method,
 };
-use serde::Serialize;
-use serde_json::Value;
 
 use crate::cli::CompareArgs;
 
-/// One run's figures.
-#[derive(Debug, Clone, Serialize)]
-struct SeedRow {
-    variant: String,
-    method: &'static str,
-    seed: u64,
-    spacing_cv: f64,
-    spacing_mean_over_d_des: f64,
-    spacing_mean_m: f64,
-    d_des_m: f64,
-    tracking_error_m: f64,
-    burned_fraction: f64,
-    avg_episode_reward: f64,
-    /// Near misses over the evaluation episodes.
-    near_misses: f64,
-    /// Evaluation episodes in which a UAV left the domain.
-    left_domain: f64,
-    /// Smallest separation of two UAVs in any evaluation episode, metres.
-    min_separation_m: f64,
-    /// Training CPU seconds per environment step (`null` for the geometric controller).
-    cpu_s_per_env_step: Option<f64>,
-    /// Mean parameter bytes exchanged per federation round (0 without federation).
-    bytes_per_round: f64,
-    training_wall_s: f64,
-}
-
-/// Figures over seeds for one method.
-#[derive(Debug, Clone, Serialize)]
-struct MethodResult {
-    variant: String,
-    method: &'static str,
-    seeds: usize,
-    spacing_cv: MeanCi,
-    spacing_mean_over_d_des: MeanCi,
-    tracking_error_m: MeanCi,
-    burned_fraction: MeanCi,
-    avg_episode_reward: MeanCi,
-    /// Seeds with a near miss or a UAV leaving the domain in any evaluation episode.
-    unsafe_seeds: usize,
-    min_separation_m: f64,
-    cpu_s_per_env_step: Option<MeanCi>,
-    bytes_per_round: MeanCi,
-}
-
-/// A named set of overrides.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-struct Variant {
-    name: String,
-    set: Vec<String>,
-}
-
-/// `NAME:KEY=VALUE;KEY=VALUE...`; the name becomes part of folder names.
-fn parse_variant(text: &str) -> anyhow::Result<Variant> {
-    let (name, sets) = text
-        .split_once(':')
-        .ok_or_else(|| bad(format!("--variant `{text}`: expected NAME:KEY=VALUE;KEY=VALUE...")))?;
-    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-        return Err(bad(format!("--variant `{text}`: the name must be letters, digits, `-` or `_`")));
-    }
-    let set = sets.split(';').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect();
-    Ok(Variant { name: name.to_string(), set })
-}
-
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
-    let methods: Vec<Method> = args.methods.iter().map(|m| m.0).collect();
-    let mut set = args.scenario.set.clone();
-    if let Some(k) = args.episodes {
-        set.push(format!("train.episodes={k}"));
-    }
-    // Everything is validated before any run starts.
-    let scenario = input::scenario(&args.scenario.scenario, &set)?;
-    if methods.is_empty() || args.seeds == 0 {
-        return Err(bad("--methods and --seeds: need at least one method and one seed"));
-    }
-    let named = !args.variants.is_empty();
-    let variants: Vec<Variant> = if named {
-        args.variants.iter().map(|v| parse_variant(v)).collect::<anyhow::Result<_>>()?
-    } else {
-        vec![Variant { name: String::new(), set: Vec::new() }]
+    let request = CompareRequest {
+        scenario: args.scenario.scenario,
+        set: args.scenario.set,
+        methods: args.methods.iter().map(|m| m.0).collect(),
+        seeds: args.seeds,
+        first_seed: args.first_seed,
+        episodes: args.episodes,
+        jobs: args.jobs,
+        variants: args.variants,
+        out: args.out,
+        resume: args.resume,
+        quiet: args.scenario.quiet,
     };
-    for (k, v) in variants.iter().enumerate() {
-        if variants[..k].iter().any(|w| w.name == v.name) {
-            return Err(bad(format!("--variant: the name `{}` is given twice", v.name)));
+    let exe = std::env::current_exe()?;
+    // Each run in its own process: one core each, and a crash stays in its run.
+    let runner = |job: &Job| -> Result<(), String> {
+        let mut cmd = Command::new(&exe);
+        cmd.arg("run").arg(&job.scenario).args(["--method", job.method.name()]);
+        cmd.arg("--seed").arg(job.seed.to_string()).arg("--out").arg(&job.dir).arg("--quiet");
+        for s in &job.set {
+            cmd.arg("--set").arg(s);
         }
-        let all: Vec<String> = set.iter().chain(&v.set).cloned().collect();
-        let scenario = input::scenario(&args.scenario.scenario, &all)?;
-        for &m in &methods {
-            if m.learns() {
-                LearnConfig::from_scenario(&scenario, m)?;
-            }
+        if job.resume {
+            cmd.arg("--resume");
         }
-    }
-    let out =
-        args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("compare-{}", scenario.name)));
-    let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds as u64).collect();
-    // What the runs depend on; a resumed comparison must ask for the same.
-    let request = serde_json::to_string_pretty(&serde_json::json!({
-        "scenario": scenario.to_toml(),
-        "set": set,
-        "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-        "seeds": seeds,
-        "variants": if named { serde_json::to_value(&variants)? } else { Value::Null },
-    }))?;
-    let (mut staging, resumed) = Staging::begin_or_resume(&out, "compare", args.resume)?;
-    // From here on the finished runs are worth keeping, whatever fails.
-    staging.keep_on_failure();
-    let dir = staging.path().to_path_buf();
-    if resumed {
-        if std::fs::read_to_string(dir.join(files::COMPARE)).ok().as_deref() != Some(request.as_str()) {
-            return Err(bad(format!(
-                "--resume: {} was started with another scenario, overrides, methods or seeds (see its compare.json)",
-                out.display()
-            )));
+        match cmd.output() {
+            Ok(o) if o.status.success() => Ok(()),
+            Ok(o) => Err(String::from_utf8_lossy(&o.stderr).trim().to_string()),
+            Err(e) => Err(e.to_string()),
         }
-    } else {
-        if args.resume {
-            eprintln!("--resume: no interrupted comparison of {} found; starting afresh", out.display());
-        }
-        std::fs::write(dir.join(files::COMPARE), &request)?;
-    }
-    std::fs::create_dir_all(dir.join(files::RUNS))?;
-
-    let mut jobs: Vec<(&Variant, Method, u64)> = Vec::new();
-    for v in &variants {
-        for &m in &methods {
-            jobs.extend(seeds.iter().map(|&s| (v, m, s)));
-        }
-    }
-    let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let bar = progress::bar(jobs.len() as u64, "runs", args.scenario.quiet);
-    let exe = std::env::current_exe().context("finding the fireswarm executable")?;
-    let queue = Arc::new(Mutex::new(jobs.clone().into_iter()));
-    let failures = Arc::new(Mutex::new(Vec::new()));
-    std::thread::scope(|scope| {
-        for _ in 0..workers.max(1) {
-            let (queue, failures, bar) = (queue.clone(), failures.clone(), bar.clone());
-            let (exe, dir, args, set) = (&exe, &dir, &args, &set);
-            scope.spawn(move || loop {
-                let Some((variant, method, seed)) = queue.lock().expect("queue").next() else { break };
-                let run_dir = dir.join(files::RUNS).join(run_name(variant, method, seed));
-                let label = format!("{}{} seed {seed}", prefix(variant), method.name());
-                if run_dir.join(files::SUMMARY).is_file() {
-                    // Finished before an interruption (run folders appear whole).
-                    bar.inc(1);
-                    continue;
-                }
-                let mut cmd = Command::new(exe);
-                cmd.arg("run").arg(&args.scenario.scenario).args(["--method", method.name()]);
-                cmd.arg("--seed").arg(seed.to_string()).arg("--out").arg(&run_dir).arg("--quiet");
-                for s in set.iter().chain(&variant.set) {
-                    cmd.arg("--set").arg(s);
-                }
-                if resumed {
-                    cmd.arg("--resume");
-                }
-                match cmd.output() {
-                    Ok(o) if o.status.success() => {}
-                    Ok(o) => {
-                        let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
-                        failures.lock().expect("failures").push(format!("{label}: {err}"));
-                    }
-                    Err(e) => failures.lock().expect("failures").push(format!("{label}: {e}")),
-                }
-                bar.inc(1);
-            });
-        }
-    });
-    bar.finish_and_clear();
-    let failures = failures.lock().expect("failures");
-    if !failures.is_empty() {
-        anyhow::bail!("{} of {} runs failed:\n{}", failures.len(), jobs.len(), failures.join("\n"));
-    }
-
-    let rows: Vec<SeedRow> = jobs
-        .iter()
-        .map(|&(v, m, s)| read_row(&dir.join(files::RUNS).join(run_name(v, m, s)), &v.name, m, s))
-        .collect::<Result<_, _>>()?;
-    let results: Vec<MethodResult> =
-        variants.iter().flat_map(|v| methods.iter().map(|&m| over_seeds(&v.name, m, &rows))).collect();
-    let json = serde_json::json!({
-        "scenario": scenario.name,
-        "seeds": seeds,
-        "confidence": "95 % Student-t interval of the mean over seeds",
-        "methods": results,
-        "runs": rows,
-    });
-    std::fs::write(dir.join(files::RESULTS_JSON), serde_json::to_vec_pretty(&json)?)?;
-    std::fs::write(
-        dir.join(files::RESULTS_MD),
-        markdown(&scenario.name, scenario.config.fleet.n_uavs, &results, &seeds),
-    )?;
-    let panels: Vec<(String, PathBuf)> = variants
-        .iter()
-        .flat_map(|v| methods.iter().map(move |&m| (v, m)))
-        .map(|(v, m)| {
-            (format!("{}{}", prefix(v), m.name()), dir.join(files::RUNS).join(run_name(v, m, seeds[0])))
-        })
-        .collect();
-    plots::draw_comparison(&dir, &panels, &format!("{}, seed {}", scenario.name, seeds[0]))?;
-    let bars: Vec<(String, MeanCi)> =
-        results.iter().map(|r| (label(&r.variant, r.method), r.spacing_cv)).collect();
-    plots::draw_bars(
-        &dir,
-        "spacing_cv",
-        &format!("{}: spacing CV over {} seeds (95 % CI)", scenario.name, seeds.len()),
-        "spacing CV",
-        &bars,
-    )?;
-    // Training curves over seeds, for the learning methods.
-    let mut groups = Vec::new();
-    for v in &variants {
-        for &m in methods.iter().filter(|m| m.learns()) {
-            let runs = seeds
-                .iter()
-                .map(|&s| Columns::read(&dir.join(files::RUNS).join(run_name(v, m, s)).join(files::METRICS)))
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            groups.push((label(&v.name, m.name()), runs));
-        }
-    }
-    draw_bands(
-        &dir,
-        &groups,
-        &format!(
-            "{}: training over {} seeds (mean and 95 % CI, 10-episode moving average)",
-            scenario.name,
-            seeds.len()
-        ),
-    )?;
-    let out = staging.commit()?;
+    };
+    let out = compare(&request, &runner)?;
     print!("{}", std::fs::read_to_string(out.join(files::RESULTS_MD))?);
     println!("wrote {}", out.display());
     Ok(())
-}
-
-/// `VARIANT/` before a method's name, or nothing without variants.
-fn prefix(v: &Variant) -> String {
-    if v.name.is_empty() {
-        String::new()
-    } else {
-        format!("{}/", v.name)
-    }
-}
-
-fn label(variant: &str, method: &str) -> String {
-    if variant.is_empty() {
-        method.to_string()
-    } else {
-        format!("{variant}/{method}")
-    }
-}
-
-fn run_name(variant: &Variant, method: Method, seed: u64) -> String {
-    if variant.name.is_empty() {
-        format!("{}-seed{seed}", method.name())
-    } else {
-        format!("{}-{}-seed{seed}", variant.name, method.name())
-    }
-}
-
-fn read_row(dir: &Path, variant: &str, method: Method, seed: u64) -> anyhow::Result<SeedRow> {
-    let summary = Summary::read(dir)?;
-    let timing = Timing::read(dir)?;
-    let e = &summary.eval;
-    let bytes = round_bytes(dir)?;
-    let steps = timing.training_env_steps;
-    Ok(SeedRow {
-        variant: variant.to_string(),
-        method: method.name(),
-        seed,
-        spacing_cv: e.spacing_cv,
-        spacing_mean_over_d_des: e.spacing_mean_m / summary.d_des_m,
-        spacing_mean_m: e.spacing_mean_m,
-        d_des_m: summary.d_des_m,
-        tracking_error_m: e.tracking_error_m,
-        burned_fraction: e.burned_fraction,
-        avg_episode_reward: e.avg_episode_reward,
-        near_misses: e.near_misses as f64,
-        left_domain: e.left_domain as f64,
-        min_separation_m: e.min_separation_m,
-        cpu_s_per_env_step: (steps > 0).then(|| timing.training_cpu_s / steps as f64),
-        bytes_per_round: if bytes.is_empty() { 0.0 } else { bytes.iter().sum::<f64>() / bytes.len() as f64 },
-        training_wall_s: timing.training_s,
-    })
-}
-
-fn over_seeds(variant: &str, method: Method, rows: &[SeedRow]) -> MethodResult {
-    let mine: Vec<&SeedRow> =
-        rows.iter().filter(|r| r.method == method.name() && r.variant == variant).collect();
-    let stat = |f: &dyn Fn(&SeedRow) -> f64| mean_ci95(&mine.iter().map(|r| f(r)).collect::<Vec<_>>());
-    let cpu: Vec<f64> = mine.iter().filter_map(|r| r.cpu_s_per_env_step).collect();
-    MethodResult {
-        variant: variant.to_string(),
-        method: method.name(),
-        seeds: mine.len(),
-        spacing_cv: stat(&|r| r.spacing_cv),
-        spacing_mean_over_d_des: stat(&|r| r.spacing_mean_over_d_des),
-        tracking_error_m: stat(&|r| r.tracking_error_m),
-        burned_fraction: stat(&|r| r.burned_fraction),
-        avg_episode_reward: stat(&|r| r.avg_episode_reward),
-        unsafe_seeds: mine.iter().filter(|r| r.near_misses > 0.0 || r.left_domain > 0.0).count(),
-        min_separation_m: mine.iter().map(|r| r.min_separation_m).fold(f64::INFINITY, f64::min),
-        cpu_s_per_env_step: (!cpu.is_empty()).then(|| mean_ci95(&cpu)),
-        bytes_per_round: stat(&|r| r.bytes_per_round),
-    }
-}
-
-/// The paper's single-run figures (SPEC §8) for a fleet of `n`, per method.
-fn paper_figures(n: usize, method: &str) -> &'static str {
-    match (n, method) {
-        (3, "ddpg") => "spacing 75.9 / 111.0 / 96.6 m (std ≈ 14), reward −355.45",
-        (3, "weighted") => "spacing 90.7 / 96.6 / 94.6 m (std ≈ 2.5), reward −122.21",
-        (5, "ddpg") => "reward −871.89",
-        (5, "fedavg") => "reward −520.33",
-        (5, "weighted") => "spacing 212 / 220 / 237 / 202 / 221 m (d_des 243.4), reward −380.00",
-        (5, "vdn") => "spacing 190 / 260 / 173.1 / 236 / 232 m, reward −571.89, 10 % CPU",
-        _ => "—",
-    }
-}
-
-fn markdown(scenario: &str, n: usize, results: &[MethodResult], seeds: &[u64]) -> String {
-    let mut s = format!(
-        "# {scenario}: methods over {} seeds ({}–{})\n\nMean ± half-width of the 95 % confidence interval over seeds \
-         (Student t). The paper's figures are single runs, with a reward scale that cannot be recovered (SPEC §8): \
-         compare orderings and scale-free figures.\n\n",
-        seeds.len(),
-        seeds[0],
-        seeds[seeds.len() - 1]
-    );
-    s.push_str("| method | spacing CV | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | seeds with a near miss or departure | smallest separation (m) | training CPU µs / env step | bytes / round | paper (single run) |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for r in results {
-        let cpu = r
-            .cpu_s_per_env_step
-            .map_or("—".to_string(), |c| format!("{:.0} ± {:.0}", c.mean * 1e6, c.half_width * 1e6));
-        s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} / {} | {:.1} | {} | {:.0} | {} |\n",
-            label(&r.variant, r.method),
-            r.spacing_cv.show(3),
-            r.spacing_mean_over_d_des.show(2),
-            r.tracking_error_m.show(1),
-            r.burned_fraction.show(3),
-            r.avg_episode_reward.show(0),
-            r.unsafe_seeds,
-            r.seeds,
-            r.min_separation_m,
-            cpu,
-            r.bytes_per_round.mean,
-            paper_figures(n, r.method),
-        ));
-    }
-    s
 }
