@@ -10,6 +10,16 @@
 //! - [`records`], [`files`], [`training_log`]: the run folder's typed records, file names and
 //!   `metrics.csv` columns; [`plots`] and [`curves`] draw from those files.
 //!
+//! ```no_run
+//! use fireswarm_experiment::{Experiment, Method, RunRequest, Summary};
+//!
+//! let request = RunRequest { seed: 1, episodes: Some(50), ..RunRequest::new("paper-3uav", Method::Weighted) };
+//! let outcome = Experiment::load(&request)?.run("runs/demo".as_ref(), false, true)?;
+//! println!("{:.1} m", outcome.summary.eval.tracking_error_m);
+//! let again = Summary::read("runs/demo".as_ref())?; // the same record, to the bit
+//! # Ok::<(), anyhow::Error>(())
+//! ```
+//!
 //! The learner backend is chosen in [`backend`] alone. Bad input is an [`InputError`]
 //! (the command line's exit code 2), naming the file or flag, the key and the reason.
 
