@@ -31,20 +31,7 @@ fn ddpg(c: &mut Criterion) {
     let mut group = c.benchmark_group("ddpg");
     for n in [1usize, 3, 5] {
         let obs = 5 + n - 1;
-        let mut learner = CandleDdpg::new(
-            n,
-            obs,
-            ActionSpec::from_ranges(&[
-                ("heading", 2, -1.0, 1.0),
-                ("v_d", 1, -1.0, 1.0),
-                ("k_phi", 1, 0.0, 1.0),
-                ("k_v", 1, 0.0, 1.0),
-            ])
-            .unwrap(),
-            cfg,
-            1,
-        )
-        .unwrap();
+        let mut learner = CandleDdpg::new(n, obs, ActionSpec::example(), cfg, 1).unwrap();
         let b = batch(n, cfg.batch, obs);
         group.throughput(Throughput::Elements(n as u64));
         group

@@ -363,20 +363,7 @@ mod tests {
     fn gradients_match_autograd_with(mixer: Mixer, preact_l2: f64) {
         let (n, b, o) = (3, 16, 6);
         let cfg = DdpgConfig { mixer, preact_l2, ..DdpgConfig::default() };
-        let mut ddpg = CandleDdpg::new(
-            n,
-            o,
-            ActionSpec::from_ranges(&[
-                ("heading", 2, -1.0, 1.0),
-                ("v_d", 1, -1.0, 1.0),
-                ("k_phi", 1, 0.0, 1.0),
-                ("k_v", 1, 0.0, 1.0),
-            ])
-            .unwrap(),
-            cfg,
-            3,
-        )
-        .unwrap();
+        let mut ddpg = CandleDdpg::new(n, o, ActionSpec::example(), cfg, 3).unwrap();
         ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
         let a = ddpg.spec.dim();
         let (obs, act, next) = (tensor(&[n, b, o], 0.37), tensor(&[n, b, a], 0.71), tensor(&[n, b, o], 0.53));

@@ -74,6 +74,19 @@ impl ActionSpec {
         Ok(Self { heads })
     }
 
+    /// An example layout for tests and benchmarks: five components in four heads, a steering
+    /// pair and a speed in [-1, 1] and two gains in [0, 1] (the shape of a UAV planner's action;
+    /// the real one comes from the environment).
+    pub fn example() -> Self {
+        Self::from_ranges(&[
+            ("heading", 2, -1.0, 1.0),
+            ("v_d", 1, -1.0, 1.0),
+            ("k_phi", 1, 0.0, 1.0),
+            ("k_v", 1, 0.0, 1.0),
+        ])
+        .expect("valid ranges")
+    }
+
     /// Whether the spec has a head called `name`.
     pub fn has_head(&self, name: &str) -> bool {
         self.heads.iter().any(|h| h.name == name)

@@ -7,17 +7,6 @@ use fireswarm_learn::{
 };
 use rand::{RngExt, SeedableRng};
 
-/// Five components in four heads, shaped like a UAV planner's action.
-fn spec() -> ActionSpec {
-    ActionSpec::from_ranges(&[
-        ("heading", 2, -1.0, 1.0),
-        ("v_d", 1, -1.0, 1.0),
-        ("k_phi", 1, 0.0, 1.0),
-        ("k_v", 1, 0.0, 1.0),
-    ])
-    .unwrap()
-}
-
 const OBS: usize = 4;
 
 fn cfg() -> DdpgConfig {
@@ -28,7 +17,7 @@ fn random_batch(n: usize, size: usize, seed: u64) -> Batch {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut v =
         |len: usize, lo: f32, hi: f32| (0..len).map(|_| rng.random_range(lo..hi)).collect::<Vec<f32>>();
-    let a = spec().dim();
+    let a = ActionSpec::example().dim();
     Batch {
         size,
         obs: v(n * size * OBS, -1.0, 1.0),
@@ -62,7 +51,7 @@ fn max_abs_diff(a: &NamedTensor, b: &NamedTensor) -> f32 {
 #[test]
 fn stacked_agents_update_exactly_like_separate_agents() {
     let n = 3;
-    let spec = spec();
+    let spec = ActionSpec::example();
     let mut stacked = CandleDdpg::new(n, OBS, spec.clone(), cfg(), 7).unwrap();
     let initial = stacked.state().unwrap();
     let mut singles: Vec<CandleDdpg> = (0..n)
@@ -97,7 +86,7 @@ fn stacked_agents_update_exactly_like_separate_agents() {
 
 #[test]
 fn soft_update_with_tau_one_copies_the_online_networks() {
-    let mut l = CandleDdpg::new(2, OBS, spec(), DdpgConfig { tau: 1.0, ..cfg() }, 3).unwrap();
+    let mut l = CandleDdpg::new(2, OBS, ActionSpec::example(), DdpgConfig { tau: 1.0, ..cfg() }, 3).unwrap();
     l.update(&random_batch(2, 8, 1)).unwrap();
     let state = l.state().unwrap();
     for t in state.iter().filter(|t| t.name.starts_with("actor.") || t.name.starts_with("critic.")) {
@@ -105,7 +94,7 @@ fn soft_update_with_tau_one_copies_the_online_networks() {
         assert_eq!(t.data, target.data, "{}", t.name);
     }
     // With tau = 0.01 (the default) they separate.
-    let mut l = CandleDdpg::new(2, OBS, spec(), cfg(), 3).unwrap();
+    let mut l = CandleDdpg::new(2, OBS, ActionSpec::example(), cfg(), 3).unwrap();
     l.update(&random_batch(2, 8, 1)).unwrap();
     let state = l.state().unwrap();
     let w = state.iter().find(|t| t.name == "critic.l1.weight").unwrap();
@@ -116,7 +105,7 @@ fn soft_update_with_tau_one_copies_the_online_networks() {
 #[test]
 fn actions_respect_each_heads_range() {
     let n = 4;
-    let l = CandleDdpg::new(n, OBS, spec(), cfg(), 5).unwrap();
+    let l = CandleDdpg::new(n, OBS, ActionSpec::example(), cfg(), 5).unwrap();
     let obs: Vec<f32> = (0..n * OBS).map(|k| (k as f32 * 0.37).sin() * 5.0).collect();
     let mut out = vec![0.0; n * 5];
     l.act(&obs, &mut out).unwrap();
@@ -129,10 +118,10 @@ fn actions_respect_each_heads_range() {
 
 #[test]
 fn state_round_trips_and_bad_state_is_refused_without_change() {
-    let mut a = CandleDdpg::new(2, OBS, spec(), cfg(), 1).unwrap();
+    let mut a = CandleDdpg::new(2, OBS, ActionSpec::example(), cfg(), 1).unwrap();
     a.update(&random_batch(2, 8, 9)).unwrap();
     let saved = a.state().unwrap();
-    let mut b = CandleDdpg::new(2, OBS, spec(), cfg(), 2).unwrap();
+    let mut b = CandleDdpg::new(2, OBS, ActionSpec::example(), cfg(), 2).unwrap();
     b.load_state(&saved).unwrap();
     assert_eq!(b.state().unwrap(), saved);
     // Both continue identically.
@@ -163,7 +152,7 @@ fn learns_pendulum() {
         noise: NoiseConfig { decay_steps: steps, ..NoiseConfig::default() },
         ..DdpgConfig::default()
     };
-    let spec = Pendulum::action_spec();
+    let spec = Pendulum::action_ActionSpec::example();
     let learner = CandleDdpg::new(1, 3, spec.clone(), cfg, 1000).unwrap();
     let mut trainer = Trainer::new(learner, 3, &spec, cfg, 2000, 3000);
     let mut env = Pendulum::default();
@@ -180,7 +169,7 @@ fn learns_pendulum() {
 #[test]
 fn a_trainer_restored_between_episodes_continues_bit_for_bit() {
     let cfg = DdpgConfig { warmup_steps: 150, buffer: 1000, batch: 32, ..DdpgConfig::default() };
-    let spec = Pendulum::action_spec();
+    let spec = Pendulum::action_ActionSpec::example();
     let make = || Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
     let mut env = Pendulum::default();
     let mut straight = make();
@@ -247,7 +236,7 @@ fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
             gamma: 0.75,
             ..DdpgConfig::default()
         };
-        let spec = Pendulum::action_spec();
+        let spec = Pendulum::action_ActionSpec::example();
         let mut trainer =
             Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
         let log = trainer.train_episode(&mut CrashAtOnce, 0).unwrap();

@@ -44,13 +44,7 @@ fn cfg() -> DdpgConfig {
 }
 
 fn trainer(fed: FederationConfig) -> Trainer<CandleDdpg> {
-    let spec = ActionSpec::from_ranges(&[
-        ("heading", 2, -1.0, 1.0),
-        ("v_d", 1, -1.0, 1.0),
-        ("k_phi", 1, 0.0, 1.0),
-        ("k_v", 1, 0.0, 1.0),
-    ])
-    .unwrap();
+    let spec = ActionSpec::example();
     Trainer::new(CandleDdpg::new(N, OBS, spec.clone(), cfg(), 1).unwrap(), OBS, &spec, cfg(), 2, 3)
         .with_federation(fed)
         .unwrap()

@@ -83,16 +83,16 @@ pub fn shield_push(
         let (s, c) = u.heading_rad.sin_cos();
         (u.speed_mps * c, u.speed_mps * s)
     };
+    let vi = velocity(&uavs[i]);
     for (j, other) in uavs.iter().enumerate() {
         if j == i {
             continue;
         }
-        let now = distance(j);
         let (mut ox, mut oy) = (uavs[i].x_m - other.x_m, uavs[i].y_m - other.y_m);
-        let mut d = now;
+        let mut d = distance(j);
+        let vj = if rule == ShieldRule::Firm { velocity(other) } else { (0.0, 0.0) };
         if rule == ShieldRule::Firm {
-            let ((vx, vy), (wx, wy)) = (velocity(&uavs[i]), velocity(other));
-            let (rx, ry) = (vx - wx, vy - wy);
+            let (rx, ry) = (vi.0 - vj.0, vi.1 - vj.1);
             let rr = rx * rx + ry * ry;
             let tau = if rr > 1e-12 { (-(ox * rx + oy * ry) / rr).clamp(0.0, LOOKAHEAD_S) } else { 0.0 };
             let (px, py) = (ox + rx * tau, oy + ry * tau);
@@ -110,16 +110,14 @@ pub fn shield_push(
         let d = d.max(1e-6);
         let along = ux * tangent.0 + uy * tangent.1;
         let lateral = ux * n.0 + uy * n.1;
-        let (vi, vj) = (velocity(&uavs[i]), velocity(other));
         let head_on = rule == ShieldRule::Firm && vi.0 * vj.0 + vi.1 * vj.1 < 0.0;
         let side = if lateral.abs() > 0.2 {
             lateral.signum()
         } else if head_on {
             // Nearly in line and flying toward each other: each turns to its own right, so
             // the two go to opposite sides.
-            let (s, c) = uavs[i].heading_rad.sin_cos();
-            let right = (s, -c);
-            (right.0 * n.0 + right.1 * n.1).signum()
+            // Right of the velocity (vx, vy) is (vy, -vx).
+            (vi.1 * n.0 - vi.0 * n.1).signum()
         } else if along < 0.0 {
             1.0
         } else {
