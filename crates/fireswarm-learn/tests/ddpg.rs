@@ -152,7 +152,7 @@ fn learns_pendulum() {
         noise: NoiseConfig { decay_steps: steps, ..NoiseConfig::default() },
         ..DdpgConfig::default()
     };
-    let spec = Pendulum::action_ActionSpec::example();
+    let spec = Pendulum::action_spec();
     let learner = CandleDdpg::new(1, 3, spec.clone(), cfg, 1000).unwrap();
     let mut trainer = Trainer::new(learner, 3, &spec, cfg, 2000, 3000);
     let mut env = Pendulum::default();
@@ -169,7 +169,7 @@ fn learns_pendulum() {
 #[test]
 fn a_trainer_restored_between_episodes_continues_bit_for_bit() {
     let cfg = DdpgConfig { warmup_steps: 150, buffer: 1000, batch: 32, ..DdpgConfig::default() };
-    let spec = Pendulum::action_ActionSpec::example();
+    let spec = Pendulum::action_spec();
     let make = || Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
     let mut env = Pendulum::default();
     let mut straight = make();
@@ -236,7 +236,7 @@ fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
             gamma: 0.75,
             ..DdpgConfig::default()
         };
-        let spec = Pendulum::action_ActionSpec::example();
+        let spec = Pendulum::action_spec();
         let mut trainer =
             Trainer::new(CandleDdpg::new(1, 3, spec.clone(), cfg, 1).unwrap(), 3, &spec, cfg, 2, 3);
         let log = trainer.train_episode(&mut CrashAtOnce, 0).unwrap();
