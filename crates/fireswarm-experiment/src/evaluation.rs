@@ -44,6 +44,9 @@ pub struct EvalSummary {
     /// The smallest separation of two UAVs in any episode, metres (`null` for one UAV).
     #[serde(deserialize_with = "fireswarm_sim::metrics::null_as_infinity")]
     pub min_separation_m: f64,
+    /// Agent-steps whose commands the collision avoidance replaced, summed over episodes.
+    #[serde(default)]
+    pub avoided_steps: usize,
     /// Episodes that ended because a UAV left the domain.
     pub left_domain: usize,
     /// Episodes averaged.
@@ -65,6 +68,7 @@ pub fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
         avg_team_return: mean(&|m| m.team_return),
         near_misses: episodes.iter().map(|m| m.near_misses).sum(),
         min_separation_m: episodes.iter().map(|m| m.min_separation_m).fold(f64::INFINITY, f64::min),
+        avoided_steps: episodes.iter().map(|m| m.avoided_steps).sum(),
         left_domain: episodes.iter().filter(|m| matches!(m.event, Some(Event::LeftDomain { .. }))).count(),
         episodes: episodes.len(),
     }

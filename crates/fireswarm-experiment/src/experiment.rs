@@ -317,6 +317,12 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
             c.env.shield_m
         ));
     }
+    if c.env.avoid_horizon_s > 0.0 {
+        out.push(format!(
+            "collision avoidance: commands flown {} s ahead, evasive ones below {} m predicted separation",
+            c.env.avoid_horizon_s, c.env.avoid_floor_m
+        ));
+    }
     if c.uav.gain_min > 0.0 {
         out.push(format!("gains K_phi, K_v on [{}, 1] 1/s instead of [0, 1]", c.uav.gain_min));
     }

@@ -150,6 +150,7 @@ mod tests {
             coverage: 0.5,
             near_misses: 0,
             min_separation_m: f64::INFINITY,
+            avoided_steps: 0,
             event: None,
         };
         let s = Summary {

@@ -34,6 +34,7 @@ pub fn row(log: &EpisodeLog, m: &EpisodeMetrics, uav: &UavConfig, wall_s: f64) -
     put("burned_fraction", m.burned_fraction);
     put("near_misses", m.near_misses as f64);
     put("min_separation_m", m.min_separation_m);
+    put("avoided_steps", m.avoided_steps as f64);
     put("left_domain", flag(matches!(m.event, Some(Event::LeftDomain { .. }))));
     put("terminated", flag(log.terminated));
     put("critic_loss", log.critic_loss);
@@ -86,6 +87,7 @@ pub fn columns(n: usize) -> Vec<String> {
         coverage: 0.0,
         near_misses: 0,
         min_separation_m: 0.0,
+        avoided_steps: 0,
         event: None,
     };
     row(&log, &m, &UavConfig::default(), 0.0).into_iter().map(|(name, _)| name).collect()

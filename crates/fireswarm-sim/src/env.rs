@@ -7,7 +7,8 @@
 //!    safety shield's push (`shield::shield_push`) is added, from the positions before the step;
 //! 2. the planner turns it into set-points: `phi_d = atan2(U T_y + a1, U T_x + a0)` with the
 //!    front tangent `T` at the UAV, `v_d` mapped from [-1, 1] onto `[v_min, v_max]`, gains
-//!    `K_phi`, `K_v` in [0, 1] (1/s);
+//!    `K_phi`, `K_v` in [0, 1] (1/s); with `env.avoid_horizon_s > 0` every UAV's commands are
+//!    flown ahead and a pair predicted to come too close gets evasive ones (`avoid`);
 //! 3. the low-level controller and the unicycle run for `dt_s` in `substeps` sub-steps;
 //! 4. the fire clock advances, `d_des` is updated (`coverage`), the fire is sampled at the new
 //!    positions and the reward of paper eq. 10 is computed on the new state, distances in
@@ -23,6 +24,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
+    avoid::{Avoidance, Horizon},
     error::SimError,
     scenario::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
@@ -153,6 +155,8 @@ pub struct AgentInfo {
     pub heading_setpoint_rad: f64,
     /// Desired speed of this step, m/s.
     pub speed_setpoint_mps: f64,
+    /// The collision avoidance (`env.avoid_horizon_s`) replaced this UAV's commands.
+    pub avoided: bool,
 }
 
 /// What `step` returns, borrowed from the environment's own buffers (no allocation per step).
@@ -188,6 +192,8 @@ pub struct FireSwarmEnv {
     obs_dim: usize,
     uavs: Vec<UavState>,
     commands: Vec<Command>,
+    avoidance: Avoidance,
+    avoided: Vec<bool>,
     samples: Vec<FireSample>,
     distances: Vec<f64>,
     observations: Vec<f32>,
@@ -227,6 +233,8 @@ impl FireSwarmEnv {
             obs_dim,
             uavs: vec![UavState { x_m: 0.0, y_m: 0.0, heading_rad: 0.0, speed_mps: 0.0 }; n],
             commands: vec![Command { heading_rad: 0.0, speed_mps: 0.0, k_phi: 0.0, k_v: 0.0 }; n],
+            avoidance: Avoidance::default(),
+            avoided: vec![false; n],
             samples: vec![FireSample { phi_m: 0.0, grad: (0.0, 0.0), tangent: (0.0, 0.0) }; n],
             distances: vec![0.0; n * n],
             observations: vec![0.0; n * obs_dim],
@@ -392,7 +400,13 @@ impl FireSwarmEnv {
                 k_v: gain(a[4]),
             };
         }
+        if self.env.avoid_horizon_s > 0.0 {
+            let horizon =
+                Horizon { steps: self.env.avoid_substeps(), h_s: h, floor_m: self.env.avoid_floor_m };
+            self.avoidance.apply(&self.uavs, &mut self.commands, &u, horizon, &mut self.avoided);
+        }
         for (i, cmd) in self.commands.iter().enumerate() {
+            self.infos[i].avoided = self.avoided[i];
             for _ in 0..self.env.substeps {
                 self.uavs[i].advance(cmd, &u, h);
             }

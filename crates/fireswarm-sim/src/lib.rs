@@ -23,6 +23,7 @@
 //! }
 //! ```
 
+pub mod avoid;
 pub mod budget;
 pub mod env;
 pub mod error;

@@ -40,6 +40,10 @@ pub struct EpisodeMetrics {
     /// written as `null` in JSON).
     #[serde(deserialize_with = "null_as_infinity")]
     pub min_separation_m: f64,
+    /// Agent-steps whose commands the collision avoidance replaced (`env.avoid_horizon_s`),
+    /// whole episode.
+    #[serde(default)]
+    pub avoided_steps: usize,
     /// What ended the episode early, if anything.
     pub event: Option<crate::env::Event>,
 }
@@ -63,6 +67,7 @@ pub struct EpisodeRecorder {
     steps: usize,
     near_misses: usize,
     min_separation_m: f64,
+    avoided_steps: usize,
     event: Option<crate::env::Event>,
 }
 
@@ -84,6 +89,7 @@ impl EpisodeRecorder {
             steps: 0,
             near_misses: 0,
             min_separation_m: f64::INFINITY,
+            avoided_steps: 0,
             event: None,
         }
     }
@@ -97,6 +103,7 @@ impl EpisodeRecorder {
         }
         self.burned_steps += out.infos.iter().filter(|i| i.in_burned).count();
         self.near_misses += out.new_near_misses;
+        self.avoided_steps += out.infos.iter().filter(|i| i.avoided).count();
         self.min_separation_m = self.min_separation_m.min(out.min_separation_m);
         self.event = self.event.or(out.event);
         // An episode cut short still reports its last steps: the window is the final
@@ -132,6 +139,7 @@ impl EpisodeRecorder {
             coverage: coverage(env, self.cfg.coverage_radius_m),
             near_misses: self.near_misses,
             min_separation_m: self.min_separation_m,
+            avoided_steps: self.avoided_steps,
             event: self.event,
         }
     }

@@ -158,6 +158,13 @@ pub struct EnvConfig {
     pub shield_m: f64,
     /// How hard the shield acts: `"push"` (default) or `"firm"` (`ShieldRule`).
     pub shield_rule: ShieldRule,
+    /// Collision avoidance look-ahead, seconds: before each step every UAV's commands are
+    /// flown this far ahead, and a pair predicted to come closer than `avoid_floor_m` gets
+    /// evasive commands (`avoid::Avoidance`), whatever the policy. Not in the paper; 0 turns it
+    /// off. Default 0.
+    pub avoid_horizon_s: f64,
+    /// Predicted separation the avoidance keeps, metres. Default 15.
+    pub avoid_floor_m: f64,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
 }
@@ -175,6 +182,8 @@ impl Default for EnvConfig {
             action_frame: ActionFrame::World,
             shield_m: 0.0,
             shield_rule: ShieldRule::Push,
+            avoid_horizon_s: 0.0,
+            avoid_floor_m: 15.0,
             extra_obs: Vec::new(),
         }
     }
@@ -184,6 +193,11 @@ impl EnvConfig {
     /// Steps in an episode.
     pub fn max_steps(&self) -> usize {
         (self.duration_s / self.dt_s).round() as usize
+    }
+
+    /// Integration sub-steps the collision avoidance flies ahead (0: off).
+    pub fn avoid_substeps(&self) -> usize {
+        (self.avoid_horizon_s / (self.dt_s / self.substeps as f64)).ceil() as usize
     }
 }
 
@@ -518,6 +532,24 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
     non_negative("env.shield_m", e.shield_m)?;
+    non_negative("env.avoid_floor_m", e.avoid_floor_m)?;
+    if !(e.avoid_horizon_s.is_finite() && (0.0..=MAX_AVOID_HORIZON_S).contains(&e.avoid_horizon_s)) {
+        return Err((
+            "env.avoid_horizon_s",
+            format!("must be between 0 and {MAX_AVOID_HORIZON_S} s, got {}", e.avoid_horizon_s),
+        ));
+    }
+    if e.avoid_substeps() > MAX_AVOID_SUBSTEPS {
+        return Err((
+            "env.avoid_horizon_s",
+            format!(
+                "{} s is {} integration sub-steps of dt_s / substeps, more than the {MAX_AVOID_SUBSTEPS} \
+                 the avoidance may fly ahead",
+                e.avoid_horizon_s,
+                e.avoid_substeps()
+            ),
+        ));
+    }
     let r = &c.reward;
     for (k, v) in
         [("reward.g1", r.g1), ("reward.g2", r.g2), ("reward.g3", r.g3), ("reward.c_burned", r.c_burned)]
@@ -578,6 +610,10 @@ pub const MAX_STEPS: usize = 1_000_000;
 pub const MAX_SOLVER_STEPS: f64 = 1e5;
 /// Most integration sub-steps per environment step.
 pub const MAX_SUBSTEPS: usize = 1000;
+/// Longest collision-avoidance look-ahead, seconds.
+pub const MAX_AVOID_HORIZON_S: f64 = 60.0;
+/// Most integration sub-steps the collision avoidance flies ahead.
+pub const MAX_AVOID_SUBSTEPS: usize = 1000;
 
 #[cfg(test)]
 mod tests {
