@@ -26,6 +26,11 @@ pub struct Avoidance {
     cands: [Vec<Command>; 2],
     cand_paths: [Vec<(f64, f64)>; 2],
     resolved: Vec<bool>,
+    /// Per pair `a * n + b`: close enough now to come under the floor within the horizon
+    /// whatever the commands.
+    reachable: Vec<bool>,
+    /// Per UAV: in a reachable pair (its path is flown).
+    involved: Vec<bool>,
 }
 
 /// The prediction: `steps` sub-steps of `h_s` seconds each, and the floor, metres.
@@ -57,8 +62,29 @@ impl Avoidance {
         if n < 2 || k == 0 {
             return;
         }
+        // No UAV is faster than v_max: farther apart than twice its flight over the horizon
+        // plus the floor, no commands bring a pair under the floor. Most pairs of a fleet in
+        // formation are, and cost nothing more.
+        let reach = 2.0 * limits.v_max_mps * k as f64 * horizon.h_s + horizon.floor_m;
+        self.reachable.clear();
+        self.reachable.resize(n * n, false);
+        self.involved.clear();
+        self.involved.resize(n, false);
+        for a in 0..n {
+            for b in a + 1..n {
+                let (p, q) = (&uavs[a], &uavs[b]);
+                if (p.x_m - q.x_m).hypot(p.y_m - q.y_m) < reach {
+                    self.reachable[a * n + b] = true;
+                    self.involved[a] = true;
+                    self.involved[b] = true;
+                }
+            }
+        }
+        if !self.involved.iter().any(|&i| i) {
+            return;
+        }
         self.paths.resize(n * k, (0.0, 0.0));
-        for i in 0..n {
+        for i in (0..n).filter(|&i| self.involved[i]) {
             fly(uavs[i], &commands[i], limits, horizon.h_s, &mut self.paths[i * k..(i + 1) * k]);
         }
         self.resolved.clear();
@@ -80,7 +106,7 @@ impl Avoidance {
         let mut closest = floor_m;
         for a in 0..n {
             for b in a + 1..n {
-                if self.resolved[a * n + b] {
+                if self.resolved[a * n + b] || !self.reachable[a * n + b] {
                     continue;
                 }
                 let d = min_distance(&self.paths[a * k..(a + 1) * k], &self.paths[b * k..(b + 1) * k]);
@@ -114,11 +140,13 @@ impl Avoidance {
                 fly(uavs[i], cmd, limits, horizon.h_s, &mut self.cand_paths[side][c * k..(c + 1) * k]);
             }
         }
-        // Each candidate's clearance from the UAVs other than the pair.
+        // Each candidate's clearance from the UAVs other than the pair that it can reach.
+        let me = [a, b];
+        let reachable = |i: usize, j: usize| self.reachable[i.min(j) * n + i.max(j)];
         let clearance = |side: usize, c: usize, paths: &[(f64, f64)], cand_paths: &[Vec<(f64, f64)>; 2]| {
             let p = &cand_paths[side][c * k..(c + 1) * k];
             (0..n)
-                .filter(|&j| j != a && j != b)
+                .filter(|&j| j != a && j != b && reachable(me[side], j))
                 .map(|j| min_distance(p, &paths[j * k..(j + 1) * k]))
                 .fold(f64::INFINITY, f64::min)
         };
