@@ -240,7 +240,8 @@ fn draw_band_panels<DB: DrawingBackend>(
         if all.is_empty() {
             continue;
         }
-        let pad = 0.05 * (y1 - y0).max(1e-9);
+        // A flat series (no near miss in any episode) gets an axis the labels can tell apart.
+        let pad = if y1 - y0 > 1e-9 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", 18))
             .margin(10)

@@ -355,7 +355,8 @@ fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
     let Some((x0, x1, y0, y1)) = extent(series.iter().flatten().copied()) else {
         return (0.0, 1.0, 0.0, 1.0);
     };
-    let pad = 0.05 * (y1 - y0).max(1e-6);
+    // A flat series gets an axis the labels can tell apart.
+    let pad = if y1 - y0 > 1e-6 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
     (x0, x1.max(x0 + 1e-6), y0 - pad, y1 + pad)
 }
 
