@@ -1,5 +1,6 @@
-//! Environment speed: agent-steps per second for the 5-UAV built-in scenario on its
-//! precomputed fire, one core, constant actions (the policy's cost is not counted).
+//! Environment speed: agent-steps per second for the built-in scenarios on their precomputed
+//! fire, one core, constant actions (the policy's cost is not counted); paper-5uav also with
+//! its collision avoidance off, to show what the avoidance costs.
 //! `cargo bench -p fireswarm-sim --bench env`
 #![allow(missing_docs)]
 
@@ -9,8 +10,12 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use fireswarm_sim::{FireSwarmEnv, Scenario};
 
 fn env_step(c: &mut Criterion) {
-    for name in ["paper-3uav", "paper-5uav"] {
-        let scenario = Scenario::builtin(name).unwrap();
+    for (name, avoidance) in [("paper-3uav", true), ("paper-5uav", true), ("paper-5uav", false)] {
+        let mut scenario = Scenario::builtin(name).unwrap();
+        if !avoidance {
+            scenario.config.env.avoid_horizon_s = 0.0;
+        }
+        let name = if avoidance { name.to_string() } else { format!("{name}_no_avoidance") };
         let fire = Arc::new(scenario.fire_history(&mut |_| {}));
         let mut env = FireSwarmEnv::new(&scenario, fire);
         let n = env.n_agents();
