@@ -47,8 +47,8 @@ pub struct Horizon {
 impl Avoidance {
     /// Replaces the commands of UAVs predicted to come closer than `horizon.floor_m` and sets
     /// `changed[i]` for each UAV whose command was replaced. Pairs are taken worst first; each
-    /// candidate pair of commands is checked against every other UAV's predicted path, so a
-    /// resolution does not fly into a third UAV.
+    /// candidate pair of commands is checked against the predicted path of every other UAV
+    /// close enough to matter, so a resolution does not fly into a third UAV.
     pub fn apply(
         &mut self,
         uavs: &[UavState],
