@@ -1,6 +1,7 @@
 //! Environment speed: agent-steps per second for the built-in scenarios on their precomputed
-//! fire, one core, constant actions (the policy's cost is not counted); paper-5uav also with
-//! its collision avoidance off, to show what the avoidance costs.
+//! fire, one core, constant actions (the policy's cost is not counted); paper-5uav also
+//! without its collision avoidance and without any of the learning recipe's opt-ins, to show
+//! what each costs.
 //! `cargo bench -p fireswarm-sim --bench env`
 #![allow(missing_docs)]
 
@@ -10,12 +11,26 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use fireswarm_sim::{FireSwarmEnv, Scenario};
 
 fn env_step(c: &mut Criterion) {
-    for (name, avoidance) in [("paper-3uav", true), ("paper-5uav", true), ("paper-5uav", false)] {
+    // The built-ins as they are; paper-5uav without its collision avoidance; and with none of
+    // the learning recipe's opt-ins (the paper's environment: no shield, no avoidance, no extra
+    // observations, world-frame corrections).
+    for (name, variant) in [
+        ("paper-3uav", ""),
+        ("paper-5uav", ""),
+        ("paper-5uav", "_no_avoidance"),
+        ("paper-5uav", "_paper_env"),
+    ] {
         let mut scenario = Scenario::builtin(name).unwrap();
-        if !avoidance {
-            scenario.config.env.avoid_horizon_s = 0.0;
+        let env = &mut scenario.config.env;
+        if !variant.is_empty() {
+            env.avoid_horizon_s = 0.0;
         }
-        let name = if avoidance { name.to_string() } else { format!("{name}_no_avoidance") };
+        if variant == "_paper_env" {
+            env.shield_m = 0.0;
+            env.extra_obs.clear();
+            env.action_frame = fireswarm_sim::scenario::ActionFrame::World;
+        }
+        let name = format!("{name}{variant}");
         let fire = Arc::new(scenario.fire_history(&mut |_| {}));
         let mut env = FireSwarmEnv::new(&scenario, fire);
         let n = env.n_agents();
