@@ -271,24 +271,28 @@ fn geometric_controller_keeps_a_large_fleet_from_colliding() {
     assert!(crashed > 0, "the test should exercise the separation term");
 }
 
+/// Flies the tangent at one speed with full gains: twelve of them converge onto the front.
+struct Tangent;
+
+impl Policy for Tangent {
+    fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [fireswarm_sim::Action]) {
+        actions.fill([0.0, 0.0, 0.0, 1.0, 1.0]);
+    }
+}
+
+/// Twelve UAVs started 10 m apart on the small scenario, with `extra` overrides.
+fn crowded(extra: &str) -> (Scenario, FireSwarmEnv) {
+    let set = ["fleet.n_uavs=12".to_string(), "fleet.spacing_m=10".to_string(), extra.to_string()];
+    let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let env = FireSwarmEnv::new(&s, fire);
+    (s, env)
+}
+
 #[test]
 fn the_shield_keeps_a_tangent_following_fleet_apart() {
-    // Twelve UAVs that only follow the tangent at one speed converge onto the front together.
-    struct Tangent;
-    impl Policy for Tangent {
-        fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [fireswarm_sim::Action]) {
-            actions.fill([0.0, 0.0, 0.0, 1.0, 1.0]);
-        }
-    }
     let near_misses = |shield: &str| {
-        let set = [
-            "fleet.n_uavs=12".to_string(),
-            "fleet.spacing_m=10".to_string(),
-            format!("env.shield_m={shield}"),
-        ];
-        let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
-        let fire = Arc::new(s.fire_history(&mut |_| {}));
-        let mut env = FireSwarmEnv::new(&s, fire);
+        let (s, mut env) = crowded(&format!("env.shield_m={shield}"));
         (0..3)
             .map(|seed| play_episode(&mut env, &mut Tangent, seed, s.config.eval, 0, &mut |_| {}).unwrap())
             .map(|m| (m.near_misses, m.min_separation_m))
@@ -303,36 +307,19 @@ fn the_shield_keeps_a_tangent_following_fleet_apart() {
 
 #[test]
 fn collision_avoidance_keeps_a_converging_fleet_above_its_floor() {
-    // Twelve UAVs started 10 m apart that all fly the tangent at one speed, and a random policy
-    // on the same start: without avoidance both have near misses, with it none.
-    struct Tangent;
-    impl Policy for Tangent {
-        fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [fireswarm_sim::Action]) {
-            actions.fill([0.0, 0.0, 0.0, 1.0, 1.0]);
-        }
-    }
+    // The crowded start with the tangent policy, and with random actions: without avoidance
+    // both have near misses, with it none.
     struct Random(u64);
     impl Policy for Random {
         fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [fireswarm_sim::Action]) {
             for a in actions.iter_mut().flatten() {
-                // SplitMix64 into [-1, 1]: enough for a test's noise.
-                self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-                let mut z = self.0;
-                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-                *a = ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
+                self.0 += 1;
+                *a = (fireswarm_sim::seeds::splitmix64(self.0) >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
             }
         }
     }
     let run = |horizon_s: &str, policy: &mut dyn Policy| {
-        let set = [
-            "fleet.n_uavs=12".to_string(),
-            "fleet.spacing_m=10".to_string(),
-            format!("env.avoid_horizon_s={horizon_s}"),
-        ];
-        let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
-        let fire = Arc::new(s.fire_history(&mut |_| {}));
-        let mut env = FireSwarmEnv::new(&s, fire);
+        let (s, mut env) = crowded(&format!("env.avoid_horizon_s={horizon_s}"));
         let mut metrics = (0, 0);
         for seed in 0..3 {
             let m = play_episode(&mut env, policy, seed, s.config.eval, 0, &mut |_| {}).unwrap();
