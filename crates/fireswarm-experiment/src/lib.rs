@@ -31,6 +31,7 @@ pub mod evaluation;
 pub mod experiment;
 pub mod files;
 pub mod fleet_env;
+pub mod frame;
 pub mod input;
 pub mod method;
 pub mod plots;

@@ -28,7 +28,8 @@ const UAV_COLOURS: [RGBColor; 10] = [
     RGBColor(188, 189, 34),
 ];
 
-pub(crate) fn colour(i: usize) -> RGBColor {
+/// The colour of UAV `i` in every picture (plots, frames).
+pub fn colour(i: usize) -> RGBColor {
     UAV_COLOURS[i % UAV_COLOURS.len()]
 }
 

@@ -84,6 +84,26 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
     5 + (n - 1) + extra
 }
 
+/// The range of each observation component for `n` agents, in [`observation_dim`] order:
+/// finite where the environment guarantees one (the speed, cosines and sines), infinite
+/// where it does not (positions are in [0, 1] inside the domain but the step that leaves it
+/// is observed; the gradient is of unit length only away from ridges of `Phi`).
+pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f32, f32)> {
+    let free = (f32::NEG_INFINITY, f32::INFINITY);
+    let unit = (-1.0, 1.0);
+    let mut b = vec![free, free, ((uav.v_min_mps / uav.v_max_mps) as f32, 1.0), free, free];
+    b.extend(std::iter::repeat_n((0.0, f32::INFINITY), n - 1));
+    for f in &env.extra_obs {
+        match f {
+            ObsFeature::Phi => b.push(free),
+            ObsFeature::Heading | ObsFeature::FrontHeading => b.extend([unit, unit]),
+            ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * (n - 1))),
+            ObsFeature::Gaps => b.extend([free, free]),
+        }
+    }
+    b
+}
+
 /// The `phi` observation is `symlog(Phi / PHI_OBS_SCALE_M)`, metres: a few metres off the
 /// front must be visible to the network (`Phi / d_des` put 20 m at 0.04 on a 500 m formation),
 /// and so must be a UAV a kilometre away.
@@ -609,5 +629,35 @@ mod tests {
         // The world frame is the paper's: components clamped.
         assert_eq!(world_correction(ActionFrame::World, (3.0, -0.5), t, (0.0, -1.0)), (1.0, -1.0));
         assert_eq!(symlog(-(std::f64::consts::E - 1.0)), -1.0);
+    }
+
+    #[test]
+    fn observations_stay_within_their_bounds() {
+        let set = [
+            "env.extra_obs=['phi','heading','front_heading','gaps','bearings']",
+            "fire.nx=100",
+            "fire.ny=100",
+            "fire.cell_m=40.0",
+            "env.duration_s=60.0",
+        ];
+        let scenario = Scenario::load("paper-5uav", &set.map(String::from)).unwrap();
+        let fire = Arc::new(scenario.fire_history(&mut |_| {}));
+        let mut env = FireSwarmEnv::new(&scenario, fire);
+        let bounds = observation_bounds(&scenario.config.env, &scenario.config.uav, env.n_agents());
+        assert_eq!(bounds.len(), env.obs_dim());
+        let within = |obs: &[f32]| {
+            obs.chunks(bounds.len())
+                .all(|o| o.iter().zip(&bounds).all(|(v, (lo, hi))| *lo <= *v && *v <= *hi))
+        };
+        assert!(within(env.reset(3)));
+        // Hard turns and the slowest speed reach the bounds' corners.
+        let actions = vec![[1.0, -1.0, -1.0, 1.0, 1.0]; env.n_agents()];
+        for _ in 0..60 {
+            let out = env.step(&actions).unwrap();
+            assert!(within(out.observations));
+            if out.terminated[0] || out.truncated[0] {
+                break;
+            }
+        }
     }
 }

@@ -1,0 +1,216 @@
+//! `Env`: one environment, one episode at a time, with arrays per agent. The Python
+//! `fireswarm.ParallelEnv` (PettingZoo) turns these arrays into per-agent dicts.
+
+use fireswarm_experiment::frame::draw_frame;
+use fireswarm_sim::{
+    policy::{Geometric, Policy},
+    Action, Event, FireSwarmEnv, ACTION_DIM,
+};
+use numpy::{
+    ndarray::{Array2, Array3},
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
+
+use crate::{
+    errors::from_sim,
+    world::{action_bounds, World},
+};
+
+/// One fireswarm environment (SPEC §4): `reset(seed)` then `step(actions)` until the episode
+/// is terminated or truncated.
+#[pyclass(module = "fireswarm._fireswarm")]
+pub struct Env {
+    world: World,
+    env: FireSwarmEnv,
+    geometric: Geometric,
+    actions: Vec<Action>,
+}
+
+#[pymethods]
+impl Env {
+    /// Loads `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
+    #[new]
+    #[pyo3(signature = (scenario = "paper-5uav", overrides = Vec::new()))]
+    fn new(py: Python<'_>, scenario: &str, overrides: Vec<String>) -> PyResult<Self> {
+        let world = World::load(py, scenario, &overrides)?;
+        let env = FireSwarmEnv::new(&world.scenario, world.fire.clone());
+        let geometric = Geometric::new(world.scenario.config.geometric);
+        let n = env.n_agents();
+        Ok(Self { world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n] })
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.world.scenario.name.clone()
+    }
+
+    /// The resolved scenario, as TOML (every default written out).
+    fn config_toml(&self) -> String {
+        self.world.scenario.to_toml()
+    }
+
+    /// Number of UAVs.
+    #[getter]
+    fn n_agents(&self) -> usize {
+        self.env.n_agents()
+    }
+
+    /// Length of one agent's observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+
+    /// Steps in a full episode.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.env.max_steps()
+    }
+
+    /// Steps taken in this episode.
+    #[getter]
+    fn step_index(&self) -> usize {
+        self.env.step_index()
+    }
+
+    /// Fire time now, seconds since ignition.
+    #[getter]
+    fn time_s(&self) -> f64 {
+        self.env.time_s()
+    }
+
+    /// Current desired spacing, metres.
+    #[getter]
+    fn d_des_m(&self) -> f64 {
+        self.env.d_des_m()
+    }
+
+    /// `(low, high)` of each observation component, float32.
+    fn observation_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+        let b = self.world.observation_bounds();
+        (
+            b.iter().map(|b| b.0).collect::<Vec<_>>().into_pyarray(py),
+            b.iter().map(|b| b.1).collect::<Vec<_>>().into_pyarray(py),
+        )
+    }
+
+    /// `(low, high)` of each action component `[a0, a1, v_d, K_phi, K_v]`, float64.
+    #[staticmethod]
+    fn action_bounds(py: Python<'_>) -> (Bound<'_, PyArray1<f64>>, Bound<'_, PyArray1<f64>>) {
+        let b = action_bounds();
+        (
+            b.iter().map(|b| b.0).collect::<Vec<_>>().into_pyarray(py),
+            b.iter().map(|b| b.1).collect::<Vec<_>>().into_pyarray(py),
+        )
+    }
+
+    /// Starts an episode; returns the observations, `(n_agents, obs_dim)` float32.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray2<f32>> {
+        let obs = self.env.reset(seed).to_vec();
+        observations(py, obs, self.env.n_agents(), self.env.obs_dim())
+    }
+
+    /// One step with `actions`, `(n_agents, 5)` float64. Returns `(observations, rewards,
+    /// terminated, truncated, info)`; `info` holds per-agent arrays and the step's `event`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, bool, bool, Bound<'py, PyDict>)>
+    {
+        let n = self.env.n_agents();
+        let shape = actions.shape();
+        if shape != [n, ACTION_DIM] {
+            return Err(PyValueError::new_err(format!(
+                "actions: expected shape ({n}, {ACTION_DIM}), got {shape:?}"
+            )));
+        }
+        let a = actions.as_array();
+        for (i, row) in a.outer_iter().enumerate() {
+            for (k, v) in row.iter().enumerate() {
+                self.actions[i][k] = *v;
+            }
+        }
+        let d = self.env.obs_dim();
+        let out = self.env.step(&self.actions).map_err(from_sim)?;
+        let obs = observations(py, out.observations.to_vec(), n, d);
+        let rewards = out.rewards.to_vec().into_pyarray(py);
+        let (terminated, truncated) = (out.terminated[0], out.truncated[0]);
+        let info = PyDict::new(py);
+        let col =
+            |f: &dyn Fn(&fireswarm_sim::AgentInfo) -> f64| -> Vec<f64> { out.infos.iter().map(f).collect() };
+        let flag = |f: &dyn Fn(&fireswarm_sim::AgentInfo) -> bool| -> Vec<bool> {
+            out.infos.iter().map(f).collect()
+        };
+        info.set_item("phi_m", col(&|i| i.phi_m).into_pyarray(py))?;
+        info.set_item("spacing_error", col(&|i| i.spacing_error).into_pyarray(py))?;
+        info.set_item("tracking_error", col(&|i| i.tracking_error).into_pyarray(py))?;
+        info.set_item("heading_setpoint_rad", col(&|i| i.heading_setpoint_rad).into_pyarray(py))?;
+        info.set_item("speed_setpoint_mps", col(&|i| i.speed_setpoint_mps).into_pyarray(py))?;
+        info.set_item("in_burned", flag(&|i| i.in_burned).into_pyarray(py))?;
+        info.set_item("near_miss", flag(&|i| i.near_miss).into_pyarray(py))?;
+        info.set_item("avoided", flag(&|i| i.avoided).into_pyarray(py))?;
+        info.set_item("new_near_misses", out.new_near_misses)?;
+        info.set_item("min_separation_m", out.min_separation_m)?;
+        info.set_item("event", event_dict(py, out.event)?)?;
+        Ok((obs, rewards, terminated, truncated, info))
+    }
+
+    /// UAV states now, `(n_agents, 4)`: x (m), y (m), heading (rad), speed (m/s).
+    fn uav_states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let flat: Vec<f64> =
+            self.env.uavs().iter().flat_map(|u| [u.x_m, u.y_m, u.heading_rad, u.speed_mps]).collect();
+        Array2::from_shape_vec((self.env.n_agents(), 4), flat).expect("shape").into_pyarray(py)
+    }
+
+    /// The scenario's geometric controller's actions for the current state, `(n_agents, 5)`
+    /// (the baseline of every comparison, for use as a reference policy).
+    fn geometric_actions<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.geometric.act(&self.env, &mut self.actions);
+        let flat: Vec<f64> = self.actions.iter().flatten().copied().collect();
+        Array2::from_shape_vec((self.env.n_agents(), ACTION_DIM), flat).expect("shape").into_pyarray(py)
+    }
+
+    /// The domain now as an RGB image `(height, width, 3)` uint8: burned area, front, UAVs.
+    #[pyo3(signature = (width = 400))]
+    fn render<'py>(&self, py: Python<'py>, width: usize) -> Bound<'py, PyArray3<u8>> {
+        let f = draw_frame(self.env.fire(), self.env.time_s(), self.env.uavs(), width);
+        Array3::from_shape_vec((f.height, f.width, 3), f.rgb).expect("shape").into_pyarray(py)
+    }
+
+    /// `(x0, y0, width, height)` of the domain, metres.
+    fn domain(&self) -> (f64, f64, f64, f64) {
+        let g = self.env.fire().grid();
+        (g.x0_m, g.y0_m, g.width_m(), g.height_m())
+    }
+}
+
+fn observations(py: Python<'_>, flat: Vec<f32>, n: usize, d: usize) -> Bound<'_, PyArray2<f32>> {
+    Array2::from_shape_vec((n, d), flat).expect("n * obs_dim observations").into_pyarray(py)
+}
+
+/// The step's event as a dict (`{"event": "collision", "a": 0, "b": 2, "distance_m": 3.1}`,
+/// `{"event": "left_domain", "agent": 1}`), or `None`.
+pub fn event_dict(py: Python<'_>, event: Option<Event>) -> PyResult<Option<Bound<'_, PyDict>>> {
+    let Some(e) = event else { return Ok(None) };
+    let d = PyDict::new(py);
+    match e {
+        Event::Collision { a, b, distance_m } => {
+            d.set_item("event", "collision")?;
+            d.set_item("a", a)?;
+            d.set_item("b", b)?;
+            d.set_item("distance_m", distance_m)?;
+        }
+        Event::LeftDomain { agent } => {
+            d.set_item("event", "left_domain")?;
+            d.set_item("agent", agent)?;
+        }
+    }
+    Ok(Some(d))
+}

@@ -1,0 +1,28 @@
+//! # fireswarm-py
+//!
+//! The `fireswarm._fireswarm` extension module behind the `fireswarm` Python package
+//! (`python/fireswarm`): the environment of one episode at a time ([`env::Env`], which the
+//! PettingZoo `ParallelEnv` wraps), many environments stepped as one array
+//! ([`vector::VectorEnv`]), and whole runs and comparisons ([`runs`]). Every number comes
+//! from the same Rust code as the command line; nothing is re-implemented here.
+
+use pyo3::prelude::*;
+
+mod env;
+mod errors;
+mod runs;
+mod vector;
+mod world;
+
+/// The module `fireswarm._fireswarm`.
+#[pymodule]
+fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<env::Env>()?;
+    m.add_class::<vector::VectorEnv>()?;
+    m.add_function(wrap_pyfunction!(runs::run, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(world::derive_seed, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,122 @@
+//! Whole runs and comparisons from Python, through the same library calls as `fireswarm run`
+//! and `fireswarm compare`. Records come back as JSON text, which the Python side parses
+//! into dicts (the run folder's `summary.json` and `results.json`, to the bit).
+
+use std::path::PathBuf;
+
+use fireswarm_experiment::{
+    comparison::{compare as compare_runs, CompareRequest, Job},
+    Experiment, Method, RunRequest,
+};
+use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
+
+use crate::errors::from_anyhow;
+
+fn method(name: &str) -> PyResult<Method> {
+    name.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))
+}
+
+/// Trains (for a learning method), evaluates and writes a run folder; returns
+/// `(folder, summary.json text)`. The GIL is released while it works.
+#[pyfunction]
+#[pyo3(signature = (scenario, method_name, seed, out, overrides, episodes = None, eval_episodes = None, resume = false, quiet = true))]
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    py: Python<'_>,
+    scenario: String,
+    method_name: &str,
+    seed: u64,
+    out: Option<PathBuf>,
+    overrides: Vec<String>,
+    episodes: Option<usize>,
+    eval_episodes: Option<usize>,
+    resume: bool,
+    quiet: bool,
+) -> PyResult<(String, String)> {
+    let request =
+        RunRequest { scenario, set: overrides, method: method(method_name)?, seed, episodes, eval_episodes };
+    py.detach(|| -> anyhow::Result<(String, String)> {
+        let experiment = Experiment::load(&request)?;
+        let out = out.unwrap_or_else(|| experiment.default_dir());
+        let outcome = experiment.run(&out, resume, quiet)?;
+        Ok((outcome.dir.display().to_string(), serde_json::to_string(&outcome.summary)?))
+    })
+    .map_err(from_anyhow)
+}
+
+/// Runs a comparison and returns its folder. With `runner = None` every run is flown in this
+/// process (`jobs` threads); otherwise `runner(job)` is called for each, from several threads
+/// at once, with `job` a dict (`scenario`, `set`, `method`, `seed`, `dir`, `resume`), and must
+/// leave a finished run folder at `job["dir"]` or raise.
+#[pyfunction]
+#[pyo3(signature = (scenario, methods, seeds, first_seed, overrides, variants, out = None, episodes = None, jobs = None, resume = false, quiet = true, runner = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn compare(
+    py: Python<'_>,
+    scenario: String,
+    methods: Vec<String>,
+    seeds: usize,
+    first_seed: u64,
+    overrides: Vec<String>,
+    variants: Vec<String>,
+    out: Option<PathBuf>,
+    episodes: Option<usize>,
+    jobs: Option<usize>,
+    resume: bool,
+    quiet: bool,
+    runner: Option<Py<PyAny>>,
+) -> PyResult<String> {
+    let methods = methods.iter().map(|m| method(m)).collect::<PyResult<Vec<_>>>()?;
+    let request = CompareRequest {
+        scenario,
+        set: overrides,
+        methods,
+        seeds,
+        first_seed,
+        episodes,
+        jobs,
+        variants,
+        out,
+        resume,
+        quiet,
+    };
+    let local = |job: &Job| -> Result<(), String> {
+        let request = RunRequest {
+            scenario: job.scenario.clone(),
+            set: job.set.clone(),
+            method: job.method,
+            seed: job.seed,
+            episodes: None,
+            eval_episodes: None,
+        };
+        Experiment::load(&request)
+            .and_then(|e| e.run(&job.dir, job.resume, true))
+            .map(|_| ())
+            .map_err(|e| format!("{e:#}"))
+    };
+    let remote = |job: &Job| -> Result<(), String> {
+        let f = runner.as_ref().expect("remote runner only with a callable");
+        Python::attach(|py| -> PyResult<()> {
+            let d = PyDict::new(py);
+            d.set_item("scenario", &job.scenario)?;
+            d.set_item("set", &job.set)?;
+            d.set_item("method", job.method.name())?;
+            d.set_item("seed", job.seed)?;
+            d.set_item("dir", job.dir.display().to_string())?;
+            d.set_item("resume", job.resume)?;
+            f.call1(py, (d,))?;
+            Ok(())
+        })
+        .map_err(|e| e.to_string())
+    };
+    let has_runner = runner.is_some();
+    py.detach(|| if has_runner { compare_runs(&request, &remote) } else { compare_runs(&request, &local) })
+        .map(|dir| dir.display().to_string())
+        .map_err(from_anyhow)
+}
+
+/// Names of the built-in scenarios.
+#[pyfunction]
+pub fn builtin_scenarios() -> Vec<&'static str> {
+    fireswarm_sim::scenario::BUILTINS.iter().map(|b| b.0).collect()
+}

@@ -1,0 +1,83 @@
+//! What every environment object starts from: the scenario with its overrides, and its fire
+//! history, computed once and shared by every environment alive at the same time (a vector
+//! environment's copies, an evaluation env beside a training one, PettingZoo's seed test).
+
+use std::{
+    collections::HashMap,
+    sync::{Arc, Mutex, OnceLock, Weak},
+};
+
+use fireswarm_fire::FireHistory;
+use fireswarm_sim::{
+    env::{observation_bounds, ACTION_NAMES},
+    seeds, Scenario, ACTION_HEADS,
+};
+use pyo3::prelude::*;
+
+use crate::errors::from_anyhow;
+
+/// A scenario and its fire.
+pub struct World {
+    pub scenario: Scenario,
+    pub fire: Arc<FireHistory>,
+}
+
+type Cache = Mutex<HashMap<String, Weak<FireHistory>>>;
+
+fn cache() -> &'static Cache {
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+impl World {
+    /// Loads `scenario` (file or built-in name) with `key=value` overrides; the fire is
+    /// computed without the GIL, or taken from a live environment of the same fire.
+    pub fn load(py: Python<'_>, scenario: &str, overrides: &[String]) -> PyResult<Self> {
+        let scenario = fireswarm_experiment::input::scenario(scenario, overrides).map_err(from_anyhow)?;
+        // The fire depends on its section and the snapshot times alone.
+        let key = format!(
+            "{}\n{:?}",
+            toml_of(&scenario.config.fire),
+            scenario.history_times().iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+        );
+        if let Some(fire) = cache().lock().expect("cache lock").get(&key).and_then(Weak::upgrade) {
+            return Ok(Self { scenario, fire });
+        }
+        let fire = py.detach(|| Arc::new(scenario.fire_history(&mut |_| {})));
+        let mut c = cache().lock().expect("cache lock");
+        c.retain(|_, w| w.strong_count() > 0);
+        c.insert(key, Arc::downgrade(&fire));
+        Ok(Self { scenario, fire })
+    }
+
+    /// Per observation component `(low, high)`.
+    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        let c = &self.scenario.config;
+        observation_bounds(&c.env, &c.uav, c.fleet.n_uavs)
+    }
+}
+
+fn toml_of<T: serde::Serialize>(value: &T) -> String {
+    toml::to_string(value).unwrap_or_default()
+}
+
+/// Per action component `(low, high)`, in `[a0, a1, v_d, K_phi, K_v]` order.
+pub fn action_bounds() -> Vec<(f64, f64)> {
+    ACTION_NAMES
+        .iter()
+        .map(|name| {
+            let head = ACTION_HEADS
+                .iter()
+                .find(|h| h.components.contains(name))
+                .expect("every component has a head");
+            (head.low, head.high)
+        })
+        .collect()
+}
+
+/// The seed of stream `name` of run `seed`, as every Rust consumer derives it (evaluation
+/// episode `k` of a run is `derive_seed(seed, f"eval/{k}")`).
+#[pyfunction]
+pub fn derive_seed(seed: u64, name: &str) -> u64 {
+    seeds::derive(seed, name)
+}

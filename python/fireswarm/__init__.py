@@ -1,0 +1,34 @@
+"""fireswarm: a fleet of fixed-wing UAVs tracking a wind-driven wildfire front in formation.
+
+The core is Rust (the ``fireswarm._fireswarm`` extension module); this package gives it to
+Python users:
+
+- :func:`parallel_env` — the environment as a PettingZoo ``ParallelEnv`` (agents ``uav_0`` …);
+- :class:`VectorEnv` — many copies stepped as one numpy array, with auto-reset;
+- :func:`run`, :func:`compare`, :func:`load_run` — runs and comparisons exactly as the
+  ``fireswarm`` command line makes them, and their folders read back as numpy columns;
+- :mod:`fireswarm.ray_engine` — a comparison's runs as tasks on a Ray cluster.
+
+Scenario keys are overridden with a dict (``{"fleet.n_uavs": 8}``) or ``"KEY=VALUE"`` strings,
+as ``--set`` does on the command line; a bad key or value raises ``ValueError`` naming it.
+"""
+
+from ._fireswarm import Env, VectorEnv, __version__, builtin_scenarios, derive_seed
+from .overrides import as_overrides
+from .parallel import ParallelEnv, parallel_env
+from .runs import Run, compare, load_run, run
+
+__all__ = [
+    "Env",
+    "ParallelEnv",
+    "Run",
+    "VectorEnv",
+    "__version__",
+    "as_overrides",
+    "builtin_scenarios",
+    "compare",
+    "derive_seed",
+    "load_run",
+    "parallel_env",
+    "run",
+]
