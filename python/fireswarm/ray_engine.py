@@ -17,6 +17,7 @@ fireswarm compare ... --engine ray``).
 from __future__ import annotations
 
 import io
+import os
 import shutil
 import tarfile
 import tempfile
@@ -28,10 +29,13 @@ MAX_RETRIES = 3
 
 
 def _fly(job: dict[str, Any]) -> bytes:
-    """On a worker: the run, packed as an uncompressed tar of its folder's files."""
+    """On a worker: the run, packed as an uncompressed tar of its folder's files. It is flown
+    in a temporary folder under ``FIRESWARM_RAY_SCRATCH`` (a node's environment variable;
+    default: the system's temporary folder)."""
     from . import _fireswarm
 
-    with tempfile.TemporaryDirectory(prefix="fireswarm-ray-") as tmp:
+    scratch = os.environ.get("FIRESWARM_RAY_SCRATCH") or None
+    with tempfile.TemporaryDirectory(prefix="fireswarm-ray-", dir=scratch) as tmp:
         out = Path(tmp) / "run"
         _fireswarm.run(job["scenario"], job["method"], job["seed"], str(out), list(job["set"]), quiet=True)
         buf = io.BytesIO()
@@ -46,7 +50,10 @@ def _unpack(packed: bytes, target: Path) -> None:
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
     with tarfile.open(fileobj=io.BytesIO(packed), mode="r") as tar:
-        tar.extractall(staging, filter="data")
+        try:
+            tar.extractall(staging, filter="data")
+        except TypeError:  # Python before 3.10.12 has no extraction filters
+            tar.extractall(staging)
     shutil.rmtree(target, ignore_errors=True)
     staging.rename(target)
 

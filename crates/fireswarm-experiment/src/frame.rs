@@ -36,7 +36,7 @@ pub fn draw_frame(fire: &FireHistory, t_s: f64, uavs: &[UavState], width: usize)
         for col in 0..width {
             let x = g.x0_m + (col as f64 + 0.5) * m_per_px;
             let phi = fire.sample(x, y, t_s).phi_m;
-            let c = if phi.abs() < m_per_px.max(g.cell_m) {
+            let c = if phi.abs() < 0.75 * m_per_px {
                 FRONT
             } else if phi < 0.0 {
                 BURNED
@@ -79,17 +79,23 @@ mod tests {
 
     #[test]
     fn a_frame_shows_the_burned_area_the_front_and_each_uav() {
-        let set = ["fire.nx=100", "fire.ny=100", "fire.cell_m=40.0", "env.duration_s=20.0"].map(String::from);
+        let set = ["fire.nx=100", "fire.ny=100", "fire.cell_m=40.0", "env.duration_s=600.0"].map(String::from);
         let scenario = Scenario::load("paper-3uav", &set).unwrap();
         let fire = scenario.fire_history(&mut |_| {});
         let uav = UavState { x_m: 3000.0, y_m: 1000.0, heading_rad: 0.0, speed_mps: 18.0 };
-        let f = draw_frame(&fire, 300.0, &[uav], 200);
+        let f = draw_frame(&fire, 900.0, &[uav], 200);
         assert_eq!((f.width, f.height, f.rgb.len()), (200, 200, 200 * 200 * 3));
         let px = |x_m: f64, y_m: f64| {
             let (col, row) = ((x_m / 20.0) as usize, 200 - 1 - (y_m / 20.0) as usize);
             [f.rgb[(row * 200 + col) * 3], f.rgb[(row * 200 + col) * 3 + 1], f.rgb[(row * 200 + col) * 3 + 2]]
         };
-        assert_eq!(px(2000.0, 2000.0), BURNED, "the ignition point burns");
+        // The deepest burned point along the wind axis (45°) is drawn as burned.
+        let (depth, xy) = (0..80)
+            .map(|k| 2000.0 + 20.0 * k as f64)
+            .map(|xy| (fire.sample(xy, xy, 900.0).phi_m, xy))
+            .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+        assert!(depth < -20.0, "the fire has burned inside, phi = {depth}");
+        assert_eq!(px(xy, xy), BURNED, "inside the front burns");
         assert_eq!(px(200.0, 200.0), UNBURNED, "a far corner does not");
         assert!(f.rgb.chunks(3).any(|c| c == FRONT), "the front is drawn");
         let c = colour(0);

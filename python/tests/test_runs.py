@@ -1,0 +1,51 @@
+"""Runs and comparisons from Python: the same folders and records as the command line."""
+
+import json
+
+import numpy as np
+import pytest
+
+import fireswarm
+from conftest import QUICK
+
+
+def test_run_returns_the_summary_and_folder_as_python_objects(small, tmp_path):
+    r = fireswarm.run(small, method="ddpg", seed=1, episodes=2, out=tmp_path / "d", overrides=QUICK)
+    assert r.summary["method"] == "ddpg" and r.summary["seed"] == 1
+    assert r.summary == json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert np.isfinite(r.eval["tracking_error_m"])
+    np.testing.assert_array_equal(r.metrics["episode"], [0, 1])
+    assert r.trajectories["x_m"].dtype == np.float64
+    again = fireswarm.load_run(tmp_path / "d")
+    assert again.summary == r.summary
+
+
+def test_bad_input_raises_value_error_naming_the_key_and_writes_nothing(small, tmp_path):
+    with pytest.raises(ValueError, match="ddpg.gamma"):
+        fireswarm.run(small, method="ddpg", out=tmp_path / "bad", overrides={"ddpg.gamma": 2.0})
+    with pytest.raises(ValueError, match="method"):
+        fireswarm.run(small, method="dqn", out=tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()
+
+
+def test_load_run_names_what_is_wrong(tmp_path):
+    with pytest.raises(ValueError, match="not a folder"):
+        fireswarm.load_run(tmp_path / "missing")
+    (tmp_path / "r").mkdir()
+    with pytest.raises(ValueError, match="summary.json"):
+        fireswarm.load_run(tmp_path / "r")
+
+
+def test_truncated_trajectories_are_reported(small, tmp_path):
+    r = fireswarm.run(small, method="geometric", out=tmp_path / "g", eval_episodes=1)
+    p = tmp_path / "g" / "trajectories.csv"
+    p.write_text(p.read_text()[:-40])
+    with pytest.raises(ValueError, match="trajectories.csv: line"):
+        fireswarm.load_run(r.path).trajectories
+
+
+def test_compare_in_process_tabulates_every_method_and_seed(small, tmp_path):
+    c = fireswarm.compare(small, methods=["geometric", "ddpg"], seeds=2, episodes=2, overrides=QUICK, out=tmp_path / "c")
+    rows = {(m["method"]) for m in c.results["methods"]}
+    assert rows == {"geometric", "ddpg"}
+    assert c.run("ddpg", 1).summary["seed"] == 1
