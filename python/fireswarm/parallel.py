@@ -12,6 +12,7 @@ terms, ``near_miss``, ``avoided`` and the step's ``event`` (``None``, or a dict 
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -48,7 +49,8 @@ class ParallelEnv(_PettingZooParallelEnv):
     ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: `{render_mode}`: expected None or 'rgb_array'")
-        self._env = Env(scenario, as_overrides(overrides))
+        self._args = (scenario, as_overrides(overrides), render_mode, render_width)
+        self._env = Env(scenario, self._args[1])
         self.render_mode = render_mode
         self.render_width = render_width
         self.possible_agents = [f"uav_{i}" for i in range(self._env.n_agents)]
@@ -64,6 +66,11 @@ class ParallelEnv(_PettingZooParallelEnv):
         self.state_space = spaces.Box(low=np.tile(low, n), high=np.tile(high, n), dtype=np.float32)
         self._obs = np.zeros((n, self._env.obs_dim), dtype=np.float32)
         self._rng = np.random.default_rng()
+
+    def __reduce__(self):
+        # A pickled (or deep-copied) environment is a new one of the same scenario, not the
+        # episode in progress: SuperSuit, Ray and multiprocessing make their copies this way.
+        return (ParallelEnv, self._args)
 
     @property
     def core(self) -> Env:
@@ -103,34 +110,42 @@ class ParallelEnv(_PettingZooParallelEnv):
     def step(self, actions: dict[str, Any]):
         if not self.agents:
             raise RuntimeError("step after the episode ended: call reset() first")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"actions: no action for {', '.join(missing)} (every UAV acts at every step)")
-        batch = np.empty((len(self.possible_agents), 5), dtype=np.float64)
-        for agent, a in actions.items():
-            if agent not in self._index:
-                raise ValueError(f"actions: unknown agent `{agent}` (agents are {self.possible_agents[0]}…)")
-            row = np.asarray(a, dtype=np.float64).reshape(-1)
-            if row.shape != (5,):
-                raise ValueError(f"actions[{agent}]: expected 5 numbers [a0, a1, v_d, K_phi, K_v], got shape {np.shape(a)}")
-            batch[self._index[agent]] = row
+        agents = self.agents
+        try:
+            batch = np.array([actions[a] for a in agents], dtype=np.float64)
+        except KeyError:
+            missing = [a for a in agents if a not in actions]
+            raise ValueError(f"actions: no action for {', '.join(missing)} (every UAV acts at every step)") from None
+        except ValueError:
+            batch = None  # ragged: named below
+        if batch is None or batch.shape != (len(agents), 5):
+            for a in agents:
+                if np.shape(actions[a]) not in ((5,), (1, 5)):
+                    raise ValueError(
+                        f"actions[{a}]: expected 5 numbers [a0, a1, v_d, K_phi, K_v], got shape {np.shape(actions[a])}"
+                    )
+            batch = batch.reshape(len(agents), 5)
+        if len(actions) != len(agents):
+            unknown = sorted(set(actions) - set(agents))
+            raise ValueError(f"actions: unknown agent `{unknown[0]}` (agents are {agents[0]}…)")
         obs, rewards, terminated, truncated, info = self._env.step(batch)
         self._obs = obs
-        agents = self.agents
-        observations = {a: obs[i] for i, a in enumerate(agents)}
-        reward = {a: float(rewards[i]) for i, a in enumerate(agents)}
-        terms = {a: bool(terminated) for a in agents}
-        truncs = {a: bool(truncated) for a in agents}
-        event = info["event"]
-        infos = {}
-        for i, a in enumerate(agents):
-            d = {k: info[k][i].item() for k in _INFO_ARRAYS}
-            d["event"] = event
-            d["min_separation_m"] = info["min_separation_m"]
-            infos[a] = d
+        observations = dict(zip(agents, obs))
+        reward = dict(zip(agents, rewards.tolist()))
+        terms = dict.fromkeys(agents, bool(terminated))
+        truncs = dict.fromkeys(agents, bool(truncated))
+        shared = {"event": info["event"], "min_separation_m": info["min_separation_m"]}
+        columns = [info[k].tolist() for k in _INFO_ARRAYS]
+        infos = {a: {**dict(zip(_INFO_ARRAYS, values)), **shared} for a, values in zip(agents, zip(*columns))}
         if terminated or truncated:
             self.agents = []
         return observations, reward, terms, truncs, infos
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The episode's metrics so far, computed as evaluation computes them (README
+        "Metrics"): ``tracking_error_m`` and ``spacing_cv`` over the episode's last
+        ``eval.window_fraction``, ``near_misses``, ``min_separation_m``, ``coverage``, ..."""
+        return json.loads(self._env.episode_metrics_json())
 
     def state(self) -> np.ndarray:
         """Every agent's observation, concatenated in agent order (for centralised critics)."""

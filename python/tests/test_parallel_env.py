@@ -71,6 +71,29 @@ def test_same_trajectories_as_the_rust_run_for_the_same_seed_and_actions(small, 
     np.testing.assert_array_equal(np.concatenate(ys), t["y_m"])
 
 
+def test_episode_metrics_are_what_the_rust_evaluation_reports(small, tmp_path):
+    run = fireswarm.run(small, method="geometric", seed=4, out=tmp_path / "g")
+    env = fireswarm.parallel_env(small)
+    episodes = []
+    for k in range(run.summary["eval"]["episodes"]):
+        env.reset(seed=fireswarm.derive_seed(4, f"eval/{k}"))
+        while env.agents:
+            g = env.core.geometric_actions()
+            env.step(dict(zip(env.agents, g)))
+        episodes.append(env.episode_metrics())
+    for key in ("tracking_error_m", "spacing_cv", "burned_fraction", "coverage"):
+        assert np.mean([m[key] for m in episodes]) == pytest.approx(run.eval[key], rel=1e-12), key
+
+
+def test_pickled_env_is_a_fresh_env_of_the_same_scenario(small):
+    import pickle
+
+    env = fireswarm.parallel_env(small, overrides={"fleet.n_uavs": 3})
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.possible_agents == ["uav_0", "uav_1", "uav_2"]
+    np.testing.assert_array_equal(copy.reset(seed=2)[0]["uav_1"], env.reset(seed=2)[0]["uav_1"])
+
+
 def test_render_draws_the_domain(small):
     env = fireswarm.parallel_env(small, render_mode="rgb_array", render_width=200)
     env.reset(seed=0)

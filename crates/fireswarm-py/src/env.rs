@@ -4,7 +4,7 @@
 use fireswarm_experiment::frame::draw_frame;
 use fireswarm_sim::{
     policy::{Geometric, Policy},
-    Action, Event, FireSwarmEnv, ACTION_DIM,
+    Action, EpisodeRecorder, Event, FireSwarmEnv, ACTION_DIM,
 };
 use numpy::{
     ndarray::{Array2, Array3},
@@ -21,10 +21,14 @@ use crate::{
 /// is terminated or truncated.
 #[pyclass(module = "fireswarm._fireswarm")]
 pub struct Env {
+    /// What it was made from, for pickling.
+    spec: (String, Vec<String>),
     world: World,
     env: FireSwarmEnv,
     geometric: Geometric,
     actions: Vec<Action>,
+    /// The episode's metrics so far (SPEC §4; what evaluation reports).
+    recorder: Option<EpisodeRecorder>,
 }
 
 #[pymethods]
@@ -37,7 +41,14 @@ impl Env {
         let env = FireSwarmEnv::new(&world.scenario, world.fire.clone());
         let geometric = Geometric::new(world.scenario.config.geometric);
         let n = env.n_agents();
-        Ok(Self { world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n] })
+        let spec = (scenario.to_string(), overrides);
+        Ok(Self { spec, world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n], recorder: None })
+    }
+
+    /// Pickles as what it was made from: the copy is a new environment of the same scenario
+    /// (reset it before stepping), not the episode in progress. `copy.deepcopy` does the same.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, Vec<String>))> {
+        Ok((slf.get_type().into_any(), slf.borrow().spec.clone()))
     }
 
     /// The scenario's name.
@@ -112,6 +123,7 @@ impl Env {
     /// Starts an episode; returns the observations, `(n_agents, obs_dim)` float32.
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray2<f32>> {
         let obs = self.env.reset(seed).to_vec();
+        self.recorder = Some(EpisodeRecorder::new(&self.env, self.world.scenario.config.eval));
         observations(py, obs, self.env.n_agents(), self.env.obs_dim())
     }
 
@@ -138,7 +150,11 @@ impl Env {
             }
         }
         let d = self.env.obs_dim();
-        let out = self.env.step(&self.actions).map_err(from_sim)?;
+        self.env.step(&self.actions).map_err(from_sim)?;
+        let out = self.env.output();
+        if let Some(r) = self.recorder.as_mut() {
+            r.record(&self.env, &out);
+        }
         let obs = observations(py, out.observations.to_vec(), n, d);
         let rewards = out.rewards.to_vec().into_pyarray(py);
         let (terminated, truncated) = (out.terminated[0], out.truncated[0]);
@@ -160,6 +176,13 @@ impl Env {
         info.set_item("min_separation_m", out.min_separation_m)?;
         info.set_item("event", event_dict(py, out.event)?)?;
         Ok((obs, rewards, terminated, truncated, info))
+    }
+
+    /// The episode's metrics so far, as evaluation computes them (spacing and tracking over
+    /// the last `eval.window_fraction` of the episode, near misses, coverage), as JSON text.
+    fn episode_metrics_json(&self) -> PyResult<String> {
+        let r = self.recorder.as_ref().ok_or_else(|| PyValueError::new_err("no episode yet: call reset(seed) first"))?;
+        serde_json::to_string(&r.clone().finish(&self.env)).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     /// UAV states now, `(n_agents, 4)`: x (m), y (m), heading (rad), speed (m/s).
