@@ -79,7 +79,8 @@ mod tests {
 
     #[test]
     fn a_frame_shows_the_burned_area_the_front_and_each_uav() {
-        let set = ["fire.nx=100", "fire.ny=100", "fire.cell_m=40.0", "env.duration_s=600.0"].map(String::from);
+        let set =
+            ["fire.nx=100", "fire.ny=100", "fire.cell_m=40.0", "env.duration_s=600.0"].map(String::from);
         let scenario = Scenario::load("paper-3uav", &set).unwrap();
         let fire = scenario.fire_history(&mut |_| {});
         let uav = UavState { x_m: 3000.0, y_m: 1000.0, heading_rad: 0.0, speed_mps: 18.0 };

@@ -181,7 +181,10 @@ impl Env {
     /// The episode's metrics so far, as evaluation computes them (spacing and tracking over
     /// the last `eval.window_fraction` of the episode, near misses, coverage), as JSON text.
     fn episode_metrics_json(&self) -> PyResult<String> {
-        let r = self.recorder.as_ref().ok_or_else(|| PyValueError::new_err("no episode yet: call reset(seed) first"))?;
+        let r = self
+            .recorder
+            .as_ref()
+            .ok_or_else(|| PyValueError::new_err("no episode yet: call reset(seed) first"))?;
         serde_json::to_string(&r.clone().finish(&self.env)).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 

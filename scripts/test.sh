@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Every test of the project (README "Quick start"; CI runs this after fmt and clippy):
+# 1. the Rust workspace's tests;
+# 2. the Python package built from this checkout into the virtual environment target/py
+#    (pinned versions, python/requirements.txt) and its tests;
+# 3. the Ray sweep test on a real local cluster, in a network namespace with loopback only
+#    (Ray would otherwise announce the host's own address);
+# 4. the third-party learner examples for a few thousand steps (the plumbing, not a result).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo test --workspace
+
+venv=target/py
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+pip() { "$venv/bin/pip" --disable-pip-version-check "$@"; }
+pip install --quiet -r python/requirements.txt
+# maturin is found on PATH by the build; the build reuses target/ like cargo does.
+PATH="$PWD/$venv/bin:$PATH" pip install --quiet --no-build-isolation .
+py="$PWD/$venv/bin/python"
+
+"$py" -m pytest -q python/tests --ignore=python/tests/test_ray.py
+
+if unshare --net true 2>/dev/null; then
+  unshare --net sh -c "ip link set lo up && FIRESWARM_REQUIRE_RAY=1 '$py' -m pytest -q python/tests/test_ray.py"
+else
+  echo "scripts/test.sh: cannot make a network namespace here (unshare --net needs root); the Ray test is skipped" >&2
+  "$py" -m pytest -q python/tests/test_ray.py
+fi
+
+"$py" -W ignore examples/sb3_supersuit.py --timesteps 3000
+"$py" -W ignore examples/torchrl_mappo.py --frames 4000
