@@ -17,12 +17,15 @@ use crate::{
     world::{action_bounds, World},
 };
 
+/// A scenario and its overrides: what an [`Env`] is made from.
+type Spec = (String, Vec<String>);
+
 /// One fireswarm environment (SPEC §4): `reset(seed)` then `step(actions)` until the episode
 /// is terminated or truncated.
 #[pyclass(module = "fireswarm._fireswarm")]
 pub struct Env {
     /// What it was made from, for pickling.
-    spec: (String, Vec<String>),
+    spec: Spec,
     world: World,
     env: FireSwarmEnv,
     geometric: Geometric,
@@ -47,7 +50,7 @@ impl Env {
 
     /// Pickles as what it was made from: the copy is a new environment of the same scenario
     /// (reset it before stepping), not the episode in progress. `copy.deepcopy` does the same.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, Vec<String>))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Spec)> {
         Ok((slf.get_type().into_any(), slf.borrow().spec.clone()))
     }
 
