@@ -73,7 +73,7 @@ impl Avoidance {
         for a in 0..n {
             for b in a + 1..n {
                 let (p, q) = (&uavs[a], &uavs[b]);
-                if (p.x_m - q.x_m).hypot(p.y_m - q.y_m) < reach {
+                if within(p.x_m - q.x_m, p.y_m - q.y_m, reach) {
                     self.reachable[a * n + b] = true;
                     self.involved[a] = true;
                     self.involved[b] = true;
@@ -204,9 +204,23 @@ fn candidates(uav: &UavState, asked: &Command, limits: &UavConfig, out: &mut Vec
 
 /// Flies a copy of `uav` under `cmd`, writing its position after every sub-step.
 fn fly(mut uav: UavState, cmd: &Command, limits: &UavConfig, h_s: f64, out: &mut [(f64, f64)]) {
+    let mut sc = uav.heading_rad.sin_cos();
     for p in out {
-        uav.advance(cmd, limits, h_s);
+        sc = uav.advance_from(cmd, limits, h_s, sc);
         *p = (uav.x_m, uav.y_m);
+    }
+}
+
+/// `hypot(dx, dy) < r`, decided on the squares where they are clearly apart (no `hypot`).
+#[inline]
+fn within(dx: f64, dy: f64, r: f64) -> bool {
+    let (d2, r2) = (dx * dx + dy * dy, r * r);
+    if d2 < r2 * (1.0 - 1e-9) {
+        true
+    } else if d2 > r2 * (1.0 + 1e-9) {
+        false
+    } else {
+        dx.hypot(dy) < r
     }
 }
 
@@ -285,5 +299,13 @@ mod tests {
             fly(uavs[i], &cmds[i], &limits, 0.5, &mut paths[i]);
         }
         assert!(min_distance(&paths[0], &paths[1]) >= HORIZON.floor_m);
+    }
+
+    #[test]
+    fn within_decides_as_hypot_does() {
+        for (dx, dy, r) in [(3.0, 4.0, 5.0), (3.0, 4.0, 5.000_000_1), (300.0, 400.0, 499.0), (1e-3, 0.0, 1.0)]
+        {
+            assert_eq!(within(dx, dy, r), f64::hypot(dx, dy) < r, "{dx} {dy} {r}");
+        }
     }
 }

@@ -30,7 +30,7 @@ use crate::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
         Scenario, SpacingRule,
     },
-    shield::shield_push,
+    shield::{shield_push_with, velocity},
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
 
@@ -212,6 +212,8 @@ pub struct FireSwarmEnv {
     obs_dim: usize,
     uavs: Vec<UavState>,
     commands: Vec<Command>,
+    /// Velocities before the step, for the shield.
+    velocities: Vec<(f64, f64)>,
     avoidance: Avoidance,
     avoided: Vec<bool>,
     samples: Vec<FireSample>,
@@ -253,6 +255,7 @@ impl FireSwarmEnv {
             obs_dim,
             uavs: vec![UavState { x_m: 0.0, y_m: 0.0, heading_rad: 0.0, speed_mps: 0.0 }; n],
             commands: vec![Command { heading_rad: 0.0, speed_mps: 0.0, k_phi: 0.0, k_v: 0.0 }; n],
+            velocities: Vec::with_capacity(n),
             avoidance: Avoidance::default(),
             avoided: vec![false; n],
             samples: vec![FireSample { phi_m: 0.0, grad: (0.0, 0.0), tangent: (0.0, 0.0) }; n],
@@ -405,11 +408,21 @@ impl FireSwarmEnv {
         let u = self.uav;
         let h = self.env.dt_s / self.env.substeps as f64;
         // Set-points of every UAV from the state before any of them moves.
+        if self.env.shield_m > 0.0 {
+            self.velocities.clear();
+            self.velocities.extend(self.uavs.iter().map(velocity));
+        }
         for (i, a) in actions.iter().enumerate() {
             let t = self.samples[i].tangent;
-            let push = shield_push(&self.uavs, i, t, self.env.shield_m, self.env.shield_rule, |j| {
-                self.distances[i * self.n + j]
-            });
+            let push = shield_push_with(
+                &self.uavs,
+                &self.velocities,
+                i,
+                t,
+                self.env.shield_m,
+                self.env.shield_rule,
+                |j| self.distances[i * self.n + j],
+            );
             let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, push.da);
             let v = (a[2].clamp(-1.0, 1.0) + push.dv).clamp(-1.0, 1.0);
             let gain = |action: f64| u.gain(if push.max_gains { 1.0 } else { action });
@@ -427,8 +440,9 @@ impl FireSwarmEnv {
         }
         for (i, cmd) in self.commands.iter().enumerate() {
             self.infos[i].avoided = self.avoided[i];
+            let mut sc = self.uavs[i].heading_rad.sin_cos();
             for _ in 0..self.env.substeps {
-                self.uavs[i].advance(cmd, &u, h);
+                sc = self.uavs[i].advance_from(cmd, &u, h, sc);
             }
             self.infos[i].heading_setpoint_rad = cmd.heading_rad;
             self.infos[i].speed_setpoint_mps = cmd.speed_mps;

@@ -74,26 +74,49 @@ pub fn shield_push(
     rule: ShieldRule,
     distance: impl Fn(usize) -> f64,
 ) -> ShieldPush {
+    let velocities: Vec<(f64, f64)> = uavs.iter().map(velocity).collect();
+    shield_push_with(uavs, &velocities, i, tangent, radius_m, rule, distance)
+}
+
+/// A UAV's velocity, m/s.
+#[inline]
+pub fn velocity(u: &UavState) -> (f64, f64) {
+    let (s, c) = u.heading_rad.sin_cos();
+    (u.speed_mps * c, u.speed_mps * s)
+}
+
+/// [`shield_push`] with every UAV's [`velocity`] given (the environment computes them once
+/// per step, not once per pair).
+pub fn shield_push_with(
+    uavs: &[UavState],
+    velocities: &[(f64, f64)],
+    i: usize,
+    tangent: (f64, f64),
+    radius_m: f64,
+    rule: ShieldRule,
+    distance: impl Fn(usize) -> f64,
+) -> ShieldPush {
     let mut push = ShieldPush::default();
     if radius_m <= 0.0 {
         return push;
     }
     let n = (tangent.1, -tangent.0);
-    let velocity = |u: &UavState| {
-        let (s, c) = u.heading_rad.sin_cos();
-        (u.speed_mps * c, u.speed_mps * s)
-    };
-    let vi = velocity(&uavs[i]);
+    let vi = velocities[i];
     for (j, other) in uavs.iter().enumerate() {
         if j == i {
             continue;
         }
         let (mut ox, mut oy) = (uavs[i].x_m - other.x_m, uavs[i].y_m - other.y_m);
         let mut d = distance(j);
-        let vj = if rule == ShieldRule::Firm { velocity(other) } else { (0.0, 0.0) };
+        let vj = if rule == ShieldRule::Firm { velocities[j] } else { (0.0, 0.0) };
         if rule == ShieldRule::Firm {
             let (rx, ry) = (vi.0 - vj.0, vi.1 - vj.1);
             let rr = rx * rx + ry * ry;
+            // Farther apart than the radius plus the relative flight over the lookahead: the
+            // closest approach cannot come inside it (the 1 µm covers rounding).
+            if d > radius_m + rr.sqrt() * LOOKAHEAD_S + 1e-6 {
+                continue;
+            }
             let tau = if rr > 1e-12 { (-(ox * rx + oy * ry) / rr).clamp(0.0, LOOKAHEAD_S) } else { 0.0 };
             let (px, py) = (ox + rx * tau, oy + ry * tau);
             d = px.hypot(py);

@@ -93,23 +93,44 @@ impl UavState {
     /// step's mean speed, so straight flight and constant turns are integrated exactly.
     #[inline]
     pub fn advance(&mut self, cmd: &Command, limits: &UavConfig, dt_s: f64) {
+        self.advance_from(cmd, limits, dt_s, self.heading_rad.sin_cos());
+    }
+
+    /// [`UavState::advance`] with `(sin, cos)` of the present heading given; returns those of
+    /// the new heading, so that sub-steps in a row compute one `sin_cos` each instead of two
+    /// (the same values, to the bit: an unwrapped heading is the angle the arc ended at).
+    #[inline]
+    pub fn advance_from(
+        &mut self,
+        cmd: &Command,
+        limits: &UavConfig,
+        dt_s: f64,
+        sc: (f64, f64),
+    ) -> (f64, f64) {
         let omega = (cmd.k_phi * wrap_angle(cmd.heading_rad - self.heading_rad))
             .clamp(-limits.omega_max_radps, limits.omega_max_radps);
         let accel = (cmd.k_v * (cmd.speed_mps - self.speed_mps)).clamp(-limits.a_max_mps2, limits.a_max_mps2);
         let v_new = (self.speed_mps + accel * dt_s).clamp(limits.v_min_mps, limits.v_max_mps);
         let v_mean = 0.5 * (self.speed_mps + v_new);
         let turn = omega * dt_s;
-        let (s0, c0) = self.heading_rad.sin_cos();
-        if turn.abs() > 1e-9 {
-            let (s1, c1) = (self.heading_rad + turn).sin_cos();
+        let (s0, c0) = sc;
+        let end = self.heading_rad + turn;
+        // `(angle, its sin_cos)` already computed: reused below only for the very same angle.
+        let held = if turn.abs() > 1e-9 {
+            let (s1, c1) = end.sin_cos();
             self.x_m += v_mean / omega * (s1 - s0);
             self.y_m += v_mean / omega * (c0 - c1);
+            (end, (s1, c1))
         } else {
             self.x_m += v_mean * dt_s * c0;
             self.y_m += v_mean * dt_s * s0;
-        }
-        self.heading_rad = wrap_angle(self.heading_rad + turn);
+            (self.heading_rad, (s0, c0))
+        };
+        let heading = wrap_angle(end);
+        let next = if heading.to_bits() == held.0.to_bits() { held.1 } else { heading.sin_cos() };
+        self.heading_rad = heading;
         self.speed_mps = v_new;
+        next
     }
 }
 
@@ -189,5 +210,29 @@ mod tests {
         assert_eq!(LIMITS.gain(-3.0), 0.2);
         assert_eq!(LIMITS.gain(1.0), 1.0);
         assert!((LIMITS.gain(0.5) - 0.6).abs() < 1e-12);
+    }
+
+    /// Sub-steps chained through `advance_from` land on exactly the states that `advance`
+    /// gives, across the ±π wrap and through straight flight.
+    #[test]
+    fn chained_sub_steps_match_single_ones_to_the_bit() {
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = |lo: f64, hi: f64| {
+            rng = crate::seeds::splitmix64(rng);
+            lo + (hi - lo) * (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let start = UavState { x_m: 0.0, y_m: 0.0, heading_rad: uniform(-3.14, 3.14), speed_mps: 20.0 };
+            let (mut a, mut b) = (start, start);
+            let mut sc = b.heading_rad.sin_cos();
+            for step in 0..40 {
+                let heading_rad = if step % 7 == 0 { b.heading_rad } else { uniform(-3.2, 3.2) };
+                let cmd = Command { heading_rad, speed_mps: uniform(10.0, 30.0), k_phi: 1.0, k_v: 1.0 };
+                a.advance(&cmd, &LIMITS, 0.5);
+                sc = b.advance_from(&cmd, &LIMITS, 0.5, sc);
+                assert_eq!(a, b);
+                assert_eq!(sc, b.heading_rad.sin_cos());
+            }
+        }
     }
 }
