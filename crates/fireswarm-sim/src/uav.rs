@@ -216,17 +216,18 @@ mod tests {
     /// gives, across the ±π wrap and through straight flight.
     #[test]
     fn chained_sub_steps_match_single_ones_to_the_bit() {
+        use std::f64::consts::PI;
         let mut rng = 0x2545_f491_4f6c_dd1du64;
         let mut uniform = |lo: f64, hi: f64| {
             rng = crate::seeds::splitmix64(rng);
             lo + (hi - lo) * (rng >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..200 {
-            let start = UavState { x_m: 0.0, y_m: 0.0, heading_rad: uniform(-3.14, 3.14), speed_mps: 20.0 };
+            let start = UavState { x_m: 0.0, y_m: 0.0, heading_rad: uniform(-PI, PI), speed_mps: 20.0 };
             let (mut a, mut b) = (start, start);
             let mut sc = b.heading_rad.sin_cos();
             for step in 0..40 {
-                let heading_rad = if step % 7 == 0 { b.heading_rad } else { uniform(-3.2, 3.2) };
+                let heading_rad = if step % 7 == 0 { b.heading_rad } else { uniform(-PI - 0.1, PI + 0.1) };
                 let cmd = Command { heading_rad, speed_mps: uniform(10.0, 30.0), k_phi: 1.0, k_v: 1.0 };
                 a.advance(&cmd, &LIMITS, 0.5);
                 sc = b.advance_from(&cmd, &LIMITS, 0.5, sc);
