@@ -109,7 +109,11 @@ impl Avoidance {
                 if self.resolved[a * n + b] || !self.reachable[a * n + b] {
                     continue;
                 }
-                let d = min_distance(&self.paths[a * k..(a + 1) * k], &self.paths[b * k..(b + 1) * k]);
+                let d = min_distance_below(
+                    &self.paths[a * k..(a + 1) * k],
+                    &self.paths[b * k..(b + 1) * k],
+                    floor_m,
+                );
                 if d < closest {
                     closest = d;
                     worst = Some((a, b));
@@ -224,6 +228,19 @@ fn within(dx: f64, dy: f64, r: f64) -> bool {
     }
 }
 
+/// [`min_distance`] where it is below `limit` (the same value, to the bit); otherwise some
+/// value not below `limit`. Points clearly farther than `limit` skip the `hypot`.
+fn min_distance_below(a: &[(f64, f64)], b: &[(f64, f64)], limit: f64) -> f64 {
+    let cut = limit * limit * (1.0 + 1e-9);
+    a.iter()
+        .zip(b)
+        .filter_map(|(p, q)| {
+            let (dx, dy) = (p.0 - q.0, p.1 - q.1);
+            (dx * dx + dy * dy <= cut).then(|| dx.hypot(dy))
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The smallest distance between two paths at the same sub-steps.
 fn min_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p.0 - q.0).hypot(p.1 - q.1)).fold(f64::INFINITY, f64::min)
@@ -307,5 +324,10 @@ mod tests {
         {
             assert_eq!(within(dx, dy, r), f64::hypot(dx, dy) < r, "{dx} {dy} {r}");
         }
+        let a = [(0.0, 0.0), (10.0, 0.0), (20.0, 0.0)];
+        let b = [(0.0, 30.0), (13.0, 4.0), (20.0, 15.0)];
+        assert_eq!(min_distance_below(&a, &b, 15.0), min_distance(&a, &b));
+        assert_eq!(min_distance_below(&a, &b, 15.000_000_001), 5.0);
+        assert!(min_distance_below(&a, &b, 4.0) >= 4.0);
     }
 }
