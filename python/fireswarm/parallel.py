@@ -124,6 +124,8 @@ class ParallelEnv(_PettingZooParallelEnv):
                     raise ValueError(
                         f"actions[{a}]: expected 5 numbers [a0, a1, v_d, K_phi, K_v], got shape {np.shape(actions[a])}"
                     )
+            if batch is None:
+                raise ValueError("actions: expected 5 numbers per agent")
             batch = batch.reshape(len(agents), 5)
         if len(actions) != len(agents):
             unknown = sorted(set(actions) - set(agents))

@@ -122,5 +122,9 @@ def test_bad_actions_raise_value_error(small):
         env.step({k: v for k, v in good.items() if k != "uav_2"})
     with pytest.raises(ValueError, match="5 numbers"):
         env.step({**good, "uav_0": np.zeros(3)})
+    with pytest.raises(ValueError, match="5 numbers"):
+        env.step({**good, "uav_0": ["a", "b", "c", "d", "e"]})
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.step({**good, "uav_9": np.zeros(5)})
     with pytest.raises(ValueError, match="no scenario file or built-in"):
         fireswarm.parallel_env("no-such-scenario")
