@@ -121,6 +121,21 @@ struct Variant {
     set: Vec<String>,
 }
 
+/// Copies the folder `from` (files and folders, recursively) to `to`.
+fn copy_dir(from: &Path, to: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &target)?;
+        } else {
+            std::fs::copy(entry.path(), &target)?;
+        }
+    }
+    Ok(())
+}
+
 /// `NAME:KEY=VALUE;KEY=VALUE...`; the name becomes part of folder names.
 fn parse_variant(text: &str) -> anyhow::Result<Variant> {
     let (name, sets) = text
@@ -174,10 +189,19 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
         "seeds": seeds,
         "variants": if named { serde_json::to_value(&variants)? } else { Value::Null },
     }))?;
-    let (mut staging, resumed) = Staging::begin_or_resume(&out, "compare", args.resume)?;
+    let (mut staging, mut resumed) = Staging::begin_or_resume(&out, "compare", args.resume)?;
     // From here on the finished runs are worth keeping, whatever fails.
     staging.keep_on_failure();
     let dir = staging.path().to_path_buf();
+    let finished_same =
+        || std::fs::read_to_string(out.join(files::COMPARE)).ok().as_deref() == Some(request.as_str());
+    if args.resume && !resumed && finished_same() {
+        // A finished comparison of the same request: its runs are copied over and kept, and
+        // only the tables and pictures are made again (the folder stays as it was until then).
+        copy_dir(&out.join(files::RUNS), &dir.join(files::RUNS))?;
+        std::fs::write(dir.join(files::COMPARE), &request)?;
+        resumed = true;
+    }
     if resumed {
         if std::fs::read_to_string(dir.join(files::COMPARE)).ok().as_deref() != Some(request.as_str()) {
             return Err(bad(format!(

@@ -93,8 +93,13 @@ fn a_comparison_runs_in_process_and_tabulates_over_seeds() {
             .map_err(|e| e.to_string())
     };
     let out = compare(&request, &runner).unwrap();
-    let results: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap()).unwrap();
+    let text = std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap();
+    let results: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // `resume` on the finished comparison re-tabulates from its runs without flying any.
+    let again = CompareRequest { resume: true, ..request.clone() };
+    let no_runs = |job: &Job| -> Result<(), String> { Err(format!("flew {:?} again", job.dir)) };
+    compare(&again, &no_runs).unwrap();
+    assert_eq!(std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap(), text);
     assert_eq!(results["seeds"], serde_json::json!([5, 6]));
     assert_eq!(results["runs"].as_array().unwrap().len(), 4);
     let ddpg = Summary::read(&out.join(files::RUNS).join("ddpg-seed6")).unwrap();
