@@ -7,12 +7,14 @@ Python users:
 - :class:`VectorEnv` — many copies stepped as one numpy array, with auto-reset;
 - :func:`run`, :func:`compare`, :func:`load_run` — runs and comparisons exactly as the
   ``fireswarm`` command line makes them, and their folders read back as numpy columns;
-- :mod:`fireswarm.ray_engine` — a comparison's runs as tasks on a Ray cluster.
+- :mod:`fireswarm.ray_engine` — a comparison's runs as tasks on a Ray cluster;
+- :mod:`fireswarm.federation` — the federation server's rounds, the trainer's own code.
 
 Scenario keys are overridden with a dict (``{"fleet.n_uavs": 8}``) or ``"KEY=VALUE"`` strings,
 as ``--set`` does on the command line; a bad key or value raises ``ValueError`` naming it.
 """
 
+from . import federation
 from ._fireswarm import Env, VectorEnv, __version__, builtin_scenarios, derive_seed
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
@@ -28,6 +30,7 @@ __all__ = [
     "builtin_scenarios",
     "compare",
     "derive_seed",
+    "federation",
     "load_run",
     "parallel_env",
     "run",

@@ -3,13 +3,15 @@
 //! The `fireswarm._fireswarm` extension module behind the `fireswarm` Python package
 //! (`python/fireswarm`): the environment of one episode at a time ([`env::Env`], which the
 //! PettingZoo `ParallelEnv` wraps), many environments stepped as one array
-//! ([`vector::VectorEnv`]), and whole runs and comparisons ([`runs`]). Every number comes
+//! ([`vector::VectorEnv`]), whole runs and comparisons ([`runs`]), and the federation
+//! server's maths ([`federation`]). Every number comes
 //! from the same Rust code as the command line; nothing is re-implemented here.
 
 use pyo3::prelude::*;
 
 mod env;
 mod errors;
+mod federation;
 mod runs;
 mod vector;
 mod world;
@@ -24,5 +26,9 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(world::derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(federation::aggregate, m)?)?;
+    m.add_function(wrap_pyfunction!(federation::blend, m)?)?;
+    m.add_function(wrap_pyfunction!(federation::log_weights, m)?)?;
+    m.add_function(wrap_pyfunction!(federation::scope_includes, m)?)?;
     Ok(())
 }

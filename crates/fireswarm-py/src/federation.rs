@@ -1,0 +1,119 @@
+//! The federation server's maths (SPEC §6, `fireswarm_learn::federation`) for Python: the
+//! same weighted mean, the same checks on each client and the same blend as the in-process
+//! trainer, for strategies written in Python (the Flower app, issue 11).
+
+use std::collections::HashMap;
+
+use fireswarm_learn::{
+    federation::{aggregate as aggregate_named, blend as blend_slice},
+    FederationConfig, NamedTensor, Rule, Scope,
+};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
+
+fn rule(name: &str) -> PyResult<Rule> {
+    match name {
+        "fedavg" => Ok(Rule::FedAvg),
+        "weighted" => Ok(Rule::Weighted),
+        other => Err(PyValueError::new_err(format!("rule: `{other}`: expected 'fedavg' or 'weighted'"))),
+    }
+}
+
+fn scope(name: &str) -> PyResult<Scope> {
+    match name {
+        "paper" => Ok(Scope::Paper),
+        "actor" => Ok(Scope::Actor),
+        "all" => Ok(Scope::All),
+        other => Err(PyValueError::new_err(format!("scope: `{other}`: expected 'paper', 'actor' or 'all'"))),
+    }
+}
+
+/// Each client's log-weight from its input: `ln n_i` (`fedavg`), `-dev_i / sigma` (`weighted`).
+#[pyfunction]
+#[pyo3(signature = (inputs, rule_name = "weighted", sigma = 0.5))]
+pub fn log_weights(inputs: Vec<f64>, rule_name: &str, sigma: f64) -> PyResult<Vec<f64>> {
+    let cfg = FederationConfig { rule: rule(rule_name)?, sigma, ..FederationConfig::default() };
+    cfg.validate("federation").map_err(|(k, r)| PyValueError::new_err(format!("{k}: {r}")))?;
+    Ok(cfg.log_weights(&inputs))
+}
+
+/// Whether parameter `name` (e.g. `actor.head.v_d.weight`) is federated under `scope`.
+#[pyfunction]
+pub fn scope_includes(scope_name: &str, name: &str) -> PyResult<bool> {
+    Ok(scope(scope_name)?.includes(name))
+}
+
+/// The weighted mean of the clients' parameters (`{name: float32 array}` each) named in
+/// `template` (`{name: shape}`), with one log-weight per client. Returns `(global, report)`:
+/// `global` is `None` where no client is valid; `report` holds `weights`, `included`,
+/// `excluded` (`(client, reason)`: missing, misshapen or non-finite parameters, a NaN weight)
+/// and `skipped`.
+#[pyfunction]
+pub fn aggregate<'py>(
+    py: Python<'py>,
+    template: HashMap<String, Vec<usize>>,
+    clients: Vec<HashMap<String, PyReadonlyArrayDyn<'py, f32>>>,
+    log_weights: Vec<f64>,
+) -> PyResult<(Option<Bound<'py, PyDict>>, Bound<'py, PyDict>)> {
+    if clients.len() != log_weights.len() {
+        return Err(PyValueError::new_err(format!(
+            "log_weights: {} for {} clients (one per client)",
+            log_weights.len(),
+            clients.len()
+        )));
+    }
+    // Sorted by name: the result does not depend on a dict's order.
+    let mut template: Vec<(String, Vec<usize>)> = template.into_iter().collect();
+    template.sort();
+    let named: Vec<Vec<NamedTensor>> = clients
+        .iter()
+        .map(|c| {
+            c.iter()
+                .map(|(name, a)| NamedTensor {
+                    name: name.clone(),
+                    shape: a.shape().to_vec(),
+                    data: a.as_array().iter().copied().collect(),
+                })
+                .collect()
+        })
+        .collect();
+    let (global, report) = py.detach(|| aggregate_named(&template, &named, &log_weights));
+    let r = PyDict::new(py);
+    r.set_item("weights", report.weights)?;
+    r.set_item("included", report.included)?;
+    r.set_item("excluded", report.excluded)?;
+    r.set_item("skipped", report.skipped)?;
+    let global = match global {
+        None => None,
+        Some(tensors) => {
+            let d = PyDict::new(py);
+            for t in tensors {
+                let a = t.data.into_pyarray(py).reshape(t.shape)?;
+                d.set_item(t.name, a)?;
+            }
+            Some(d)
+        }
+    };
+    Ok((global, r))
+}
+
+/// `(1 - tau_g) local + tau_g global`, as a new float32 array of `local`'s shape.
+#[pyfunction]
+pub fn blend<'py>(
+    py: Python<'py>,
+    local: PyReadonlyArrayDyn<'py, f32>,
+    global: PyReadonlyArrayDyn<'py, f32>,
+    tau_g: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    if local.shape() != global.shape() {
+        return Err(PyValueError::new_err(format!(
+            "blend: local shape {:?}, global shape {:?}",
+            local.shape(),
+            global.shape()
+        )));
+    }
+    let mut out: Vec<f32> = local.as_array().iter().copied().collect();
+    let g: Vec<f32> = global.as_array().iter().copied().collect();
+    blend_slice(&mut out, &g, tau_g);
+    out.into_pyarray(py).reshape(local.shape().to_vec())
+}

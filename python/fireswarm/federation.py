@@ -1,0 +1,53 @@
+"""The federation server's side (SPEC §6) for strategies written in Python — the Flower app's
+among them: the same Rust code as the in-process trainer's rounds (``fireswarm_learn::
+federation``), so a round computed here equals one computed there.
+
+A client's parameters are ``{name: float32 array}`` (names like ``actor.head.v_d.weight``; a
+scope selects them: :func:`scope_includes`). :func:`round` weights the clients (``fedavg``:
+``w_i ∝ n_i``; ``weighted``, the paper's eq. 12: ``w_i ∝ exp(-dev_i / sigma)``, normalised
+with log-sum-exp), leaves out every client whose parameters are missing, misshapen or
+non-finite (the reason is in the report), and returns the weighted mean; each client then
+:func:`blend` s toward it by ``tau_g``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _fireswarm
+
+
+def log_weights(inputs: Sequence[float], rule: str = "weighted", sigma: float = 0.5) -> list[float]:
+    """Each client's log-weight: ``ln n_i`` (``fedavg``) or ``-dev_i / sigma`` (``weighted``);
+    NaN (a client without an input) leaves that client out."""
+    return _fireswarm.log_weights([float(x) for x in inputs], rule, sigma)
+
+
+def scope_includes(scope: str, name: str) -> bool:
+    """Whether parameter ``name`` is federated under ``scope`` (``paper``, ``actor``, ``all``)."""
+    return _fireswarm.scope_includes(scope, name)
+
+
+def round(
+    template: Mapping[str, Sequence[int]],
+    clients: Sequence[Mapping[str, Any]],
+    inputs: Sequence[float],
+    rule: str = "weighted",
+    sigma: float = 0.5,
+) -> tuple[dict[str, np.ndarray] | None, dict[str, Any]]:
+    """One round over ``clients`` (one parameter dict and one input each: ``n_i`` or
+    ``dev_i``). ``template`` names the federated parameters and their shapes. Returns
+    ``(global, report)``; ``global`` is ``None`` when no client is valid."""
+    lw = log_weights(inputs, rule, sigma)
+    params = [{k: np.ascontiguousarray(v, dtype=np.float32) for k, v in c.items()} for c in clients]
+    return _fireswarm.aggregate({k: list(s) for k, s in template.items()}, params, lw)
+
+
+def blend(local: np.ndarray, global_: np.ndarray, tau_g: float) -> np.ndarray:
+    """``(1 - tau_g) local + tau_g global``, in float32 as the trainer computes it."""
+    return _fireswarm.blend(
+        np.ascontiguousarray(local, dtype=np.float32), np.ascontiguousarray(global_, dtype=np.float32), tau_g
+    )
