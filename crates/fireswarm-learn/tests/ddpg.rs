@@ -66,8 +66,9 @@ fn stacked_agents_update_exactly_like_separate_agents() {
         let losses = stacked.update(&batch).unwrap();
         for (i, single) in singles.iter_mut().enumerate() {
             let own = single.update(&agent_batch(&batch, n, i)).unwrap();
-            assert!((own.critic[0] - losses.critic[i]).abs() <= 1e-5 * (1.0 + own.critic[0].abs()));
-            assert!((own.actor[0] - losses.actor[i]).abs() <= 1e-5 * (1.0 + own.actor[0].abs()));
+            // To the bit: a federated client on its own node must learn what its slice of the
+            // stacked learner learns (issue 11).
+            assert_eq!((own.critic[0], own.actor[0]), (losses.critic[i], losses.actor[i]));
         }
     }
     let state = stacked.state().unwrap();
@@ -75,7 +76,7 @@ fn stacked_agents_update_exactly_like_separate_agents() {
         let expect = agent_slice(&state, i);
         for (a, b) in single.state().unwrap().iter().zip(&expect) {
             assert_eq!(a.name, b.name);
-            assert!(max_abs_diff(a, b) < 1e-5, "agent {i}, {}: differs by {}", a.name, max_abs_diff(a, b));
+            assert!(a.data == b.data, "agent {i}, {}: differs by {}", a.name, max_abs_diff(a, b));
         }
     }
     // The agents started different and stayed different: the test compares something.
