@@ -9,6 +9,7 @@
 
 pub mod candle_ddpg;
 pub mod checkpoint;
+pub mod client;
 pub mod config;
 pub mod env;
 pub mod error;
@@ -23,6 +24,7 @@ pub mod spec;
 pub mod trainer;
 
 pub use candle_ddpg::CandleDdpg;
+pub use client::ClientTrainer;
 pub use config::{DdpgConfig, Mixer, NoiseConfig, OnTerminal};
 pub use env::{MultiAgentEnv, Transition};
 pub use error::LearnError;
