@@ -8,14 +8,15 @@ Python users:
 - :func:`run`, :func:`compare`, :func:`load_run` — runs and comparisons exactly as the
   ``fireswarm`` command line makes them, and their folders read back as numpy columns;
 - :mod:`fireswarm.ray_engine` — a comparison's runs as tasks on a Ray cluster;
-- :mod:`fireswarm.federation` — the federation server's rounds, the trainer's own code.
+- :mod:`fireswarm.federation` — the federation server's rounds, the trainer's own code;
+  :class:`UavLearner` — one UAV's learner on its own, learning what it learns in a run.
 
 Scenario keys are overridden with a dict (``{"fleet.n_uavs": 8}``) or ``"KEY=VALUE"`` strings,
 as ``--set`` does on the command line; a bad key or value raises ``ValueError`` naming it.
 """
 
 from . import federation
-from ._fireswarm import Env, VectorEnv, __version__, builtin_scenarios, derive_seed
+from ._fireswarm import Env, UavLearner, VectorEnv, __version__, builtin_scenarios, derive_seed, read_checkpoint
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
 from .runs import Run, compare, load_run, run
@@ -24,6 +25,7 @@ __all__ = [
     "Env",
     "ParallelEnv",
     "Run",
+    "UavLearner",
     "VectorEnv",
     "__version__",
     "as_overrides",
@@ -33,5 +35,6 @@ __all__ = [
     "federation",
     "load_run",
     "parallel_env",
+    "read_checkpoint",
     "run",
 ]

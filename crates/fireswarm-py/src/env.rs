@@ -12,13 +12,15 @@ use numpy::{
 };
 use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
 
+use fireswarm_experiment::{LearnConfig, Method};
+
 use crate::{
-    errors::from_sim,
+    errors::{from_anyhow, from_sim},
     world::{action_bounds, World},
 };
 
 /// A scenario and its overrides: what an [`Env`] is made from.
-type Spec = (String, Vec<String>);
+type Spec = (String, Vec<String>, Option<String>);
 
 /// One fireswarm environment (SPEC §4): `reset(seed)` then `step(actions)` until the episode
 /// is terminated or truncated.
@@ -37,14 +39,30 @@ pub struct Env {
 #[pymethods]
 impl Env {
     /// Loads `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
+    /// With `training_for` a learning method, the rewards are the ones that method trains on
+    /// (`[reward]` times `train.reward_factors`), as in `fireswarm run`'s training episodes.
     #[new]
-    #[pyo3(signature = (scenario = "paper-5uav", overrides = Vec::new()))]
-    fn new(py: Python<'_>, scenario: &str, overrides: Vec<String>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario = "paper-5uav", overrides = Vec::new(), training_for = None))]
+    fn new(
+        py: Python<'_>,
+        scenario: &str,
+        overrides: Vec<String>,
+        training_for: Option<&str>,
+    ) -> PyResult<Self> {
         let world = World::load(py, scenario, &overrides)?;
-        let env = FireSwarmEnv::new(&world.scenario, world.fire.clone());
+        let reward = match training_for {
+            None => world.scenario.config.reward,
+            Some(name) => {
+                let method: Method =
+                    name.parse().map_err(|e: String| PyValueError::new_err(format!("training_for: {e}")))?;
+                let cfg = LearnConfig::from_scenario(&world.scenario, method).map_err(from_anyhow)?;
+                cfg.train.reward_factors.over(world.scenario.config.reward)
+            }
+        };
+        let env = FireSwarmEnv::with_reward(&world.scenario, world.fire.clone(), reward);
         let geometric = Geometric::new(world.scenario.config.geometric);
         let n = env.n_agents();
-        let spec = (scenario.to_string(), overrides);
+        let spec = (scenario.to_string(), overrides, training_for.map(String::from));
         Ok(Self { spec, world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n], recorder: None })
     }
 

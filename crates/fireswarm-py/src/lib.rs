@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 mod env;
 mod errors;
 mod federation;
+mod learner;
 mod runs;
 mod vector;
 mod world;
@@ -22,6 +23,8 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<env::Env>()?;
     m.add_class::<vector::VectorEnv>()?;
+    m.add_class::<learner::UavLearner>()?;
+    m.add_function(wrap_pyfunction!(learner::read_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run, m)?)?;
     m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;

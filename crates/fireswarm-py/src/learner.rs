@@ -1,0 +1,221 @@
+//! `UavLearner`: one UAV's DDPG learner on its own (`fireswarm_learn::ClientTrainer`), built
+//! exactly as `fireswarm run` builds the team's and learning to the bit what that UAV learns
+//! there, for a federated client in its own process (the Flower app, issue 11).
+
+use std::collections::HashMap;
+
+use fireswarm_experiment::{
+    backend::{self, Learner},
+    Experiment, Method, RunRequest,
+};
+use fireswarm_learn::{
+    candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, FederationConfig, NamedTensor,
+};
+use fireswarm_sim::{env::observation_dim, seeds, ACTION_DIM};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
+use pyo3::{
+    exceptions::{PyRuntimeError, PyValueError},
+    prelude::*,
+    types::PyDict,
+};
+
+use crate::errors::from_anyhow;
+
+fn learn_err(e: fireswarm_learn::LearnError) -> PyErr {
+    PyRuntimeError::new_err(e.to_string())
+}
+
+/// Agent `agent` of the team that `fireswarm run SCENARIO --method METHOD --seed SEED` trains.
+#[pyclass(module = "fireswarm._fireswarm")]
+pub struct UavLearner {
+    client: ClientTrainer<Learner>,
+    obs_dim: usize,
+    federation: Option<FederationConfig>,
+    action: Vec<f32>,
+}
+
+fn tensors_to_dict<'py>(py: Python<'py>, tensors: Vec<NamedTensor>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for t in tensors {
+        d.set_item(t.name, t.data.into_pyarray(py).reshape(t.shape)?)?;
+    }
+    Ok(d)
+}
+
+fn dict_to_tensors(params: HashMap<String, PyReadonlyArrayDyn<'_, f32>>) -> Vec<NamedTensor> {
+    let mut out: Vec<NamedTensor> = params
+        .into_iter()
+        .map(|(name, a)| NamedTensor {
+            name,
+            shape: a.shape().to_vec(),
+            data: a.as_array().iter().copied().collect(),
+        })
+        .collect();
+    out.sort_by(|a, b| a.name.cmp(&b.name));
+    out
+}
+
+#[pymethods]
+impl UavLearner {
+    /// The learner of UAV `agent` for a learning `method` on `scenario` with `overrides`.
+    #[new]
+    #[pyo3(signature = (scenario, method, seed, agent, overrides = Vec::new()))]
+    fn new(
+        scenario: String,
+        method: &str,
+        seed: u64,
+        agent: usize,
+        overrides: Vec<String>,
+    ) -> PyResult<Self> {
+        let method: Method =
+            method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
+        if !method.learns() || method == Method::Vdn {
+            return Err(PyValueError::new_err(format!(
+                "method: `{}` has no per-UAV learner (ddpg, fedavg or weighted)",
+                method.name()
+            )));
+        }
+        let request =
+            RunRequest { scenario, set: overrides, method, seed, episodes: None, eval_episodes: None };
+        let experiment = Experiment::load(&request).map_err(from_anyhow)?;
+        let cfg = experiment.learn.expect("a learning method has learner settings");
+        let c = &experiment.scenario.config;
+        let n = c.fleet.n_uavs;
+        if agent >= n {
+            return Err(PyValueError::new_err(format!("agent: {agent}, but the fleet has {n} UAVs")));
+        }
+        let obs_dim = observation_dim(&c.env, n);
+        let team =
+            backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, "init")).map_err(from_anyhow)?;
+        let initial = team.state().map_err(learn_err)?;
+        let mut one = backend::new_learner(1, obs_dim, cfg.ddpg, 0).map_err(from_anyhow)?;
+        one.load_state(&agent_slice(&initial, agent)).map_err(learn_err)?;
+        let spec = backend::action_spec();
+        let client = ClientTrainer::new(
+            one,
+            agent,
+            n,
+            obs_dim,
+            &spec,
+            cfg.ddpg,
+            seeds::derive(seed, "noise"),
+            seeds::derive(seed, "replay"),
+        )
+        .map_err(learn_err)?;
+        Ok(Self { client, obs_dim, federation: cfg.federation, action: vec![0.0; ACTION_DIM] })
+    }
+
+    /// Environment steps learned from so far.
+    #[getter]
+    fn env_steps(&self) -> usize {
+        self.client.env_steps()
+    }
+
+    /// The run's `[federation]` section as JSON text (`None` for `ddpg`).
+    fn federation_json(&self) -> PyResult<Option<String>> {
+        self.federation
+            .map(|f| serde_json::to_string(&f).map_err(|e| PyRuntimeError::new_err(e.to_string())))
+            .transpose()
+    }
+
+    /// At the start of every training episode.
+    fn begin_episode(&mut self) {
+        self.client.begin_episode();
+    }
+
+    /// The exploring action for this UAV's observation, float32 `(5,)`.
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let obs = obs.as_slice().map_err(|e| PyValueError::new_err(format!("obs: {e}")))?;
+        if obs.len() != self.obs_dim {
+            return Err(PyValueError::new_err(format!(
+                "obs: {} values, expected {}",
+                obs.len(),
+                self.obs_dim
+            )));
+        }
+        self.client.act(obs, &mut self.action).map_err(learn_err)?;
+        Ok(self.action.clone().into_pyarray(py))
+    }
+
+    /// Learns from one step: the UAV's observation, the action it took, its (training)
+    /// reward, its next observation, whether the episode was terminated, and its formation
+    /// deviation (`spacing_error`) for the `weighted` rule. Returns the updates' `(critic,
+    /// actor)` losses.
+    #[pyo3(signature = (obs, action, reward, next_obs, terminated, deviation = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn observe(
+        &mut self,
+        obs: PyReadonlyArray1<'_, f32>,
+        action: PyReadonlyArray1<'_, f32>,
+        reward: f64,
+        next_obs: PyReadonlyArray1<'_, f32>,
+        terminated: bool,
+        deviation: Option<f64>,
+    ) -> PyResult<Vec<(f32, f32)>> {
+        let (o, a, n) = (
+            obs.as_slice().map_err(|e| PyValueError::new_err(format!("obs: {e}")))?,
+            action.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?,
+            next_obs.as_slice().map_err(|e| PyValueError::new_err(format!("next_obs: {e}")))?,
+        );
+        if o.len() != self.obs_dim || n.len() != self.obs_dim || a.len() != ACTION_DIM {
+            return Err(PyValueError::new_err(format!(
+                "observe: obs {}, action {}, next_obs {} values (expected {}, {ACTION_DIM}, {})",
+                o.len(),
+                a.len(),
+                n.len(),
+                self.obs_dim,
+                self.obs_dim
+            )));
+        }
+        if !reward.is_finite() || deviation.is_some_and(|d| !d.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "observe: reward {reward} or deviation {deviation:?} is not finite"
+            )));
+        }
+        let losses = self.client.observe(o, a, reward, n, terminated, deviation).map_err(learn_err)?;
+        Ok(losses.iter().map(|l| (l.critic[0], l.actor[0])).collect())
+    }
+
+    /// What this UAV sends to a round: `(parameters in the run's scope, mean deviation since
+    /// the last round (NaN if none), replay size)`.
+    fn round_message<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, f64, f64)> {
+        let f = self
+            .federation
+            .ok_or_else(|| PyValueError::new_err("round_message: a `ddpg` run has no federation"))?;
+        let (params, dev, samples) = self.client.round_message(f.scope);
+        Ok((tensors_to_dict(py, params)?, dev, samples))
+    }
+
+    /// Blends this UAV's parameters named in `global` toward it by `tau_g` (default: the
+    /// run's).
+    #[pyo3(signature = (global, tau_g = None))]
+    fn apply_global(
+        &mut self,
+        global: HashMap<String, PyReadonlyArrayDyn<'_, f32>>,
+        tau_g: Option<f64>,
+    ) -> PyResult<()> {
+        let tau = tau_g.or(self.federation.map(|f| f.tau_g)).unwrap_or(0.0);
+        self.client
+            .apply_global(&dict_to_tensors(global), tau)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Every tensor of the learner's state (online and target networks, optimiser moments).
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        tensors_to_dict(py, self.client.learner.state().map_err(learn_err)?)
+    }
+}
+
+/// A checkpoint (`checkpoints/latest.safetensors` of a run) as `{name: float32 array}`.
+#[pyfunction]
+pub fn read_checkpoint<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    let tensors =
+        checkpoint::load(&path).map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    tensors_to_dict(py, tensors)
+}

@@ -1,0 +1,69 @@
+"""One learner per UAV, each on its own, with rounds held by a Python server: the same
+learners, to the bit, as the in-process `fireswarm run --method weighted` trains (issue 11's
+core: one implementation of the maths)."""
+
+import json
+
+import numpy as np
+import pytest
+
+import fireswarm
+from conftest import QUICK
+
+SEED, EPISODES = 2, 2
+
+
+def fly_apart(scenario, method):
+    """Trains the fleet's learners one per UAV, the world stepped here, rounds after every
+    episode; returns the learners."""
+    over = fireswarm.as_overrides(QUICK)
+    env = fireswarm.Env(scenario, over, training_for=method)
+    learners = [fireswarm.UavLearner(scenario, method, SEED, i, over) for i in range(env.n_agents)]
+    fed = json.loads(learners[0].federation_json() or "null")
+    for ep in range(EPISODES):
+        obs = env.reset(fireswarm.derive_seed(SEED, f"train/{ep}"))
+        for lr in learners:
+            lr.begin_episode()
+        while True:
+            actions = np.stack([lr.act(obs[i]) for i, lr in enumerate(learners)])
+            nxt, rewards, term, trunc, info = env.step(actions.astype(np.float64))
+            for i, lr in enumerate(learners):
+                lr.observe(obs[i], actions[i], rewards[i], nxt[i], term, info["spacing_error"][i])
+            obs = nxt
+            if term or trunc:
+                break
+        if fed is not None:
+            messages = [lr.round_message() for lr in learners]
+            template = {k: v.shape for k, v in messages[0][0].items()}
+            inputs = [m[1] if fed["rule"] == "weighted" else m[2] for m in messages]
+            glob, report = fireswarm.federation.round(
+                template, [m[0] for m in messages], inputs, rule=fed["rule"], sigma=fed["sigma"]
+            )
+            for i in report["included"]:
+                learners[i].apply_global(glob)
+    return learners
+
+
+@pytest.mark.parametrize("method", ["weighted", "ddpg"])
+def test_learners_trained_apart_equal_the_runs_learners(small, tmp_path, method):
+    run = fireswarm.run(small, method=method, seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=QUICK)
+    team = fireswarm.read_checkpoint(str(run.path / "checkpoints" / "latest.safetensors"))
+    learners = fly_apart(small, method)
+    for i, lr in enumerate(learners):
+        own = lr.state()
+        for name, value in own.items():
+            expect = team[name] if name.startswith("adam.step.") else team[name][i : i + 1]
+            np.testing.assert_array_equal(value, expect, err_msg=f"UAV {i}, {name}")
+    assert learners[0].env_steps == run.metrics["env_steps"][-1]
+
+
+def test_a_uav_learner_refuses_bad_input(small):
+    with pytest.raises(ValueError, match="vdn"):
+        fireswarm.UavLearner(small, "vdn", 0, 0)
+    with pytest.raises(ValueError, match="agent"):
+        fireswarm.UavLearner(small, "ddpg", 0, 9)
+    lr = fireswarm.UavLearner(small, "ddpg", 0, 0)
+    with pytest.raises(ValueError, match="expected"):
+        lr.act(np.zeros(3, dtype=np.float32))
+    with pytest.raises(ValueError, match="federation"):
+        lr.round_message()
