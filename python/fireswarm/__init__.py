@@ -19,7 +19,7 @@ from . import federation
 from ._fireswarm import Env, UavLearner, VectorEnv, __version__, builtin_scenarios, derive_seed, read_checkpoint
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
-from .runs import Run, compare, load_run, run
+from .runs import Run, compare, evaluate_learners, load_run, run
 
 __all__ = [
     "Env",
@@ -32,6 +32,7 @@ __all__ = [
     "builtin_scenarios",
     "compare",
     "derive_seed",
+    "evaluate_learners",
     "federation",
     "load_run",
     "parallel_env",

@@ -119,3 +119,12 @@ class UavLearner:
     def state(self) -> dict[str, npt.NDArray[np.float32]]: ...
 
 def read_checkpoint(path: str) -> dict[str, npt.NDArray[np.float32]]: ...
+def evaluate_learners(
+    scenario: str,
+    method: str,
+    seed: int,
+    states: list[dict[str, npt.NDArray[np.float32]]],
+    out: str,
+    overrides: list[str] = ...,
+    quiet: bool = True,
+) -> str: ...

@@ -130,6 +130,23 @@ def run(
     return load_run(path)
 
 
+def evaluate_learners(
+    scenario: str,
+    method: str,
+    seed: int,
+    learners: Sequence[Any],
+    out: str | Path,
+    overrides: Overrides = None,
+    quiet: bool = True,
+) -> Run:
+    """The run folder that ``fireswarm run SCENARIO --method METHOD --seed SEED`` writes after
+    its training, from learners trained elsewhere — :class:`fireswarm.UavLearner` objects or
+    their ``state()`` dicts, in agent order: the same ``summary.json`` for the same learners."""
+    states = [lr.state() if hasattr(lr, "state") else lr for lr in learners]
+    path = _fireswarm.evaluate_learners(scenario, method, seed, states, str(out), as_overrides(overrides), quiet)
+    return load_run(path)
+
+
 @dataclass
 class Comparison:
     """A comparison folder read back: ``results`` is ``results.json``."""

@@ -55,6 +55,10 @@ def test_learners_trained_apart_equal_the_runs_learners(small, tmp_path, method)
             expect = team[name] if name.startswith("adam.step.") else team[name][i : i + 1]
             np.testing.assert_array_equal(value, expect, err_msg=f"UAV {i}, {name}")
     assert learners[0].env_steps == run.metrics["env_steps"][-1]
+    # Evaluated and written as the run writes its folder: the same summary, to the bit.
+    apart = fireswarm.evaluate_learners(small, method, SEED, learners, tmp_path / "apart", overrides=QUICK)
+    assert apart.summary == run.summary
+    assert (apart.path / "summary.json").read_bytes() == (run.path / "summary.json").read_bytes()
 
 
 def test_a_uav_learner_refuses_bad_input(small):
@@ -67,3 +71,5 @@ def test_a_uav_learner_refuses_bad_input(small):
         lr.act(np.zeros(3, dtype=np.float32))
     with pytest.raises(ValueError, match="federation"):
         lr.round_message()
+    with pytest.raises(ValueError, match="learners for a fleet"):
+        fireswarm.evaluate_learners(small, "ddpg", 0, [lr], "unused")

@@ -122,7 +122,7 @@ impl Experiment {
     /// a folder fireswarm wrote there before. With `resume`, an interrupted run of the same
     /// configuration continues from its last checkpoint.
     pub fn run(&self, out: &Path, resume: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
-        let (scenario, method, seed) = (&self.scenario, self.method, self.seed);
+        let scenario = &self.scenario;
         let learns = self.learn.is_some();
         let (mut staging, resumed) = Staging::begin_or_resume(out, "run", resume && learns)?;
         if learns && resumed {
@@ -162,7 +162,6 @@ impl Experiment {
         let fire = fire_history(scenario, quiet);
         let fire_s = started.elapsed().as_secs_f64();
 
-        let n = scenario.config.fleet.n_uavs;
         let train_started = Instant::now();
         let train_cpu = cpu_time::ProcessTime::now();
         let mut training_env_steps = 0;
@@ -174,11 +173,51 @@ impl Experiment {
             }
             None => None,
         };
-        let training_s = train_started.elapsed().as_secs_f64();
-        let training_cpu_s = train_cpu.elapsed().as_secs_f64();
+        let training = Timing {
+            fire_history_s: fire_s,
+            training_s: train_started.elapsed().as_secs_f64(),
+            training_cpu_s: train_cpu.elapsed().as_secs_f64(),
+            training_env_steps,
+            ..Timing::default()
+        };
+        self.evaluate_into(staging, &fire, learner.as_ref(), training, quiet)
+    }
 
+    /// Evaluates `learner` — trained elsewhere, e.g. one UAV per process and assembled here —
+    /// and writes the run folder `out` as [`Experiment::run`] does after training: the same
+    /// `summary.json` for the same learners. Its checkpoint holds the learners' state alone.
+    pub fn run_trained(&self, learner: &Learner, out: &Path, quiet: bool) -> anyhow::Result<RunOutcome> {
+        if self.learn.is_none() {
+            return Err(bad(format!("run_trained: `{}` has no learners", self.method.name())));
+        }
+        let staging = Staging::begin(out, "run")?;
+        let dir = staging.path().to_path_buf();
+        let tmp = dir.join(format!("{}.tmp", files::CONFIG));
+        std::fs::write(&tmp, self.scenario.to_toml())?;
+        std::fs::rename(&tmp, dir.join(files::CONFIG))?;
+        std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;
+        checkpoint::save(&dir.join(files::CHECKPOINT), &learner.state()?)?;
+        let started = Instant::now();
+        let fire = fire_history(&self.scenario, quiet);
+        let training = Timing { fire_history_s: started.elapsed().as_secs_f64(), ..Timing::default() };
+        self.evaluate_into(staging, &fire, Some(learner), training, quiet)
+    }
+
+    /// The evaluation episodes, trajectories, fronts, summary, timing and pictures of a run
+    /// whose training (if any) is done; then the folder is put in place.
+    fn evaluate_into(
+        &self,
+        staging: Staging,
+        fire: &std::sync::Arc<fireswarm_fire::FireHistory>,
+        learner: Option<&Learner>,
+        training: Timing,
+        quiet: bool,
+    ) -> anyhow::Result<RunOutcome> {
+        let (scenario, method, seed) = (&self.scenario, self.method, self.seed);
+        let dir = staging.path().to_path_buf();
+        let n = scenario.config.fleet.n_uavs;
         let mut env = FireSwarmEnv::new(scenario, fire.clone());
-        let mut policy = policy::policy(scenario, learner.as_ref());
+        let mut policy = policy::policy(scenario, learner);
         let mut writer = csv::Writer::from_path(dir.join(files::TRAJECTORIES))?;
         let mut csv_error = None;
         let eval_started = Instant::now();
@@ -200,7 +239,7 @@ impl Experiment {
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
-        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
+        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(fire, &which))?)?;
 
         let summary = Summary {
             scenario: scenario.name.clone(),
@@ -215,13 +254,10 @@ impl Experiment {
         summary.write(&dir)?;
         let agent_steps: usize = summary.episodes.iter().map(|m| m.steps * n).sum();
         Timing {
-            fire_history_s: fire_s,
-            training_s,
-            training_cpu_s,
-            training_env_steps,
             evaluation_s,
             agent_steps,
             agent_steps_per_s: agent_steps as f64 / evaluation_s.max(1e-9),
+            ..training
         }
         .write(&dir)?;
         plots::draw_run(&dir, &format!("{} — {} (seed {seed})", scenario.name, method.name()))?;

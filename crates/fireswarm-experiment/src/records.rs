@@ -33,7 +33,7 @@ pub struct Summary {
 }
 
 /// `timing.json`: where a run's time went (wall-clock seconds unless named CPU).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
     /// Agent-steps of the evaluation.

@@ -212,6 +212,62 @@ impl UavLearner {
     }
 }
 
+/// Writes the run folder `out` of `fireswarm run SCENARIO --method METHOD --seed SEED` from
+/// learners trained elsewhere: `states` holds each UAV's `UavLearner.state()`, in agent order.
+/// They are stacked into the team's learner, evaluated and written as `run` writes its folder
+/// after training (the same `summary.json` for the same learners). Returns the folder.
+#[pyfunction]
+#[pyo3(signature = (scenario, method, seed, states, out, overrides = Vec::new(), quiet = true))]
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_learners(
+    py: Python<'_>,
+    scenario: String,
+    method: &str,
+    seed: u64,
+    states: Vec<HashMap<String, PyReadonlyArrayDyn<'_, f32>>>,
+    out: std::path::PathBuf,
+    overrides: Vec<String>,
+    quiet: bool,
+) -> PyResult<String> {
+    let method: Method = method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
+    let request = RunRequest { scenario, set: overrides, method, seed, episodes: None, eval_episodes: None };
+    let experiment = Experiment::load(&request).map_err(from_anyhow)?;
+    let cfg = experiment.learn.clone().ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
+    let c = &experiment.scenario.config;
+    let n = c.fleet.n_uavs;
+    if states.len() != n {
+        return Err(PyValueError::new_err(format!("states: {} learners for a fleet of {n}", states.len())));
+    }
+    let per_agent: Vec<Vec<NamedTensor>> = states.into_iter().map(dict_to_tensors).collect();
+    let mut stacked = Vec::new();
+    for (k, t) in per_agent[0].iter().enumerate() {
+        if t.name.starts_with("adam.step.") {
+            // One step count for the team (every agent's is the same).
+            stacked.push(t.clone());
+            continue;
+        }
+        let mut data = Vec::with_capacity(t.data.len() * n);
+        for (i, agent) in per_agent.iter().enumerate() {
+            let a = agent.get(k).filter(|a| a.name == t.name && a.shape == t.shape).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "states[{i}]: `{}` missing or of another shape than UAV 0's",
+                    t.name
+                ))
+            })?;
+            data.extend_from_slice(&a.data);
+        }
+        let mut shape = t.shape.clone();
+        shape[0] = n;
+        stacked.push(NamedTensor { name: t.name.clone(), shape, data });
+    }
+    let obs_dim = observation_dim(&c.env, n);
+    let mut team = backend::new_learner(n, obs_dim, cfg.ddpg, 0).map_err(from_anyhow)?;
+    team.load_state(&stacked).map_err(|e| PyValueError::new_err(format!("states: {e}")))?;
+    py.detach(|| experiment.run_trained(&team, &out, quiet))
+        .map(|o| o.dir.display().to_string())
+        .map_err(from_anyhow)
+}
+
 /// A checkpoint (`checkpoints/latest.safetensors` of a run) as `{name: float32 array}`.
 #[pyfunction]
 pub fn read_checkpoint<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {

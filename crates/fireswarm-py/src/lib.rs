@@ -25,6 +25,7 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::VectorEnv>()?;
     m.add_class::<learner::UavLearner>()?;
     m.add_function(wrap_pyfunction!(learner::read_checkpoint, m)?)?;
+    m.add_function(wrap_pyfunction!(learner::evaluate_learners, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run, m)?)?;
     m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
