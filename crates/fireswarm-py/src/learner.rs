@@ -232,7 +232,7 @@ pub fn evaluate_learners(
     let method: Method = method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
     let request = RunRequest { scenario, set: overrides, method, seed, episodes: None, eval_episodes: None };
     let experiment = Experiment::load(&request).map_err(from_anyhow)?;
-    let cfg = experiment.learn.clone().ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
+    let cfg = experiment.learn.ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
     let c = &experiment.scenario.config;
     let n = c.fleet.n_uavs;
     if states.len() != n {
