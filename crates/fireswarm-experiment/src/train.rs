@@ -4,7 +4,9 @@
 use std::{io::Write, path::Path, time::Instant};
 
 use anyhow::Context;
-use fireswarm_learn::{checkpoint, EpisodeLog, NamedTensor, Trainer};
+use fireswarm_learn::{
+    candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, EpisodeLog, NamedTensor, Trainer,
+};
 use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
 
 use crate::{
@@ -30,6 +32,29 @@ fn rounds_before(jsonl: &str, env_steps: usize) -> String {
     kept
 }
 
+/// The seed streams of a run's learners: network initialisation, exploration, minibatches.
+const INIT: &str = "init";
+const NOISE: &str = "noise";
+const REPLAY: &str = "replay";
+
+/// UAV `agent`'s learner of the team that [`train`] trains for `seed`, on its own (a
+/// federated client in its own process): the team's initial parameters for that UAV and the
+/// team's seed streams, so that it learns what the UAV learns in [`train`].
+pub fn uav_trainer(
+    n: usize,
+    obs_dim: usize,
+    cfg: &LearnConfig,
+    seed: u64,
+    agent: usize,
+) -> anyhow::Result<ClientTrainer<Learner>> {
+    let team = backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, INIT))?;
+    let mut one = backend::new_learner(1, obs_dim, cfg.ddpg, 0)?;
+    one.load_state(&agent_slice(&team.state()?, agent))?;
+    let (spec, noise, replay) =
+        (backend::action_spec(), seeds::derive(seed, NOISE), seeds::derive(seed, REPLAY));
+    Ok(ClientTrainer::new(one, agent, n, obs_dim, &spec, cfg.ddpg, noise, replay)?)
+}
+
 /// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`
 /// episodes, writing `metrics.csv` (one row per episode), the same scalars as a TensorBoard
 /// event file, `federation.jsonl` (one line per round) where rounds are held, and
@@ -47,14 +72,14 @@ pub fn train(
     let n = env.n_agents();
     let obs_dim = env.obs_dim();
     let spec = backend::action_spec();
-    let learner = backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, "init"))?;
+    let learner = backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, INIT))?;
     let mut trainer = Trainer::new(
         learner,
         obs_dim,
         &spec,
         cfg.ddpg,
-        seeds::derive(seed, "noise"),
-        seeds::derive(seed, "replay"),
+        seeds::derive(seed, NOISE),
+        seeds::derive(seed, REPLAY),
     );
     if let Some(fed) = cfg.federation {
         trainer = trainer.with_federation(fed)?;

@@ -6,12 +6,10 @@ use std::collections::HashMap;
 
 use fireswarm_experiment::{
     backend::{self, Learner},
-    Experiment, Method, RunRequest,
+    train, Experiment, Method, RunRequest,
 };
-use fireswarm_learn::{
-    candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, FederationConfig, NamedTensor,
-};
-use fireswarm_sim::{env::observation_dim, seeds, ACTION_DIM};
+use fireswarm_learn::{checkpoint, ClientTrainer, DdpgLearner, FederationConfig, NamedTensor};
+use fireswarm_sim::{env::observation_dim, ACTION_DIM};
 use numpy::{
     IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
@@ -87,23 +85,7 @@ impl UavLearner {
             return Err(PyValueError::new_err(format!("agent: {agent}, but the fleet has {n} UAVs")));
         }
         let obs_dim = observation_dim(&c.env, n);
-        let team =
-            backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, "init")).map_err(from_anyhow)?;
-        let initial = team.state().map_err(learn_err)?;
-        let mut one = backend::new_learner(1, obs_dim, cfg.ddpg, 0).map_err(from_anyhow)?;
-        one.load_state(&agent_slice(&initial, agent)).map_err(learn_err)?;
-        let spec = backend::action_spec();
-        let client = ClientTrainer::new(
-            one,
-            agent,
-            n,
-            obs_dim,
-            &spec,
-            cfg.ddpg,
-            seeds::derive(seed, "noise"),
-            seeds::derive(seed, "replay"),
-        )
-        .map_err(learn_err)?;
+        let client = train::uav_trainer(n, obs_dim, &cfg, seed, agent).map_err(from_anyhow)?;
         Ok(Self { client, obs_dim, federation: cfg.federation, action: vec![0.0; ACTION_DIM] })
     }
 
