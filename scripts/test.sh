@@ -15,7 +15,8 @@ venv=target/py
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-pip() { "$venv/bin/pip" --disable-pip-version-check "$@"; }
+# No wheel cache: torch and its CUDA wheels would take ~3 GB more disk a second time.
+pip() { "$venv/bin/pip" --disable-pip-version-check --no-cache-dir "$@"; }
 pip install --quiet -r python/requirements.txt
 # maturin is found on PATH by the build; the build reuses target/ like cargo does.
 PATH="$PWD/$venv/bin:$PATH" pip install --quiet --no-build-isolation .
