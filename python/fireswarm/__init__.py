@@ -9,14 +9,26 @@ Python users:
   ``fireswarm`` command line makes them, and their folders read back as numpy columns;
 - :mod:`fireswarm.ray_engine` — a comparison's runs as tasks on a Ray cluster;
 - :mod:`fireswarm.federation` — the federation server's rounds, the trainer's own code;
-  :class:`UavLearner` — one UAV's learner on its own, learning what it learns in a run.
+  :class:`UavLearner` — one UAV's learner on its own, learning what it learns in a run;
+  :class:`WorldServer` / :class:`WorldLink` — the world process that steps the fleet in
+  lock-step over gRPC and a UAV node's link to it (:mod:`fireswarm.node` flies an episode).
 
 Scenario keys are overridden with a dict (``{"fleet.n_uavs": 8}``) or ``"KEY=VALUE"`` strings,
 as ``--set`` does on the command line; a bad key or value raises ``ValueError`` naming it.
 """
 
 from . import federation
-from ._fireswarm import Env, UavLearner, VectorEnv, __version__, builtin_scenarios, derive_seed, read_checkpoint
+from ._fireswarm import (
+    Env,
+    UavLearner,
+    VectorEnv,
+    WorldLink,
+    WorldServer,
+    __version__,
+    builtin_scenarios,
+    derive_seed,
+    read_checkpoint,
+)
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
 from .runs import Run, compare, evaluate_learners, load_run, run
@@ -27,6 +39,8 @@ __all__ = [
     "Run",
     "UavLearner",
     "VectorEnv",
+    "WorldLink",
+    "WorldServer",
     "__version__",
     "as_overrides",
     "builtin_scenarios",

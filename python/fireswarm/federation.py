@@ -51,3 +51,19 @@ def blend(local: np.ndarray, global_: np.ndarray, tau_g: float) -> np.ndarray:
     return _fireswarm.blend(
         np.ascontiguousarray(local, dtype=np.float32), np.ascontiguousarray(global_, dtype=np.float32), tau_g
     )
+
+
+def hold_round(
+    messages: Sequence[tuple[Mapping[str, Any], float, float]],
+    rule: str = "weighted",
+    sigma: float = 0.5,
+) -> tuple[dict[str, np.ndarray] | None, dict[str, Any]]:
+    """A round over the ``UavLearner.round_message()`` of each client taking part, in agent
+    order: ``(parameters, mean deviation, replay size)``. The template is the first client's;
+    ``weighted`` weighs by the deviations, ``fedavg`` by the replay sizes. Returns
+    ``(global, report)`` as :func:`round`; the report's indices are positions in ``messages``."""
+    if not messages:
+        return None, {"included": [], "excluded": [], "weights": []}
+    template = {k: np.shape(v) for k, v in messages[0][0].items()}
+    inputs = [m[1] if rule == "weighted" else m[2] for m in messages]
+    return round(template, [m[0] for m in messages], inputs, rule=rule, sigma=sigma)

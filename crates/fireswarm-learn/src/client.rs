@@ -16,10 +16,11 @@ use crate::{
     config::{DdpgConfig, Mixer, OnTerminal},
     error::LearnError,
     federation::{blend, Scope},
-    learner::{Batch, DdpgLearner, Losses, NamedTensor},
+    learner::{find_u64s, Batch, DdpgLearner, Losses, NamedTensor},
     noise::OuNoise,
     replay::Replay,
     spec::ActionSpec,
+    trainer::{rng_from_words, rng_words},
 };
 
 /// Agent `agent` of an `n`-agent team.
@@ -92,6 +93,51 @@ impl<L: DdpgLearner> ClientTrainer<L> {
     /// Environment steps taken so far.
     pub fn env_steps(&self) -> usize {
         self.env_steps
+    }
+
+    /// Everything needed to continue training exactly where it stands (between episodes):
+    /// the learner's state, the replay buffer, the noise process, both random generators,
+    /// the step count and the deviation since the last round — a node's checkpoint.
+    pub fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
+        let mut out = self.learner.state()?;
+        out.extend(self.replay.state());
+        let noise: Vec<u64> = self.noise.values().iter().map(|v| v.to_bits()).collect();
+        out.push(NamedTensor::from_u64s("client.noise", &noise));
+        out.push(NamedTensor::from_u64s("client.explore_rng", &rng_words(&self.explore_rng)));
+        out.push(NamedTensor::from_u64s("client.replay_rng", &rng_words(&self.replay_rng)));
+        let counters = [self.agent as u64, self.n as u64, self.env_steps as u64];
+        out.push(NamedTensor::from_u64s("client.counters", &counters));
+        let deviation = [self.deviation_sum.to_bits(), self.deviation_steps as u64];
+        out.push(NamedTensor::from_u64s("client.deviation", &deviation));
+        Ok(out)
+    }
+
+    /// Restores [`ClientTrainer::state`] of the same agent of the same team; checks
+    /// everything first and changes nothing on refusal.
+    pub fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
+        let noise = find_u64s(state, "client.noise", self.noise.values().len())?;
+        let explore = rng_from_words(&find_u64s(state, "client.explore_rng", 7)?);
+        let replay_rng = rng_from_words(&find_u64s(state, "client.replay_rng", 7)?);
+        let counters = find_u64s(state, "client.counters", 3)?;
+        if (counters[0], counters[1]) != (self.agent as u64, self.n as u64) {
+            return Err(LearnError::BadTensor {
+                name: "client.counters".into(),
+                reason: format!(
+                    "the state of agent {} of {}, this is agent {} of {}",
+                    counters[0], counters[1], self.agent, self.n
+                ),
+            });
+        }
+        let deviation = find_u64s(state, "client.deviation", 2)?;
+        let mut replay = self.replay.clone();
+        replay.load_state(state)?;
+        self.learner.load_state(state)?;
+        self.replay = replay;
+        self.noise.set_values(&noise.iter().map(|&b| f64::from_bits(b)).collect::<Vec<_>>());
+        (self.explore_rng, self.replay_rng) = (explore, replay_rng);
+        self.env_steps = counters[2] as usize;
+        (self.deviation_sum, self.deviation_steps) = (f64::from_bits(deviation[0]), deviation[1] as usize);
+        Ok(())
     }
 
     /// At the start of every episode.

@@ -161,14 +161,14 @@ pub struct Trainer<L> {
 }
 
 /// A ChaCha generator as seven words: its seed, stream and position.
-fn rng_words(rng: &ChaCha8Rng) -> [u64; 7] {
+pub(crate) fn rng_words(rng: &ChaCha8Rng) -> [u64; 7] {
     let seed = rng.get_seed();
     let word = |k: usize| u64::from_le_bytes(seed[8 * k..8 * k + 8].try_into().expect("8 bytes"));
     let pos = rng.get_word_pos();
     [word(0), word(1), word(2), word(3), rng.get_stream(), pos as u64, (pos >> 64) as u64]
 }
 
-fn rng_from_words(w: &[u64]) -> ChaCha8Rng {
+pub(crate) fn rng_from_words(w: &[u64]) -> ChaCha8Rng {
     let mut seed = [0u8; 32];
     for k in 0..4 {
         seed[8 * k..8 * k + 8].copy_from_slice(&w[k].to_le_bytes());

@@ -70,7 +70,23 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
     // The same episodes with each agent on its own: the "world" steps the team, each client
     // acts and learns from its own part, and a "server" holds a round after every episode.
     let (mut obs, mut out) = (Vec::new(), Transition::default());
+    let fresh = |i: usize| {
+        let one = CandleDdpg::new(1, OBS, spec.clone(), cfg(), 77).unwrap();
+        ClientTrainer::new(one, i, N, OBS, &spec, cfg(), 5, 6).unwrap()
+    };
     for ep in 0..episodes {
+        if ep == 2 {
+            // Agent 1's node restarts from its checkpoint: a fresh client loads the state and
+            // goes on to the bit; another agent's state is refused and changes nothing.
+            let saved = clients[1].state().unwrap();
+            let mut other = fresh(0);
+            let before = other.state().unwrap();
+            assert!(other.load_state(&saved).unwrap_err().to_string().contains("agent 1 of 3"));
+            assert!(other.state().unwrap() == before);
+            let mut restarted = fresh(1);
+            restarted.load_state(&saved).unwrap();
+            clients[1] = restarted;
+        }
         env.reset(10 + ep, &mut obs);
         clients.iter_mut().for_each(|c| c.begin_episode());
         loop {

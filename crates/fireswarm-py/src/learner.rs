@@ -188,6 +188,22 @@ impl UavLearner {
             .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
+    /// Writes everything needed to go on training from here (networks, optimiser, replay,
+    /// noise, random generators, counters) to `path`, atomically: a node's checkpoint.
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let state = self.client.state().map_err(learn_err)?;
+        py.detach(|| checkpoint::save(&path, &state)).map_err(learn_err)
+    }
+
+    /// Restores what `save` wrote for the same UAV of the same run; refuses anything else
+    /// and then changes nothing.
+    fn load(&mut self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let state = py
+            .detach(|| checkpoint::load(&path))
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+        self.client.load_state(&state).map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))
+    }
+
     /// Every tensor of the learner's state (online and target networks, optimiser moments).
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         tensors_to_dict(py, self.client.learner.state().map_err(learn_err)?)

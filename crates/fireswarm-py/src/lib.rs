@@ -13,6 +13,7 @@ mod env;
 mod errors;
 mod federation;
 mod learner;
+mod link;
 mod runs;
 mod vector;
 mod world;
@@ -24,6 +25,8 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Env>()?;
     m.add_class::<vector::VectorEnv>()?;
     m.add_class::<learner::UavLearner>()?;
+    m.add_class::<link::WorldServer>()?;
+    m.add_class::<link::WorldLink>()?;
     m.add_function(wrap_pyfunction!(learner::read_checkpoint, m)?)?;
     m.add_function(wrap_pyfunction!(learner::evaluate_learners, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run, m)?)?;
