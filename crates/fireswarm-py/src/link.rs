@@ -113,6 +113,9 @@ impl WorldServer {
     }
 }
 
+/// `(next_obs, reward, terminated, truncated, deviation)`.
+type StepTuple<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool, f64);
+
 /// UAV `agent`'s link to the world at `address` (`HOST:PORT`), tried until
 /// `connect_timeout_s` has passed.
 #[pyclass(module = "fireswarm._fireswarm")]
@@ -159,7 +162,7 @@ impl WorldLink {
         episode: usize,
         step: usize,
         action: PyReadonlyArray1<'py, f32>,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, f64)> {
+    ) -> PyResult<StepTuple<'py>> {
         let action = action.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?.to_vec();
         let r = py
             .detach(|| self.link.step(episode, step, &action))
