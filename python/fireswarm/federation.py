@@ -57,13 +57,16 @@ def hold_round(
     messages: Sequence[tuple[Mapping[str, Any], float, float]],
     rule: str = "weighted",
     sigma: float = 0.5,
+    template: Mapping[str, Sequence[int]] | None = None,
 ) -> tuple[dict[str, np.ndarray] | None, dict[str, Any]]:
     """A round over the ``UavLearner.round_message()`` of each client taking part, in agent
-    order: ``(parameters, mean deviation, replay size)``. The template is the first client's;
-    ``weighted`` weighs by the deviations, ``fedavg`` by the replay sizes. Returns
-    ``(global, report)`` as :func:`round`; the report's indices are positions in ``messages``."""
+    order: ``(parameters, mean deviation, replay size)``. ``template`` (default: the first
+    client's shapes) names the federated parameters; ``weighted`` weighs by the deviations,
+    ``fedavg`` by the replay sizes. Returns ``(global, report)`` as :func:`round`; the
+    report's indices are positions in ``messages``."""
     if not messages:
-        return None, {"included": [], "excluded": [], "weights": []}
-    template = {k: np.shape(v) for k, v in messages[0][0].items()}
+        return None, {"included": [], "excluded": [], "weights": [], "skipped": "no clients"}
+    if template is None:
+        template = {k: np.shape(v) for k, v in messages[0][0].items()}
     inputs = [m[1] if rule == "weighted" else m[2] for m in messages]
     return round(template, [m[0] for m in messages], inputs, rule=rule, sigma=sigma)

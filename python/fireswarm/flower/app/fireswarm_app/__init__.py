@@ -1,0 +1,1 @@
+"""The fireswarm Flower app: its two components, from the installed fireswarm package."""
