@@ -32,6 +32,8 @@ pub struct UavLearner {
     obs_dim: usize,
     federation: Option<FederationConfig>,
     action: Vec<f32>,
+    n_agents: usize,
+    episodes: usize,
 }
 
 fn tensors_to_dict<'py>(py: Python<'py>, tensors: Vec<NamedTensor>) -> PyResult<Bound<'py, PyDict>> {
@@ -86,7 +88,26 @@ impl UavLearner {
         }
         let obs_dim = observation_dim(&c.env, n);
         let client = train::uav_trainer(n, obs_dim, &cfg, seed, agent).map_err(from_anyhow)?;
-        Ok(Self { client, obs_dim, federation: cfg.federation, action: vec![0.0; ACTION_DIM] })
+        Ok(Self {
+            client,
+            obs_dim,
+            federation: cfg.federation,
+            action: vec![0.0; ACTION_DIM],
+            n_agents: n,
+            episodes: cfg.train.episodes,
+        })
+    }
+
+    /// Number of UAVs in the fleet.
+    #[getter]
+    fn n_agents(&self) -> usize {
+        self.n_agents
+    }
+
+    /// The run's training episodes (`train.episodes`).
+    #[getter]
+    fn episodes(&self) -> usize {
+        self.episodes
     }
 
     /// Environment steps learned from so far.

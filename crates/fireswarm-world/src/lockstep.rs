@@ -125,6 +125,8 @@ struct State {
     /// The last step's outcome, for `(episode, step)`.
     outcome: Option<((usize, usize), Outcome)>,
     deadline: Option<Instant>,
+    /// When the first UAV joined the episode being gathered.
+    first_join: Option<Instant>,
     record: EpisodeRecord,
     records: Vec<EpisodeRecord>,
     log: Option<File>,
@@ -227,6 +229,7 @@ impl Lockstep {
             start_obs: Vec::new(),
             outcome: None,
             deadline: None,
+            first_join: None,
             record: EpisodeRecord { episode: 0, steps: 0, returns: vec![0.0; n], events: Vec::new() },
             records: Vec::new(),
             log,
@@ -324,9 +327,6 @@ impl Lockstep {
                         });
                     }
                     s.ready[agent] = true;
-                    if s.deadline.is_none() {
-                        s.deadline = Some(Instant::now() + self.join_timeout);
-                    }
                     self.settle(&mut s);
                 }
                 if s.episode == episode && s.flying && s.present[agent] {
@@ -430,48 +430,70 @@ impl Lockstep {
         if s.deadline.is_none_or(|d| Instant::now() < d) {
             return;
         }
-        let (timeout, what) = if s.flying {
-            (self.step_timeout, "no answer: it flies its last set-points")
+        let gathered_for = s.first_join.map(|t| t.elapsed());
+        let (what, timeout) = if s.flying {
+            ("no answer: it flies its last set-points", Some(self.step_timeout))
+        } else if gathered_for.is_some_and(|t| t >= self.join_timeout) {
+            ("did not join: it flies its last set-points", Some(self.join_timeout))
         } else {
-            (self.join_timeout, "did not join: it flies its last set-points")
+            // Only the grace for UAVs left out earlier has passed: settle decides.
+            ("", None)
         };
-        for i in 0..s.present.len() {
-            if s.present[i] && !s.ready[i] {
-                s.present[i] = false;
-                let step = s.step;
-                s.record.events.push(WorldEvent {
-                    step,
-                    uav: i,
-                    event: format!("{what} (waited {} s)", timeout.as_secs_f64()),
-                });
+        if let Some(timeout) = timeout {
+            for i in 0..s.present.len() {
+                if s.present[i] && !s.ready[i] {
+                    s.present[i] = false;
+                    let step = s.step;
+                    s.record.events.push(WorldEvent {
+                        step,
+                        uav: i,
+                        event: format!("{what} (waited {} s)", timeout.as_secs_f64()),
+                    });
+                }
             }
         }
         self.settle(&mut s);
     }
 
-    /// Starts the episode or flies the step once every UAV waited for is in.
+    /// Starts the episode or flies the step once every UAV waited for is in. An episode's
+    /// start waits the join timeout for the UAVs in the last episode, and the step timeout
+    /// for those left out before (a node restarted from its checkpoint comes back this way;
+    /// one that stays away costs each episode no more than that).
     fn settle(&self, s: &mut State) {
         loop {
             let waiting = (0..s.present.len()).any(|i| s.present[i] && !s.ready[i]);
             // Nobody has joined an episode yet: nothing to start.
             let nobody = !s.flying && !s.ready.iter().any(|&r| r);
-            if s.episode >= s.episodes || waiting || nobody {
+            if s.episode >= s.episodes || nobody {
                 return;
             }
             if s.flying {
-                s.fly_step(self.join_timeout);
+                if waiting {
+                    return;
+                }
+                s.fly_step();
                 self.bump();
                 if s.flying {
                     s.deadline = Some(Instant::now() + self.step_timeout);
                     return;
                 }
                 // The next episode may start at once (only UAVs that asked for it are in).
-            } else {
-                s.start_episode();
-                s.deadline = Some(Instant::now() + self.step_timeout);
-                self.bump();
+                continue;
+            }
+            let first = *s.first_join.get_or_insert_with(Instant::now);
+            if waiting {
+                s.deadline = Some(first + self.join_timeout);
                 return;
             }
+            let absent = (0..s.present.len()).any(|i| !s.present[i] && !s.ready[i]);
+            if absent && first.elapsed() < self.step_timeout {
+                s.deadline = Some(first + self.step_timeout);
+                return;
+            }
+            s.start_episode();
+            s.deadline = Some(Instant::now() + self.step_timeout);
+            self.bump();
+            return;
         }
     }
 
@@ -511,6 +533,7 @@ impl State {
         let seed = seeds::derive(self.seed, &format!("train/{}", self.episode));
         self.start_obs = self.env.reset(seed).to_vec();
         self.flying = true;
+        self.first_join = None;
         self.step = 0;
         self.ready.fill(false);
         self.record.episode = self.episode;
@@ -518,7 +541,7 @@ impl State {
 
     /// Flies one step; at the episode's end, records it and gathers the next one, into
     /// which the UAVs that asked for it are in already.
-    fn fly_step(&mut self, join_timeout: Duration) {
+    fn fly_step(&mut self) {
         let out = self.env.step(&self.actions).expect("a world's episode is stepped only while it runs");
         let outcome = Outcome {
             next_obs: out.observations.to_vec(),
@@ -559,7 +582,7 @@ impl State {
                     self.present[i] = true;
                     self.ready[i] = true;
                     self.record.events.push(WorldEvent { step: 0, uav: i, event: "joined again".into() });
-                    self.deadline = Some(Instant::now() + join_timeout);
+                    self.first_join.get_or_insert_with(Instant::now);
                 }
             }
         }

@@ -211,3 +211,40 @@ fn bad_requests_are_refused_with_the_reason() {
     cfg.episodes = Some(1);
     assert!(Lockstep::new(&cfg, None).err().unwrap().to_string().contains("on their own"));
 }
+
+#[test]
+fn a_uav_left_out_is_given_the_step_timeout_to_join_a_later_episode() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scenario_file(&dir);
+    let mut cfg = WorldConfig::new(path.as_str(), Method::Ddpg, SEED);
+    cfg.episodes = Some(EPISODES);
+    cfg.step_timeout = Duration::from_millis(800);
+    cfg.join_timeout = Duration::from_millis(300);
+    let server = WorldServer::start(Lockstep::new(&cfg, None).unwrap(), "127.0.0.1:0").unwrap();
+    let address = server.address.to_string();
+    let threads: Vec<_> = (0..2)
+        .map(|agent| {
+            let address = address.clone();
+            thread::spawn(move || {
+                let mut link = WorldLink::connect(&address, agent, LINK).unwrap();
+                fly(&mut link, agent, 0..EPISODES).len()
+            })
+        })
+        .collect();
+    // UAV 2 misses episode 0 altogether and comes to episode 1 after the others.
+    let world = server.world.clone();
+    while !(world.position().episode == 1 && world.position().ready[..2] == [true, true]) {
+        thread::sleep(Duration::from_millis(5));
+    }
+    let mut link = WorldLink::connect(&address, 2, LINK).unwrap();
+    let late = fly(&mut link, 2, 1..2).len();
+    let steps: Vec<usize> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    let records = server.world.records();
+    assert_eq!(steps[0], records[0].steps + records[1].steps);
+    assert_eq!(late, records[1].steps);
+    assert!(
+        records[0].events.iter().any(|e| e.uav == 2 && e.event.starts_with("did not join")),
+        "{records:?}"
+    );
+    assert!(records[1].events.iter().any(|e| e.uav == 2 && e.event == "joined again"), "{records:?}");
+}
