@@ -20,6 +20,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,6 +129,11 @@ class Federation:
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
     superlink_port: int = 0
     certs: dict[str, Path] = field(default_factory=dict)
+    #: Each node's private key, and the world's address, once started.
+    keys: list[Path] = field(default_factory=list)
+    world: str = ""
+    #: Nodes being restarted, and until when.
+    restarting: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.work = self.work.resolve()
@@ -217,6 +223,21 @@ class Federation:
             argv.append("--insecure")
         return self.spawn(f"uav_{agent}", argv)
 
+    def kill(self, name: str) -> None:
+        """Kills process ``name`` and its children at once (SIGKILL), as a crash would."""
+        p = self.procs[name]
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+
+    def restart_node(self, agent: int, within_s: float = 300.0) -> subprocess.Popen:
+        """Starts UAV ``agent``'s SuperNode again, with its key and its checkpoint folder.
+        The SuperLink lets the key in again only once it has seen the old node go silent
+        (two missed heartbeats), so :func:`launch` starts it again whenever it exits, for
+        ``within_s`` seconds."""
+        self.restarting[agent] = time.monotonic() + within_s
+        return self.start_node(agent, self.keys[agent] if self.secure else None, self.world)
+
     def flwr_run(self, s: Settings) -> subprocess.Popen:
         # Each value as TOML: strings quoted, numbers as they are.
         pairs = " ".join(f"{k}={json.dumps(v)}" for k, v in s.run_config().items())
@@ -248,8 +269,11 @@ def launch(
     step_timeout_s: float = 30.0,
     join_timeout_s: float = 120.0,
     timeout_s: float = 3600.0,
+    watch: Callable[[Federation], None] | None = None,
 ) -> Path:
-    """The whole run on this machine; returns the run folder ``s.out``."""
+    """The whole run on this machine; returns the run folder ``s.out``. ``watch`` (if any)
+    is called with the federation about twice a second while the run goes on (the tests
+    kill and restart nodes from it)."""
     fed = Federation(work, secure=secure)
     try:
         fed.start_superlink()
@@ -263,17 +287,26 @@ def launch(
         world = f"127.0.0.1:{world_port}"
         s = Settings(**{**s.__dict__, "world": world})
         fed.start_world(s, episodes, world_port, step_timeout_s, join_timeout_s)
+        fed.keys, fed.world = keys, world
         for agent in range(n_agents):
             fed.start_node(agent, keys[agent] if secure else None, world)
         run = fed.flwr_run(s)
         deadline = time.monotonic() + timeout_s
         while run.poll() is None:
-            for name, p in fed.procs.items():
+            for name, p in list(fed.procs.items()):
                 # The world ends once its episodes are flown; anything else must not end.
-                if name != "flwr-run" and p.poll() is not None and not (name == "world" and p.returncode == 0):
-                    raise RuntimeError(f"{name} exited with code {p.returncode}:\n{fed.log(name)[-3000:]}")
+                if name == "flwr-run" or p.poll() is None or (name == "world" and p.returncode == 0):
+                    continue
+                agent = int(name.removeprefix("uav_")) if name.startswith("uav_") else -1
+                if time.monotonic() < fed.restarting.get(agent, 0.0):
+                    time.sleep(2.0)
+                    fed.restart_node(agent, fed.restarting[agent] - time.monotonic())
+                    continue
+                raise RuntimeError(f"{name} exited with code {p.returncode}:\n{fed.log(name)[-3000:]}")
             if time.monotonic() > deadline:
                 raise RuntimeError(f"the run did not finish within {timeout_s} s")
+            if watch is not None:
+                watch(fed)
             time.sleep(0.5)
         out = Path(s.out)
         if run.returncode != 0 or not (out / "summary.json").exists():

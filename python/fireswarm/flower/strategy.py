@@ -117,6 +117,7 @@ class FireswarmStrategy(Strategy):
         first, count = self.episodes_of(server_round)
         got: dict[int, tuple[dict[str, np.ndarray], float, float]] = {}
         excluded: list[dict[str, Any]] = []
+        flown: dict[int, float] = {}
         up = 0
         for m in replies:
             node = m.metadata.src_node_id
@@ -136,6 +137,7 @@ class FireswarmStrategy(Strategy):
                 excluded.append({"agent": agent, "node": node, "reason": f"unreadable parameters: {e}"})
                 continue
             got[agent] = (params, float(metrics["deviation"]), float(metrics["replay"]))
+            flown[agent] = float(metrics.get("fly-s", math.nan))
         answered = {e.get("agent") for e in excluded} | set(got)
         missing = [a for a in range(self.n_agents) if a not in answered]
         order = sorted(got)
@@ -169,6 +171,8 @@ class FireswarmStrategy(Strategy):
         # global, to every node), up in the replies.
         line["bytes"] = {"down": self._sent.get("bytes", 0), "up": up}
         line["wall_s"] = time.perf_counter() - self._sent.get("at", time.perf_counter())
+        # Each client's time flying the round's episodes (the rest of wall_s is Flower's).
+        line["fly_s"] = [flown[a] for a in order]
         self.rounds.append(line)
         if self.log is not None:
             with open(self.log, "a") as f:

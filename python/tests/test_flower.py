@@ -1,0 +1,105 @@
+"""The federated run on Flower as separate processes on loopback — a SuperLink with TLS and
+SuperNode authentication, three SuperNodes (one UAV learner each), the world process, `flwr
+run` — against the in-process run: the same algorithm to the bit; a node without a
+registered key refused; a node killed mid-run leaves its round to the others and rejoins
+from its checkpoint."""
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+
+import fireswarm
+from fireswarm.flower.launch import Federation, launch
+from fireswarm.flower.settings import Settings
+from conftest import QUICK
+
+SEED = 2
+N = 3
+
+
+def settings(small, method, out, episodes, round_timeout_s=120.0):
+    over = tuple(fireswarm.as_overrides(QUICK)) + (f"fleet.n_uavs={N}",)
+    return Settings(
+        scenario=small, method=method, seed=SEED, episodes=episodes, overrides=over, world="",
+        out=str(out), round_timeout_s=round_timeout_s, min_nodes=0,
+    )  # fmt: skip
+
+
+def lines(path):
+    return [json.loads(line) for line in Path(path).read_text().splitlines()]
+
+
+@pytest.mark.parametrize("method", ["weighted", "fedavg"])
+def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
+    s = settings(small, method, tmp_path / "flower", episodes=2)
+    out = launch(s, N, 2, tmp_path / "work")
+    ref = fireswarm.run(small, method=method, seed=SEED, episodes=2, out=tmp_path / "ref", overrides=list(s.overrides))
+    assert (out / "summary.json").read_bytes() == (ref.path / "summary.json").read_bytes()
+    rounds, ref_rounds = lines(out / "federation.jsonl"), lines(ref.path / "federation.jsonl")
+    assert [r["weights"] for r in rounds] == [r["weights"] for r in ref_rounds]
+    assert [r["inputs"] for r in rounds] == [r["inputs"] for r in ref_rounds]
+    assert all(r["included"] == list(range(N)) and r["missing"] == [] for r in rounds), rounds
+    assert all(r["bytes"]["up"] > 0 for r in rounds)
+    assert all(r["events"] == [] for r in lines(tmp_path / "work" / "world.jsonl"))
+
+
+def test_a_node_whose_key_is_not_registered_is_refused(tmp_path):
+    fed = Federation(tmp_path / "work")
+    try:
+        fed.start_superlink()
+        assert "https://127.0.0.1" in fed.log("superlink"), "the Fleet API runs over TLS"
+        member, public = fed.node_key(0)
+        fed.register(public)
+        stranger, _ = fed.node_key("stranger")
+        refused = fed.start_node(1, stranger, "127.0.0.1:1")
+        assert refused.wait(timeout=120) != 0
+        assert "No SuperNode found with the given public key" in fed.log("superlink")
+        # The registered key is let in (the refusal is about the key, not the setup).
+        fed.start_node(0, member, "127.0.0.1:1")
+        deadline = time.monotonic() + 60
+        while "Activated node_id" not in fed.log("superlink"):
+            assert time.monotonic() < deadline, fed.log("superlink")[-2000:]
+            assert fed.procs["uav_0"].poll() is None, fed.log("uav_0")[-2000:]
+            time.sleep(0.2)
+    finally:
+        fed.stop()
+
+
+def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_checkpoint(small, tmp_path):
+    episodes = 5
+    out = tmp_path / "flower"
+    s = settings(small, "weighted", out, episodes, round_timeout_s=25.0)
+    log = out.parent / f"{out.name}.federation.jsonl"
+    checkpoint = tmp_path / "work" / "nodes" / "uav_2" / "uav_2.safetensors"
+    seen = {"after_round_1": None, "killed": False}
+
+    def watch(fed):
+        # Once round 1 is logged, UAV 2's node checkpoints again when round 2 reaches it
+        # (it blends toward round 1's global): it is killed right then, and restarted.
+        if seen["killed"] or not log.exists() or not log.read_text().strip():
+            return
+        mtime = checkpoint.stat().st_mtime_ns
+        if seen["after_round_1"] is None:
+            seen["after_round_1"] = mtime
+        elif mtime != seen["after_round_1"]:
+            fed.kill("uav_2")
+            fed.restart_node(2)
+            seen["killed"] = True
+
+    launch(s, N, episodes, tmp_path / "work", step_timeout_s=3.0, join_timeout_s=15.0, watch=watch)
+    assert seen["killed"]
+    rounds = lines(out / "federation.jsonl")
+    assert len(rounds) == episodes
+    # Round 2 went on without UAV 2; the others were never lost.
+    assert 2 in rounds[1]["missing"], rounds[1]
+    assert rounds[1]["included"] == [0, 1]
+    assert all({0, 1} <= set(r["included"]) for r in rounds), rounds
+    # Restarted from its checkpoint, it is back in the last round.
+    assert rounds[-1]["included"] == [0, 1, 2], rounds[-1]
+    world = lines(tmp_path / "work" / "world.jsonl")
+    said = [e for r in world for e in r["events"] if e["uav"] == 2]
+    assert any("last set-points" in e["event"] for e in said), world
+    assert any(e["event"] == "joined again" for e in said), world
+    assert json.loads((out / "summary.json").read_text())["method"] == "weighted"
