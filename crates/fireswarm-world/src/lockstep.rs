@@ -103,6 +103,9 @@ pub struct EpisodeRecord {
     pub returns: Vec<f64>,
     /// UAVs that flew on their last set-points, or joined late.
     pub events: Vec<WorldEvent>,
+    /// Seconds from the episode's start to its last step (what flying it over the links
+    /// took).
+    pub wall_s: f64,
 }
 
 struct State {
@@ -127,6 +130,8 @@ struct State {
     deadline: Option<Instant>,
     /// When the first UAV joined the episode being gathered.
     first_join: Option<Instant>,
+    /// When the episode under way started.
+    started: Instant,
     record: EpisodeRecord,
     records: Vec<EpisodeRecord>,
     log: Option<File>,
@@ -230,7 +235,14 @@ impl Lockstep {
             outcome: None,
             deadline: None,
             first_join: None,
-            record: EpisodeRecord { episode: 0, steps: 0, returns: vec![0.0; n], events: Vec::new() },
+            record: EpisodeRecord {
+                episode: 0,
+                steps: 0,
+                returns: vec![0.0; n],
+                events: Vec::new(),
+                wall_s: 0.0,
+            },
+            started: Instant::now(),
             records: Vec::new(),
             log,
         };
@@ -534,6 +546,7 @@ impl State {
         self.start_obs = self.env.reset(seed).to_vec();
         self.flying = true;
         self.first_join = None;
+        self.started = Instant::now();
         self.step = 0;
         self.ready.fill(false);
         self.record.episode = self.episode;
@@ -559,12 +572,14 @@ impl State {
         self.ready.fill(false);
         if done {
             self.record.steps = self.step;
+            self.record.wall_s = self.started.elapsed().as_secs_f64();
             let n = self.present.len();
             let next = EpisodeRecord {
                 episode: self.episode + 1,
                 steps: 0,
                 returns: vec![0.0; n],
                 events: Vec::new(),
+                wall_s: 0.0,
             };
             let record = std::mem::replace(&mut self.record, next);
             if let Some(f) = self.log.as_mut() {
