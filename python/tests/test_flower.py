@@ -8,6 +8,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import fireswarm
@@ -103,3 +104,38 @@ def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_check
     assert any("last set-points" in e["event"] for e in said), world
     assert any(e["event"] == "joined again" for e in said), world
     assert json.loads((out / "summary.json").read_text())["method"] == "weighted"
+
+
+def test_the_strategy_leaves_out_bad_replies_with_the_reason_as_in_process(small):
+    from flwr.app import ArrayRecord, ConfigRecord, Error, Message, MessageType, MetricRecord, RecordDict
+
+    from flwr.supercore.task_identity import TaskIdentity
+
+    from fireswarm.flower.strategy import FireswarmStrategy, to_record
+
+    # Messages made outside a Flower process need the identity a ServerApp process has.
+    TaskIdentity.run_id, TaskIdentity.task_id, TaskIdentity.node_id = 1, 1, 0
+    over = fireswarm.as_overrides(QUICK)
+    learners = [fireswarm.UavLearner(small, "weighted", SEED, i, over) for i in range(4)]
+    fed = json.loads(learners[0].federation_json())
+    template = {k: v.shape for k, v in learners[0].round_message()[0].items()}
+    strategy = FireswarmStrategy(4, 2, fed, template)
+    sent = Message(RecordDict({"config": ConfigRecord({"server-round": 1})}), dst_node_id=7, message_type=MessageType.TRAIN)
+
+    def reply(agent, params, deviation=0.5):
+        metrics = MetricRecord({"agent": agent, "deviation": deviation, "replay": 10.0})
+        return Message(RecordDict({"arrays": to_record(params), "metrics": metrics}), dst_node_id=0, message_type=MessageType.TRAIN)
+
+    good = learners[0].round_message()[0]
+    nan = {k: np.full_like(v, np.nan) if i == 0 else v for i, (k, v) in enumerate(good.items())}
+    short = {k: v[:1] for k, v in good.items()}
+    failed = Message(Error(code=0, reason="ClientApp crashed"), reply_to=sent)
+    glob, _ = strategy.aggregate_train(1, [reply(0, good), reply(1, nan), reply(2, short), failed])
+    line = strategy.rounds[-1]
+    assert line["included"] == [0] and strategy.blend == [0]
+    reasons = {e.get("agent", "node"): e["reason"] for e in line["excluded"]}
+    assert "non-finite" in reasons[1] or "finite" in reasons[1], reasons
+    assert "shape" in reasons[2], reasons
+    assert "ClientApp crashed" in reasons["node"], reasons
+    assert line["missing"] == [3]
+    assert glob is not None and set(glob) == set(template)
