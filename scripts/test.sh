@@ -2,7 +2,8 @@
 # Every test of the project (README "Quick start"; CI runs this after fmt and clippy):
 # 1. the Rust workspace's tests;
 # 2. the Python package built from this checkout into the virtual environment target/py
-#    (pinned versions, python/requirements.txt) and its tests;
+#    (pinned versions, python/requirements.txt) and its tests, the federated run on Flower
+#    among them (a SuperLink, SuperNodes and the world as processes on loopback);
 # 3. the Ray sweep test on a real local cluster, in a network namespace with loopback only
 #    (Ray would otherwise announce the host's own address);
 # 4. the third-party learner examples for a few thousand steps (the plumbing, not a result).
