@@ -214,28 +214,29 @@ impl LevelSet {
 /// `(qm, qp)` along y.
 #[inline(always)]
 fn roe_fix(shape: &SpreadShape, (ax, ay): (f64, f64), pm: f64, pp: f64, qm: f64, qp: f64) -> f64 {
-    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    // Along each axis: does dH/dp keep one sign (strictly) at all four corners?
+    let (mut x_pos, mut x_neg, mut y_pos, mut y_neg) = (true, true, true, true);
     for (p, q) in [(pm, qm), (pm, qp), (pp, qm), (pp, qp)] {
-        match shape.hamiltonian_gradient(p, q) {
-            Some((hp, hq)) => {
-                x_lo = x_lo.min(hp);
-                x_hi = x_hi.max(hp);
-                y_lo = y_lo.min(hq);
-                y_hi = y_hi.max(hq);
+        match shape.hamiltonian_gradient_signs(p, q) {
+            Some((sx, sy)) => {
+                x_pos &= sx > 0;
+                x_neg &= sx < 0;
+                y_pos &= sy > 0;
+                y_neg &= sy < 0;
             }
-            None => (x_lo, x_hi, y_lo, y_hi) = (-1.0, 1.0, -1.0, 1.0),
+            None => (x_pos, x_neg, y_pos, y_neg) = (false, false, false, false),
         }
     }
-    let (p, dissipation_x) = if x_lo > 0.0 {
+    let (p, dissipation_x) = if x_pos {
         (pm, 0.0)
-    } else if x_hi < 0.0 {
+    } else if x_neg {
         (pp, 0.0)
     } else {
         (0.5 * (pm + pp), 0.5 * ax * (pp - pm))
     };
-    let (q, dissipation_y) = if y_lo > 0.0 {
+    let (q, dissipation_y) = if y_pos {
         (qm, 0.0)
-    } else if y_hi < 0.0 {
+    } else if y_neg {
         (qp, 0.0)
     } else {
         (0.5 * (qm + qp), 0.5 * ay * (qp - qm))

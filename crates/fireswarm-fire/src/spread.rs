@@ -94,6 +94,53 @@ impl SpreadShape {
         Some((c * wx + ga * wx - gc * wy, c * wy + ga * wy + gc * wx))
     }
 
+    /// The signs (−1, 0 or 1) of the two components of [`Self::hamiltonian_gradient`] at
+    /// `(p, q)` — all the solver's upwinding asks of them — or `None` where that is `None`.
+    /// The sign of `c w + (a² along w_∥ ∓ b² across w_⊥) / root` is that of the same sum
+    /// times `root`, which needs no division; where that product is too close to zero to
+    /// call (within 1e-10 of its terms) the gradient itself is computed, so every answer is
+    /// the sign of what `hamiltonian_gradient` returns, to the bit.
+    #[inline]
+    pub fn hamiltonian_gradient_signs(&self, p: f64, q: f64) -> Option<(i8, i8)> {
+        let (a, b, c) = self.axes();
+        let (wx, wy) = self.wind_dir;
+        let along = p * wx + q * wy;
+        let across = -p * wy + q * wx;
+        let (ga, gc) = (a * a * along, b * b * across);
+        let root = (ga * along + gc * across).sqrt();
+        if root < 2e-12 {
+            return self.exact_signs(p, q);
+        }
+        let sign = |v: f64, terms: f64| -> Option<i8> {
+            if v.abs() > 1e-10 * terms {
+                Some(if v > 0.0 { 1 } else { -1 })
+            } else {
+                None
+            }
+        };
+        let vx = c * wx * root + ga * wx - gc * wy;
+        let vy = c * wy * root + ga * wy + gc * wx;
+        let tx = (c * wx * root).abs() + (ga * wx).abs() + (gc * wy).abs();
+        let ty = (c * wy * root).abs() + (ga * wy).abs() + (gc * wx).abs();
+        match (sign(vx, tx), sign(vy, ty)) {
+            (Some(sx), Some(sy)) => Some((sx, sy)),
+            _ => self.exact_signs(p, q),
+        }
+    }
+
+    fn exact_signs(&self, p: f64, q: f64) -> Option<(i8, i8)> {
+        let s = |v: f64| {
+            if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        self.hamiltonian_gradient(p, q).map(|(hp, hq)| (s(hp), s(hq)))
+    }
+
     /// Bounds on `|dH/dp|` and `|dH/dq|` over all gradients, used both as the Lax–Friedrichs
     /// dissipation and for the CFL limit. By Cauchy–Schwarz in the ellipse's metric,
     /// `|dH/dp| <= c |w_x| + sqrt(a² w_x² + b² w_y²)`, and likewise for `q`.
@@ -143,6 +190,58 @@ mod tests {
             assert!((s.normal_speed((a.cos(), a.sin())) - 2.0).abs() < 1e-12);
         }
         assert_eq!(s.characteristic_bounds(), (2.0, 2.0));
+    }
+
+    #[test]
+    fn gradient_signs_are_the_signs_of_the_gradient() {
+        let shapes = [
+            SpreadShape::isotropic(1.0),
+            SpreadShape::elliptical(1.33, 6.0, 0.0),
+            SpreadShape::elliptical(1.33, 6.0, 45.0),
+            SpreadShape::elliptical(0.7, 3.0, 90.0),
+            SpreadShape::elliptical(2.0, 12.0, 217.0),
+        ];
+        let s = |v: f64| {
+            if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        for shape in shapes {
+            // A grid of gradients, the zero and the axes among them, and points where one
+            // component of dH is zero up to rounding (the close calls).
+            let mut points: Vec<(f64, f64)> = Vec::new();
+            for i in -20..=20 {
+                for j in -20..=20 {
+                    points.push((i as f64 * 0.07, j as f64 * 0.05));
+                }
+            }
+            for k in 0..360 {
+                let t = (k as f64).to_radians();
+                let (p, q) = (t.cos(), t.sin());
+                if let Some((hp, _)) = shape.hamiltonian_gradient(p, q) {
+                    // Nudge along q until dH/dp changes sign: the close call in between.
+                    let mut step = 1e-3;
+                    let mut q1 = q;
+                    for _ in 0..60 {
+                        let next = q1 + step;
+                        match shape.hamiltonian_gradient(p, next) {
+                            Some((h, _)) if s(h) == s(hp) => q1 = next,
+                            _ => step *= 0.5,
+                        }
+                    }
+                    points.push((p, q1));
+                    points.push((p, q1 + step));
+                }
+            }
+            for (p, q) in points {
+                let want = shape.hamiltonian_gradient(p, q).map(|(hp, hq)| (s(hp), s(hq)));
+                assert_eq!(shape.hamiltonian_gradient_signs(p, q), want, "{shape:?} at ({p}, {q})");
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,39 @@
+//! The fire benchmark's case once, for profilers (callgrind counts its instructions):
+//! `cargo build --release -p fireswarm-fire --example fire_case`, then
+//! `valgrind --tool=callgrind target/release/examples/fire_case [NX]`. NX (default 400) sets
+//! the grid's side; the domain is 10 m cells, the fire the elliptical 900 s one of the
+//! accuracy tests.
+#![allow(missing_docs)]
+
+use fireswarm_fire::{FireConfig, FireHistory};
+
+fn main() {
+    let n: usize = std::env::args().nth(1).map(|a| a.parse().expect("NX: a number")).unwrap_or(400);
+    let half = n as f64 * 5.0;
+    let cfg: FireConfig = toml::from_str(&format!(
+        r#"
+        nx = {n}
+        ny = {n}
+        cell_m = 10.0
+        ignition = {{ x_m = {half}, y_m = {half}, radius_m = 50.0 }}
+        spread = {{ model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }}
+        "#
+    ))
+    .expect("the case parses");
+    let model = cfg.validate(std::path::Path::new(".")).expect("the case is valid");
+    let started = std::time::Instant::now();
+    let history = FireHistory::compute(&model, &[900.0], &mut |_| {});
+    let secs = started.elapsed().as_secs_f64();
+    let s = history.stats(history.times_s().len() - 1);
+    // A hash of every bit of the last snapshot: a change that should leave the solution as it
+    // is must leave this as it is.
+    let hash = history
+        .snapshot(history.times_s().len() - 1)
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3));
+    println!(
+        "{n}x{n}, 900 s: {secs:.3} s; head {:.2} m, burned {:.0} m², snapshot hash {hash:016x}",
+        s.head_m.unwrap_or(f64::NAN),
+        s.burned_area_m2
+    );
+}
