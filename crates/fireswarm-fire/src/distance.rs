@@ -26,11 +26,35 @@ fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
 /// [`crate::levelset`]), an imported raster keeps none (`keep_m = 0`). Where there is no
 /// front at all, every node gets `±far_m` with its sign.
 pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
+    redistance_within(grid, phi, far_m, keep_m, None)
+}
+
+/// [`redistance`] limited to the box around the front widened by `reach_m` on every side
+/// (`None`: the whole grid); the nodes outside it get `±far_m`. Only the box is swept, so a
+/// small fire on a large grid costs what it would on a small one. A node nearer the front
+/// than `reach_m` less a few cells gets what [`redistance`] gives it (the sweeps carry each
+/// node's nearest segment from its neighbours, and for such a node those lie between it and
+/// the front, inside the box).
+pub fn redistance_within(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64, reach_m: Option<f64>) {
     let segs = contour::segments(grid, phi);
     let n = grid.len();
     let mut nearest = vec![u32::MAX; n];
     let mut dist_sq = vec![f64::INFINITY; n];
     let nx = grid.nx;
+    // The swept box, in node indices [i0, i1) x [j0, j1).
+    let (mut i0, mut i1, mut j0, mut j1) = (0isize, grid.nx as isize, 0isize, grid.ny as isize);
+    if let Some(reach) = reach_m.filter(|_| !segs.is_empty()) {
+        let pad = (reach / grid.cell_m).ceil() as isize + 1;
+        let (mut lo_i, mut hi_i, mut lo_j, mut hi_j) = (isize::MAX, isize::MIN, isize::MAX, isize::MIN);
+        for (cell, _) in &segs {
+            let (i, j) = ((cell % nx) as isize, (cell / nx) as isize);
+            (lo_i, hi_i, lo_j, hi_j) = (lo_i.min(i), hi_i.max(i + 1), lo_j.min(j), hi_j.max(j + 1));
+        }
+        i0 = (lo_i - pad).max(0);
+        i1 = (hi_i + pad + 1).min(grid.nx as isize);
+        j0 = (lo_j - pad).max(0);
+        j1 = (hi_j + pad + 1).min(grid.ny as isize);
+    }
 
     let offer = |k: usize, s: u32, nearest: &mut [u32], dist_sq: &mut [f64]| {
         let (x, y) = grid.node_xy(k % nx, k / nx);
@@ -47,12 +71,12 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
     }
 
     if !segs.is_empty() {
-        let (nxi, nyi) = (grid.nx as isize, grid.ny as isize);
+        let nxi = grid.nx as isize;
         let visit = |i: isize, j: isize, from: &[(isize, isize)], nearest: &mut [u32], d: &mut [f64]| {
             let k = (j * nxi + i) as usize;
             for &(di, dj) in from {
                 let (a, b) = (i + di, j + dj);
-                if a < 0 || b < 0 || a >= nxi || b >= nyi {
+                if a < i0 || b < j0 || a >= i1 || b >= j1 {
                     continue;
                 }
                 let s = nearest[(b * nxi + a) as usize];
@@ -63,19 +87,19 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
         };
         const DOWN: [(isize, isize); 4] = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
         const UP: [(isize, isize); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
-        for j in 0..nyi {
-            for i in 0..nxi {
+        for j in j0..j1 {
+            for i in i0..i1 {
                 visit(i, j, &DOWN, &mut nearest, &mut dist_sq);
             }
-            for i in (0..nxi).rev() {
+            for i in (i0..i1).rev() {
                 visit(i, j, &[(1, 0)], &mut nearest, &mut dist_sq);
             }
         }
-        for j in (0..nyi).rev() {
-            for i in (0..nxi).rev() {
+        for j in (j0..j1).rev() {
+            for i in (i0..i1).rev() {
                 visit(i, j, &UP, &mut nearest, &mut dist_sq);
             }
-            for i in 0..nxi {
+            for i in i0..i1 {
                 visit(i, j, &[(-1, 0)], &mut nearest, &mut dist_sq);
             }
         }
@@ -121,6 +145,36 @@ mod tests {
         // not quite the nearest, which costs a few percent of a cell.
         assert!(near < 0.06, "error within two cells of the front {near} m");
         assert!(worst < 0.25, "worst error {worst} m");
+    }
+
+    #[test]
+    fn a_limited_sweep_gives_the_full_one_near_the_front_and_far_outside_its_box() {
+        let g = Grid { nx: 200, ny: 160, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
+        // An off-centre, stretched fire: its box leaves most of the grid outside.
+        let phi0: Vec<f64> = (0..g.len())
+            .map(|k| {
+                let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+                ((x - 300.0) / 1.8).hypot(y - 250.0) - 60.0
+            })
+            .collect();
+        let (far, reach) = (1e4, 100.0);
+        let mut full = phi0.clone();
+        redistance(&g, &mut full, far, 0.0);
+        let mut limited = phi0.clone();
+        redistance_within(&g, &mut limited, far, 0.0, Some(reach));
+        let mut outside = 0;
+        for k in 0..g.len() {
+            if full[k].abs() < reach - 3.0 * g.cell_m {
+                assert_eq!(limited[k].to_bits(), full[k].to_bits(), "node {k}");
+            } else if limited[k].abs() == far {
+                assert_eq!(limited[k].signum(), phi0[k].signum());
+                outside += 1;
+            }
+        }
+        assert!(outside > g.len() / 2, "most of the grid is outside the box: {outside}");
+        let mut whole = phi0.clone();
+        redistance_within(&g, &mut whole, far, 0.0, None);
+        assert!(whole.iter().zip(&full).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 
     #[test]

@@ -9,7 +9,7 @@
 //! scheme of Shu & Osher (1988) with `dt <= cfl / (alpha_x / dx + alpha_y / dy)`.
 //! Only nodes within a narrow band of the front are advanced (Adalsteinsson & Sethian,
 //! 1995). Every `reinit_every` steps the nodes outside the band get their exact distance to
-//! the front ([`redistance`]) and the band is rebuilt around the front's new position.
+//! the front ([`crate::distance::redistance`]) and the band is rebuilt around the front's new position.
 //! Inside the band the solver's own values are kept; they are a distance outside the burned
 //! area but not inside it (there the viscosity solution keeps the ignition's depth), so the
 //! stored history re-distances everything beyond two cells of the front
@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{distance::redistance, grid::Grid, spread::SpreadShape};
+use crate::{distance::redistance_within, grid::Grid, spread::SpreadShape};
 
 /// Numerical settings of the level-set solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -139,7 +139,12 @@ impl LevelSet {
         // The band keeps the solver's own values (see the module docs); at t = 0 the initial
         // function may be anything, so all of it is re-distanced.
         let keep_m = if self.time_s > 0.0 { width } else { 0.0 };
-        redistance(&self.grid, &mut self.phi, self.far_m, keep_m);
+        // The solver reads nodes up to 3 cells beyond its band; farther ones only need their
+        // sign (the stored history re-distances the whole grid itself), so the sweeps cover
+        // the front's box widened by the band and a margin: a small fire on a large grid
+        // costs what it would on a small one.
+        let reach_m = width + 8.0 * self.grid.cell_m;
+        redistance_within(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m));
         self.band.clear();
         self.band.extend(self.phi.iter().enumerate().filter(|(_, p)| p.abs() < width).map(|(k, _)| k as u32));
         for s in &mut self.stage {
