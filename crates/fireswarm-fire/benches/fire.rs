@@ -1,26 +1,37 @@
 //! Fire solver speed: the 400 x 400, 900 s elliptical case of the accuracy tests (issue 2),
-//! on one core. `cargo bench -p fireswarm-fire --bench fire`
+//! and the same fire on a 2000 x 2000 grid (20 km at 10 m), on one core.
+//! `cargo bench -p fireswarm-fire --bench fire` (peak memory: the `fire_case` example under
+//! `/usr/bin/time`, README "Speed").
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use fireswarm_fire::{FireConfig, FireHistory};
 
-fn elliptical_900s(c: &mut Criterion) {
-    let cfg: FireConfig = toml::from_str(
+fn case(n: usize) -> fireswarm_fire::FireModel {
+    let half = n as f64 * 5.0;
+    let cfg: FireConfig = toml::from_str(&format!(
         r#"
-        nx = 400
-        ny = 400
+        nx = {n}
+        ny = {n}
         cell_m = 10.0
-        ignition = { x_m = 2000.0, y_m = 2000.0, radius_m = 50.0 }
-        spread = { model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }
-        "#,
-    )
+        ignition = {{ x_m = {half}, y_m = {half}, radius_m = 50.0 }}
+        spread = {{ model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }}
+        "#
+    ))
     .unwrap();
-    let model = cfg.validate(std::path::Path::new(".")).unwrap();
+    cfg.validate(std::path::Path::new(".")).unwrap()
+}
+
+fn elliptical_900s(c: &mut Criterion) {
+    let model = case(400);
     let mut group = c.benchmark_group("fire");
     group.sample_size(10);
     group.bench_function("elliptical_400x400_900s", |b| {
         b.iter(|| FireHistory::compute(&model, &[900.0], &mut |_| {}))
+    });
+    let large = case(2000);
+    group.bench_function("elliptical_2000x2000_900s", |b| {
+        b.iter(|| FireHistory::compute(&large, &[900.0], &mut |_| {}))
     });
     let history = FireHistory::compute(&model, &[600.0, 900.0], &mut |_| {});
     group.sample_size(100);
