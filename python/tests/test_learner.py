@@ -33,11 +33,8 @@ def fly_apart(scenario, method):
             if term or trunc:
                 break
         if fed is not None:
-            messages = [lr.round_message() for lr in learners]
-            template = {k: v.shape for k, v in messages[0][0].items()}
-            inputs = [m[1] if fed["rule"] == "weighted" else m[2] for m in messages]
-            glob, report = fireswarm.federation.round(
-                template, [m[0] for m in messages], inputs, rule=fed["rule"], sigma=fed["sigma"]
+            glob, report = fireswarm.federation.hold_round(
+                [lr.round_message() for lr in learners], rule=fed["rule"], sigma=fed["sigma"]
             )
             for i in report["included"]:
                 learners[i].apply_global(glob)
