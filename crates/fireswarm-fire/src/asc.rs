@@ -8,10 +8,10 @@ use std::path::Path;
 
 use crate::{error::FireError, grid::Grid};
 
-/// A raster read from an `.asc` file: node values on `grid` (row by row from the south),
+/// A raster read from an `.asc` or GeoTIFF file: node values on `grid` (row by row from the south),
 /// with NODATA cells as `None`.
 #[derive(Debug, Clone)]
-pub struct AscRaster {
+pub struct Raster {
     /// Cell centres as grid nodes, in the raster's own coordinates.
     pub grid: Grid,
     /// One value per node, south row first.
@@ -19,14 +19,14 @@ pub struct AscRaster {
 }
 
 /// Reads an ESRI ASCII grid, refusing anything malformed or non-finite.
-pub fn read_asc(path: &Path) -> Result<AscRaster, FireError> {
+pub fn read_asc(path: &Path) -> Result<Raster, FireError> {
     let text =
         std::fs::read_to_string(path).map_err(|source| FireError::Io { path: path.to_path_buf(), source })?;
     parse_asc(&text, path)
 }
 
 /// Parses the text of an ESRI ASCII grid; `path` only names it in errors.
-pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
+pub fn parse_asc(text: &str, path: &Path) -> Result<Raster, FireError> {
     let err =
         |line: Option<usize>, reason: String| FireError::Raster { path: path.to_path_buf(), line, reason };
     let mut header = std::collections::HashMap::new();
@@ -107,7 +107,7 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<AscRaster, FireError> {
             format!("expected {} values ({nrows} rows of {ncols}), found {count}", nx * ny),
         ));
     }
-    Ok(AscRaster { grid, values })
+    Ok(Raster { grid, values })
 }
 
 #[cfg(test)]

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{asc::read_asc, error::FireError, grid::Grid, levelset::NumericsConfig, spread::SpreadShape};
+use crate::{
+    asc::read_asc, error::FireError, geotiff::read_geotiff, grid::Grid, levelset::NumericsConfig,
+    spread::SpreadShape,
+};
 
 /// One circular ignition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -125,8 +128,8 @@ pub struct FireConfig {
     pub ignition: Option<Ignitions>,
     /// Spread model. Default: elliptical, 1.33 m/s head, 7 m/s mid-flame wind toward 45°.
     pub spread: Option<SpreadConfig>,
-    /// Time-of-arrival raster (ESRI ASCII `.asc`) to use instead of simulating; relative paths
-    /// are taken from the scenario file's folder.
+    /// Time-of-arrival raster to use instead of simulating: GeoTIFF (`.tif`, `.tiff`) or ESRI
+    /// ASCII (any other name); relative paths are taken from the scenario file's folder.
     pub arrival: Option<PathBuf>,
     /// Unit of the raster's values. Default `min`.
     #[serde(default)]
@@ -276,7 +279,11 @@ impl FireConfig {
                 }
             }
             let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
-            let raster = read_asc(&full)?;
+            let geotiff = full
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("tif") || e.eq_ignore_ascii_case("tiff"));
+            let raster = if geotiff { read_geotiff(&full)? } else { read_asc(&full)? };
             let unit = self.arrival_unit.seconds();
             let mut arrival_s = Vec::with_capacity(raster.values.len());
             for v in &raster.values {
@@ -286,9 +293,7 @@ impl FireConfig {
                         return Err(FireError::Raster {
                             path: full,
                             line: None,
-                            reason: format!(
-                                "negative arrival time {t} (mark unburned cells with NODATA_value)"
-                            ),
+                            reason: format!("negative arrival time {t} (mark unburned cells as no-data)"),
                         })
                     }
                     Some(t) => arrival_s.push(t * unit),

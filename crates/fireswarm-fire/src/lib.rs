@@ -6,8 +6,8 @@
 //! Lax–Friedrichs + TVD Runge–Kutta on a narrow band, re-distanced periodically
 //! ([`levelset`]). A [`FireHistory`] stores snapshots once per scenario and answers
 //! `Phi`, `grad Phi` and the tangent at any point and time. A history can also be read from a
-//! FARSITE/FlamMap time-of-arrival raster ([`asc`]), and fronts exported as GeoJSON
-//! ([`export`]).
+//! time-of-arrival raster, ESRI ASCII ([`asc`], FARSITE/FlamMap) or GeoTIFF ([`geotiff`],
+//! ELMFIRE, pyretechnics, GDAL), and fronts exported as GeoJSON ([`export`]).
 //!
 //! This crate knows nothing of UAVs or learning.
 //!
@@ -35,6 +35,7 @@ pub mod contour;
 pub mod distance;
 pub mod error;
 pub mod export;
+pub mod geotiff;
 pub mod grid;
 pub mod history;
 pub mod levelset;

@@ -74,3 +74,43 @@ fn a_bad_raster_is_refused_with_its_path() {
     let e = cfg.validate(tmp.path()).unwrap_err().to_string();
     assert!(e.contains("bad.asc") && e.contains("negative arrival time"), "{e}");
 }
+
+/// The raster of [`write_raster`] as a deflate-compressed GeoTIFF (`float32`, tie point at
+/// the north-west corner, `GDAL_NODATA` -9999): what GDAL writes for the same grid.
+fn write_geotiff(dir: &std::path::Path) {
+    use tiff::{encoder::colortype::Gray32Float, encoder::Compression, encoder::TiffEncoder, tags::Tag};
+    let text = std::fs::read_to_string(dir.join("toa.asc")).unwrap();
+    let values: Vec<f32> =
+        text.lines().skip(6).flat_map(|l| l.split_whitespace().map(|w| w.parse().unwrap())).collect();
+    let (n, cell, xll, yll) = (201u32, 10.0, 500_000.0, 4_000_000.0);
+    let file = std::fs::File::create(dir.join("toa.tif")).unwrap();
+    let mut enc = TiffEncoder::new(file).unwrap().with_compression(Compression::Deflate(Default::default()));
+    let mut image = enc.new_image::<Gray32Float>(n, n).unwrap();
+    let e = image.encoder();
+    e.write_tag(Tag::ModelPixelScaleTag, &[cell, cell, 0.0][..]).unwrap();
+    e.write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, xll, yll + n as f64 * cell, 0.0][..]).unwrap();
+    e.write_tag(Tag::GdalNodata, "-9999").unwrap();
+    image.write_data(&values).unwrap();
+}
+
+#[test]
+fn a_geotiff_raster_gives_the_same_fire_as_the_same_ascii_grid() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (cx, cy) = write_raster(tmp.path());
+    write_geotiff(tmp.path());
+    let history = |file: &str| {
+        let cfg: FireConfig = toml::from_str(&format!("arrival = \"{file}\"")).unwrap();
+        FireHistory::compute(&cfg.validate(tmp.path()).unwrap(), &[300.0, 600.0], &mut |_| {})
+    };
+    let (asc, tif) = (history("toa.asc"), history("toa.tif"));
+    assert_eq!(asc.grid(), tif.grid(), "the same georeferencing");
+    for k in 0..32 {
+        let a = k as f64 * PI / 16.0;
+        for r in [200.0, 650.0, 800.0] {
+            let (x, y) = (cx + r * a.cos(), cy + r * a.sin());
+            let (p, q) = (asc.sample(x, y, 600.0).phi_m, tif.sample(x, y, 600.0).phi_m);
+            // The ASCII values have four decimals of a minute, the GeoTIFF's are f32.
+            assert!((p - q).abs() < 0.05, "phi {p} vs {q} at r {r}, angle {a}");
+        }
+    }
+}
