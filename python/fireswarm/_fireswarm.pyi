@@ -98,7 +98,9 @@ def aggregate(
 def blend(local: npt.NDArray[np.float32], global_: npt.NDArray[np.float32], tau_g: float) -> npt.NDArray[np.float32]: ...
 
 class UavLearner:
-    """One UAV's DDPG learner of a `fireswarm run` team, trained on its own."""
+    """One UAV's DDPG learner of a `fireswarm run` team, trained on its own. It keeps its last
+    parameters: `train.select` is `"last"` unless the overrides name it (`"validation"` is
+    refused: learners trained apart never fly as a team before the end)."""
 
     def __init__(self, scenario: str, method: str, seed: int, agent: int, overrides: list[str] = ...) -> None: ...
     @property

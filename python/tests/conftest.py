@@ -13,3 +13,6 @@ def small() -> str:
 
 # Learning runs in tests: a few short episodes, small batches.
 QUICK = {"ddpg.warmup_steps": 100, "ddpg.batch": 16}
+# Learners trained apart (one per process or thread) keep their last parameters, so the runs
+# they are compared with keep theirs too (`train.select`).
+APART = {**QUICK, "train.select": "last"}

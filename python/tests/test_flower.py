@@ -14,14 +14,14 @@ import pytest
 import fireswarm
 from fireswarm.flower.launch import Federation, launch
 from fireswarm.flower.settings import Settings
-from conftest import QUICK
+from conftest import APART, QUICK
 
 SEED = 2
 N = 3
 
 
 def settings(small, method, out, episodes, round_timeout_s=120.0):
-    over = tuple(fireswarm.as_overrides(QUICK)) + (f"fleet.n_uavs={N}",)
+    over = tuple(fireswarm.as_overrides(APART)) + (f"fleet.n_uavs={N}",)
     return Settings(
         scenario=small, method=method, seed=SEED, episodes=episodes, overrides=over, world="",
         out=str(out), round_timeout_s=round_timeout_s, min_nodes=0,

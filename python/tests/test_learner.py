@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fireswarm
-from conftest import QUICK
+from conftest import APART
 
 SEED, EPISODES = 2, 2
 
@@ -16,7 +16,7 @@ SEED, EPISODES = 2, 2
 def fly_apart(scenario, method):
     """Trains the fleet's learners one per UAV, the world stepped here, rounds after every
     episode; returns the learners."""
-    over = fireswarm.as_overrides(QUICK)
+    over = fireswarm.as_overrides(APART)
     env = fireswarm.Env(scenario, over, training_for=method)
     learners = [fireswarm.UavLearner(scenario, method, SEED, i, over) for i in range(env.n_agents)]
     fed = json.loads(learners[0].federation_json() or "null")
@@ -43,7 +43,7 @@ def fly_apart(scenario, method):
 
 @pytest.mark.parametrize("method", ["weighted", "ddpg"])
 def test_learners_trained_apart_equal_the_runs_learners(small, tmp_path, method):
-    run = fireswarm.run(small, method=method, seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=QUICK)
+    run = fireswarm.run(small, method=method, seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=APART)
     team = fireswarm.read_checkpoint(str(run.path / "checkpoints" / "latest.safetensors"))
     learners = fly_apart(small, method)
     for i, lr in enumerate(learners):
@@ -53,7 +53,7 @@ def test_learners_trained_apart_equal_the_runs_learners(small, tmp_path, method)
             np.testing.assert_array_equal(value, expect, err_msg=f"UAV {i}, {name}")
     assert learners[0].env_steps == run.metrics["env_steps"][-1]
     # Evaluated and written as the run writes its folder: the same summary, to the bit.
-    apart = fireswarm.evaluate_learners(small, method, SEED, learners, tmp_path / "apart", overrides=QUICK)
+    apart = fireswarm.evaluate_learners(small, method, SEED, learners, tmp_path / "apart", overrides=APART)
     assert apart.summary == run.summary
     assert (apart.path / "summary.json").read_bytes() == (run.path / "summary.json").read_bytes()
 
@@ -63,6 +63,9 @@ def test_a_uav_learner_refuses_bad_input(small):
         fireswarm.UavLearner(small, "vdn", 0, 0)
     with pytest.raises(ValueError, match="agent"):
         fireswarm.UavLearner(small, "ddpg", 0, 9)
+    # Learners trained apart cannot be chosen on validation episodes flown as a team.
+    with pytest.raises(ValueError, match="train.select"):
+        fireswarm.UavLearner(small, "ddpg", 0, 0, ['train.select="validation"'])
     lr = fireswarm.UavLearner(small, "ddpg", 0, 0)
     with pytest.raises(ValueError, match="expected"):
         lr.act(np.zeros(3, dtype=np.float32))

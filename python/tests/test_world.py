@@ -11,7 +11,7 @@ import pytest
 
 import fireswarm
 from fireswarm.node import fly_episode
-from conftest import QUICK
+from conftest import APART
 
 SEED, EPISODES = 2, 2
 
@@ -20,7 +20,7 @@ def fly_linked(scenario, method, tmp_path, restart=None):
     """Trains one learner per UAV through a world on loopback, a round after every episode;
     UAV `restart` (if any) is replaced after episode 0 by a new learner loaded from its
     checkpoint. Returns the learners and the world's episode records."""
-    over = fireswarm.as_overrides(QUICK)
+    over = fireswarm.as_overrides(APART)
     world = fireswarm.WorldServer(
         scenario, method, SEED, overrides=over, episodes=EPISODES, log=str(tmp_path / "world.jsonl")
     )
@@ -71,14 +71,14 @@ def fly_linked(scenario, method, tmp_path, restart=None):
 
 @pytest.mark.parametrize("method", ["weighted", "fedavg"])
 def test_learners_on_world_links_equal_the_run(small, tmp_path, method):
-    run = fireswarm.run(small, method=method, seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=QUICK)
+    run = fireswarm.run(small, method=method, seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=APART)
     learners, records = fly_linked(small, method, tmp_path, restart=1 if method == "weighted" else None)
     assert [r["episode"] for r in records] == list(range(EPISODES))
     assert all(r["events"] == [] for r in records), records
     lines = (tmp_path / "world.jsonl").read_text().splitlines()
     assert [json.loads(line) for line in lines] == records
     apart = fireswarm.evaluate_learners(
-        small, method, SEED, learners, tmp_path / "apart", overrides=QUICK
+        small, method, SEED, learners, tmp_path / "apart", overrides=APART
     )
     assert (apart.path / "summary.json").read_bytes() == (run.path / "summary.json").read_bytes()
 

@@ -18,6 +18,17 @@ pub struct TrainConfig {
     /// Factors on the scenario's `[reward]` weights while learning; evaluation (and every
     /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
     pub reward_factors: RewardFactors,
+    /// Which learners the run evaluates: those that did best on validation episodes during
+    /// training, or the last ones. Default `validation` (README "Tuning", rows s).
+    pub select: Select,
+    /// With `select = "validation"`: episodes between two validations. Default 5.
+    pub validate_every: usize,
+    /// With `select = "validation"`: episodes per validation, each started from the seed
+    /// stream `validate/k` (never the evaluation's `eval/k`). Default 3.
+    pub validate_episodes: usize,
+    /// With `select = "validation"`: the fraction of `episodes` after which validation starts
+    /// (earlier learners are not candidates). Default 0.5.
+    pub validate_from: f64,
 }
 
 impl Default for TrainConfig {
@@ -26,8 +37,26 @@ impl Default for TrainConfig {
             episodes: 200,
             checkpoint_every: 25,
             reward_factors: RewardFactors { g3: 0.5, ..RewardFactors::default() },
+            select: Select::Validation,
+            validate_every: 5,
+            validate_episodes: 3,
+            validate_from: 0.5,
         }
     }
+}
+
+/// The learners a run keeps for its evaluation (`train.select`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Select {
+    /// The learners as training left them.
+    Last,
+    /// Model selection without the evaluation's episodes: every `validate_every` episodes
+    /// (from `validate_from` of the budget on) the learners fly `validate_episodes` noise-free
+    /// episodes on the scenario's `[reward]`; kept are those with the best mean team return
+    /// among validations without a near miss or a departure (if none is clean, the best
+    /// overall). Written to `validation.csv` and `checkpoints/selected.safetensors`.
+    Validation,
 }
 
 /// Factors on the weights of paper eq. 10 for learning only (README "Tuning": trained on
@@ -166,6 +195,18 @@ impl LearnConfig {
             return Err(bad(format!(
                 "{}: key `train`: episodes and checkpoint_every must be >= 1",
                 scenario.origin
+            )));
+        }
+        if train.validate_every == 0 || train.validate_episodes == 0 {
+            return Err(bad(format!(
+                "{}: key `train`: validate_every and validate_episodes must be >= 1",
+                scenario.origin
+            )));
+        }
+        if !(0.0..1.0).contains(&train.validate_from) {
+            return Err(bad(format!(
+                "{}: key `train.validate_from`: must be in [0, 1), got {}",
+                scenario.origin, train.validate_from
             )));
         }
         for (k, v) in train.reward_factors.all() {

@@ -187,9 +187,10 @@ impl Experiment {
     /// and writes the run folder `out` as [`Experiment::run`] does after training: the same
     /// `summary.json` for the same learners. Its checkpoint holds the learners' state alone.
     pub fn run_trained(&self, learner: &Learner, out: &Path, quiet: bool) -> anyhow::Result<RunOutcome> {
-        if self.learn.is_none() {
+        let Some(cfg) = &self.learn else {
             return Err(bad(format!("run_trained: `{}` has no learners", self.method.name())));
-        }
+        };
+        crate::train::check_apart(cfg)?;
         let staging = Staging::begin(out, "run")?;
         let dir = staging.path().to_path_buf();
         let tmp = dir.join(format!("{}.tmp", files::CONFIG));
@@ -265,7 +266,7 @@ impl Experiment {
         Ok(RunOutcome { dir, summary })
     }
 
-    /// Trains on `[reward]` times `train.reward_factors` (evaluation uses `[reward]`).
+    /// Trains (on `[reward]` times `train.reward_factors`; evaluation uses `[reward]`).
     fn train(
         &self,
         cfg: &LearnConfig,
@@ -276,9 +277,7 @@ impl Experiment {
     ) -> anyhow::Result<(Learner, usize)> {
         let n = self.scenario.config.fleet.n_uavs;
         let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
-        let reward = cfg.train.reward_factors.over(self.scenario.config.reward);
-        let env = FireSwarmEnv::with_reward(&self.scenario, fire, reward);
-        let trained = train::train(&self.scenario, env, cfg, self.seed, dir, resume_from, &mut |log| {
+        let trained = train::train(&self.scenario, fire, cfg, self.seed, dir, resume_from, &mut |log| {
             bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
             bar.set_position(log.episode as u64 + 1);
         })?;
@@ -287,8 +286,8 @@ impl Experiment {
     }
 }
 
-/// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, its last
-/// checkpoint) with `seed` (default the run's) over `episodes` (default the run's), and writes
+/// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, the checkpoint
+/// its run evaluated) with `seed` (default the run's) over `episodes` (default the run's), and writes
 /// `eval.json` next to its summary. Everything is checked before the fire is computed.
 pub fn reevaluate(
     dir: &Path,
@@ -309,7 +308,9 @@ pub fn reevaluate(
         let cfg = LearnConfig::from_scenario(&scenario, summary.method)?;
         let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
         let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
-        let path = dir.join(files::CHECKPOINT);
+        // The learners the run evaluated: those `train.select` kept, else the last.
+        let selected = dir.join(files::SELECTED);
+        let path = if selected.is_file() { selected } else { dir.join(files::CHECKPOINT) };
         let state = checkpoint::load(&path).map_err(bad)?;
         learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
         Some(learner)
@@ -386,6 +387,12 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
         }
         if d.terminal_reward != 0.0 {
             out.push(format!("learning-only terminal reward {}", d.terminal_reward));
+        }
+        if l.train.select == crate::config::Select::Validation {
+            out.push(format!(
+                "learners selected on {} noise-free validation episodes every {} training episodes (validation.csv)",
+                l.train.validate_episodes, l.train.validate_every
+            ));
         }
         for (k, v) in l.train.reward_factors.set() {
             out.push(format!("trained on {v} x reward.{k} (evaluated on the scenario's [reward])"));

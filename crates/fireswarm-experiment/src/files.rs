@@ -18,6 +18,11 @@ pub const FEDERATION: &str = "federation.jsonl";
 pub const EVENTS: &str = "events.out.tfevents.fireswarm";
 /// The learners' last checkpoint, relative to the run folder.
 pub const CHECKPOINT: &str = "checkpoints/latest.safetensors";
+/// The learners `train.select = "validation"` kept, relative to the run folder (what the
+/// run and `fireswarm eval` evaluate when it exists).
+pub const SELECTED: &str = "checkpoints/selected.safetensors";
+/// One row per validation of `train.select = "validation"`.
+pub const VALIDATION: &str = "validation.csv";
 /// `fireswarm eval`'s re-evaluation: [`crate::records::EvalRecord`].
 pub const EVAL: &str = "eval.json";
 /// A comparison's request (what `--resume` must match).

@@ -39,6 +39,7 @@ pub mod policy;
 pub mod progress;
 pub mod records;
 pub mod rundir;
+pub mod selection;
 pub mod stats;
 pub mod tensorboard;
 pub mod train;

@@ -1,9 +1,10 @@
 //! The training loop: episodes of a `Trainer` on the environment, writing `metrics.csv`, the
 //! TensorBoard event file, `federation.jsonl` and checkpoints into a run folder.
 
-use std::{io::Write, path::Path, time::Instant};
+use std::{io::Write, path::Path, sync::Arc, time::Instant};
 
 use anyhow::Context;
+use fireswarm_fire::FireHistory;
 use fireswarm_learn::{
     candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, EpisodeLog, NamedTensor, Trainer,
 };
@@ -11,9 +12,10 @@ use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
 
 use crate::{
     backend::{self, Learner},
-    config::LearnConfig,
+    config::{LearnConfig, Select},
     files,
     fleet_env::FleetEnv,
+    selection::Selection,
     tensorboard::EventWriter,
     training_log::{columns, row, NOT_SCALARS},
 };
@@ -37,6 +39,18 @@ const INIT: &str = "init";
 const NOISE: &str = "noise";
 const REPLAY: &str = "replay";
 
+/// Refuses `train.select = "validation"` for learners trained apart (one per process, e.g.
+/// on Flower): they meet only at the end, so no validation flies them as a team.
+pub fn check_apart(cfg: &LearnConfig) -> anyhow::Result<()> {
+    if cfg.train.select == Select::Validation {
+        return Err(crate::input::bad(
+            "train.select = \"validation\": learners trained apart meet only at the end, so no \
+             validation can fly them as a team during training; set train.select = \"last\"",
+        ));
+    }
+    Ok(())
+}
+
 /// UAV `agent`'s learner of the team that [`train`] trains for `seed`, on its own (a
 /// federated client in its own process): the team's initial parameters for that UAV and the
 /// team's seed streams, so that it learns what the UAV learns in [`train`].
@@ -47,6 +61,7 @@ pub fn uav_trainer(
     seed: u64,
     agent: usize,
 ) -> anyhow::Result<ClientTrainer<Learner>> {
+    check_apart(cfg)?;
     let team = backend::new_learner(n, obs_dim, cfg.ddpg, seeds::derive(seed, INIT))?;
     let mut one = backend::new_learner(1, obs_dim, cfg.ddpg, 0)?;
     one.load_state(&agent_slice(&team.state()?, agent))?;
@@ -56,19 +71,23 @@ pub fn uav_trainer(
 }
 
 /// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`
-/// episodes, writing `metrics.csv` (one row per episode), the same scalars as a TensorBoard
-/// event file, `federation.jsonl` (one line per round) where rounds are held, and
-/// `checkpoints/latest.safetensors` into `dir`; returns the trained learner and its number of
-/// environment steps.
+/// episodes on `[reward]` times `train.reward_factors`, writing `metrics.csv` (one row per
+/// episode), the same scalars as a TensorBoard event file, `federation.jsonl` (one line per
+/// round) where rounds are held, and `checkpoints/latest.safetensors` into `dir` (with
+/// `train.select = "validation"` also `validation.csv` and `checkpoints/selected.safetensors`);
+/// returns the learners to evaluate (the last or the selected ones) and the number of
+/// environment steps trained.
 pub fn train(
     scenario: &Scenario,
-    env: FireSwarmEnv,
+    fire: Arc<FireHistory>,
     cfg: &LearnConfig,
     seed: u64,
     dir: &Path,
     resume: Option<Vec<NamedTensor>>,
     on_episode: &mut dyn FnMut(&EpisodeLog),
 ) -> anyhow::Result<(Learner, usize)> {
+    let reward = cfg.train.reward_factors.over(scenario.config.reward);
+    let env = FireSwarmEnv::with_reward(scenario, fire.clone(), reward);
     let n = env.n_agents();
     let obs_dim = env.obs_dim();
     let spec = backend::action_spec();
@@ -91,9 +110,9 @@ pub fn train(
     // On resume: the rows up to the checkpoint stay, later ones (from the killed attempt) go.
     let mut kept = header.join(",") + "\n";
     let mut kept_rounds = String::new();
-    let mut events = match resume {
+    let mut events = match &resume {
         Some(state) => {
-            trainer.load_state(&state)?;
+            trainer.load_state(state)?;
             let old = std::fs::read_to_string(dir.join(files::METRICS)).unwrap_or_default();
             for line in old.lines().skip(1).take(trainer.episodes()) {
                 kept.push_str(line);
@@ -104,6 +123,17 @@ pub fn train(
             EventWriter::create_next(dir)?
         }
         None => EventWriter::create(dir)?,
+    };
+    let mut selection = match cfg.train.select {
+        Select::Last => None,
+        Select::Validation => Some(Selection::new(
+            scenario,
+            FireSwarmEnv::new(scenario, fire),
+            &cfg.train,
+            seed,
+            dir,
+            resume.as_deref().map(|s| (s, trainer.episodes())),
+        )?),
     };
     let mut metrics = std::fs::File::create(dir.join(files::METRICS)).context("creating metrics.csv")?;
     metrics.write_all(kept.as_bytes())?;
@@ -136,6 +166,10 @@ pub fn train(
         let scalars: Vec<(&str, f64)> = tags.iter().map(|(t, v)| (t.as_str(), *v)).collect();
         events.scalars(episode as i64, &scalars)?;
         on_episode(&log);
+        if let Some(sel) = selection.as_mut().filter(|s| s.due(episode + 1)) {
+            let scalars = sel.validate(episode + 1, &trainer.learner, dir)?;
+            events.scalars(episode as i64, &scalars)?;
+        }
         if (episode + 1) % cfg.train.checkpoint_every == 0 || episode + 1 == cfg.train.episodes {
             // metrics.csv first: a kill between the two leaves rows the resume drops, never a
             // checkpoint ahead of its rows.
@@ -144,11 +178,18 @@ pub fn train(
             if let Some(f) = rounds.as_mut() {
                 f.flush()?;
             }
-            checkpoint::save(&dir.join(files::CHECKPOINT), &trainer.state()?)?;
+            let mut state = trainer.state()?;
+            state.extend(selection.as_ref().map(Selection::checkpoint_tensors).unwrap_or_default());
+            checkpoint::save(&dir.join(files::CHECKPOINT), &state)?;
         }
     }
     metrics.flush()?;
     events.flush()?;
     let env_steps = trainer.env_steps();
-    Ok((trainer.learner, env_steps))
+    let mut learner = trainer.learner;
+    if let Some((state, _)) = selection.and_then(Selection::into_best) {
+        checkpoint::save(&dir.join(files::SELECTED), &state)?;
+        learner.load_state(&state)?;
+    }
+    Ok((learner, env_steps))
 }

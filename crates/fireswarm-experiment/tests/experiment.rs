@@ -42,6 +42,42 @@ fn a_request_trains_evaluates_and_leaves_a_folder_whose_records_read_back() {
 }
 
 #[test]
+fn validation_keeps_the_best_learners_and_eval_flies_them() {
+    let root = tempfile::tempdir().unwrap();
+    let mut request = RunRequest { episodes: Some(4), ..tiny(5) };
+    request.set.extend(
+        [
+            "train.select=\"validation\"",
+            "train.validate_every=2",
+            "train.validate_from=0.25",
+            "train.validate_episodes=1",
+        ]
+        .map(String::from),
+    );
+    let out = root.path().join("run");
+    let outcome = Experiment::load(&request).unwrap().run(&out, false, true).unwrap();
+    let csv = std::fs::read_to_string(out.join(files::VALIDATION)).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    // From episode 1 (a quarter of 4) on, every second episode, and after the last.
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["2", "4"], "{csv}");
+    assert_eq!(rows[0][6], "1", "the first validation is the best so far: {csv}");
+    assert!(out.join(files::SELECTED).is_file());
+    assert!(
+        outcome.summary.departures_from_paper.iter().any(|d| d.contains("validation")),
+        "{:?}",
+        outcome.summary.departures_from_paper
+    );
+    // `fireswarm eval` flies the learners the run evaluated: the selected ones.
+    let record = fireswarm_experiment::experiment::reevaluate(&out, None, None, true).unwrap();
+    assert_eq!(record.eval, outcome.summary.eval);
+    // Bad values name their key.
+    let mut bad = tiny(5);
+    bad.set.push("train.validate_from=1.5".into());
+    let e = Experiment::load(&bad).unwrap_err();
+    assert!(e.to_string().contains("train.validate_from"), "{e}");
+}
+
+#[test]
 fn a_key_that_conflicts_with_the_method_is_bad_input_and_writes_nothing() {
     let root = tempfile::tempdir().unwrap();
     let mut request = tiny(0);

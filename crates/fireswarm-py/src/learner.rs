@@ -57,6 +57,16 @@ fn dict_to_tensors(params: HashMap<String, PyReadonlyArrayDyn<'_, f32>>) -> Vec<
     out
 }
 
+/// `overrides` for learners trained apart: they keep the last learners (`train.select =
+/// "last"`) unless the overrides name `train.select` themselves (then `"validation"` is refused:
+/// such learners meet only at the end, so no validation can fly them as a team).
+fn apart(mut overrides: Vec<String>) -> Vec<String> {
+    if !overrides.iter().any(|o| o.trim_start().starts_with("train.select")) {
+        overrides.push("train.select=\"last\"".into());
+    }
+    overrides
+}
+
 #[pymethods]
 impl UavLearner {
     /// The learner of UAV `agent` for a learning `method` on `scenario` with `overrides`.
@@ -78,7 +88,7 @@ impl UavLearner {
             )));
         }
         let request =
-            RunRequest { scenario, set: overrides, method, seed, episodes: None, eval_episodes: None };
+            RunRequest { scenario, set: apart(overrides), method, seed, episodes: None, eval_episodes: None };
         let experiment = Experiment::load(&request).map_err(from_anyhow)?;
         let cfg = experiment.learn.expect("a learning method has learner settings");
         let c = &experiment.scenario.config;
@@ -249,7 +259,8 @@ pub fn evaluate_learners(
     quiet: bool,
 ) -> PyResult<String> {
     let method: Method = method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
-    let request = RunRequest { scenario, set: overrides, method, seed, episodes: None, eval_episodes: None };
+    let request =
+        RunRequest { scenario, set: apart(overrides), method, seed, episodes: None, eval_episodes: None };
     let experiment = Experiment::load(&request).map_err(from_anyhow)?;
     let cfg = experiment.learn.ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
     let c = &experiment.scenario.config;

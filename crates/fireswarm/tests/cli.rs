@@ -380,6 +380,13 @@ fn a_killed_training_run_resumes_to_the_same_result() {
             "ddpg.batch=16",
             "--set",
             "train.checkpoint_every=1",
+            // The kept learners and their validations resume too.
+            "--set",
+            "train.select=\"validation\"",
+            "--set",
+            "train.validate_every=1",
+            "--set",
+            "train.validate_from=0",
             "--quiet",
             "--out",
         ]
@@ -413,6 +420,7 @@ fn a_killed_training_run_resumes_to_the_same_result() {
     let read = |d: &str, f: &str| std::fs::read(tmp.path().join(d).join(f)).unwrap();
     assert_eq!(read("whole", "summary.json"), read("cut", "summary.json"));
     assert_eq!(read("whole", "trajectories.csv"), read("cut", "trajectories.csv"));
+    assert_eq!(read("whole", "validation.csv"), read("cut", "validation.csv"));
     let strip = |d: &str| {
         String::from_utf8(read(d, "metrics.csv"))
             .unwrap()
