@@ -8,7 +8,8 @@
 //! - [`train`], [`fleet_env`], [`policy`], [`evaluation`]: the training driver, the env adapter,
 //!   the learned policy and the evaluation episodes;
 //! - [`records`], [`files`], [`training_log`]: the run folder's typed records, file names and
-//!   `metrics.csv` columns; [`plots`] and [`curves`] draw from those files.
+//!   `metrics.csv` columns; [`plots`] and [`curves`] draw from those files, [`replay`] and
+//!   [`replay_gif`] animate an episode from them.
 //!
 //! ```no_run
 //! use fireswarm_experiment::{Experiment, Method, RunRequest, Summary};
@@ -38,6 +39,8 @@ pub mod plots;
 pub mod policy;
 pub mod progress;
 pub mod records;
+pub mod replay;
+pub mod replay_gif;
 pub mod rundir;
 pub mod selection;
 pub mod stats;

@@ -25,8 +25,11 @@ pub enum Command {
     Check(CheckArgs),
     /// Redraw the plots of a run folder from its files.
     Plot(PlotArgs),
-    /// Re-evaluate a saved run (its scenario and last checkpoint); writes DIR/eval.json.
+    /// Re-evaluate a saved run (its scenario and the learners it evaluated); writes DIR/eval.json.
     Eval(EvalArgs),
+    /// Animate an evaluation episode of a run (or of every method of a comparison, side by
+    /// side) from its files: a self-contained web page, or a GIF.
+    Replay(ReplayArgs),
     /// Run every method on every seed (one run per core) and tabulate them over seeds.
     Compare(CompareArgs),
 }
@@ -172,6 +175,38 @@ pub struct EvalArgs {
     /// Evaluation episodes. Default: the run's `eval.episodes`.
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `fireswarm replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A run folder (`fireswarm run`) or a comparison folder (`fireswarm compare`).
+    pub dir: PathBuf,
+    /// Evaluation episode.
+    #[arg(long, default_value_t = 0)]
+    pub episode: usize,
+    /// For a comparison folder: the seed whose runs to show. Default: its first seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The web page to write. Default: DIR/replay-episodeK.html (a comparison's:
+    /// DIR/replay-seedS-episodeK.html); not written when only --gif is given.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also (or, without --out, only) write an animated GIF here (a run folder only).
+    #[arg(long)]
+    pub gif: Option<PathBuf>,
+    /// GIF frames per second.
+    #[arg(long, default_value_t = 10)]
+    pub fps: u32,
+    /// GIF width, pixels (the height keeps the domain's aspect).
+    #[arg(long, default_value_t = 480)]
+    pub width: usize,
+    /// Environment steps per GIF frame.
+    #[arg(long, default_value_t = 3)]
+    pub every: usize,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,

@@ -5,6 +5,7 @@ mod compare;
 mod eval;
 mod fire;
 mod plot;
+mod replay;
 mod run;
 
 use std::process::ExitCode;
@@ -20,6 +21,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Plot(a) => plot::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Replay(a) => replay::run(a),
     }?;
     Ok(ExitCode::SUCCESS)
 }

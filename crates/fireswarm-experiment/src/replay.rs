@@ -1,0 +1,292 @@
+//! Replays of evaluation episodes from a run folder's own files (`config.toml`,
+//! `summary.json`, `trajectories.csv`): one self-contained web page (`fireswarm replay`) or an
+//! animated GIF (`--gif`, [`crate::replay_gif`]). Nothing is flown again: the fire history is
+//! recomputed from the resolved scenario (it is deterministic), the UAVs come from the
+//! trajectories, and each step's reward is split into the terms of paper eq. 10 from the same
+//! rows (their sum is the recorded reward).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use fireswarm_fire::FireHistory;
+use fireswarm_sim::{rollout::TrajectoryRow, Scenario};
+use serde::Serialize;
+
+use crate::{files, input::bad, plots::colour, records::Summary};
+
+/// The page's code and layout; the data goes where `/*REPLAY_DATA*/` stands.
+const TEMPLATE: &str = include_str!("replay.html");
+
+/// One run's episode, ready to draw: per step and UAV, flat arrays of `steps * n` values
+/// (step-major), rounded for size.
+#[derive(Debug, Clone, Serialize)]
+pub struct Panel {
+    /// e.g. `weighted, seed 0, episode 0`.
+    pub label: String,
+    /// Fleet size.
+    pub n: usize,
+    /// Fire time of each step, seconds.
+    pub t: Vec<f64>,
+    /// Positions, metres.
+    pub x: Vec<f64>,
+    /// See `x`.
+    pub y: Vec<f64>,
+    /// Heading, radians.
+    pub heading: Vec<f64>,
+    /// Speed, m/s.
+    pub speed: Vec<f64>,
+    /// `Phi` at the UAV, metres.
+    pub phi: Vec<f64>,
+    /// The step's reward (paper eq. 10).
+    pub reward: Vec<f64>,
+    /// Its terms, each as subtracted: `g1 |Phi|`, `g2 e_i`, `g3 sum |d_ij - d_des|`, burned.
+    pub terms: [Vec<f64>; 4],
+    /// Desired spacing of each step, metres.
+    pub d_des: Vec<f64>,
+    /// Events, as `(step index, text)`: near misses as they begin, leaving the domain.
+    pub events: Vec<(usize, String)>,
+    /// The UAVs' colours, CSS hex, as in the static plots.
+    pub colours: Vec<String>,
+}
+
+/// Fronts at the snapshot times the episodes span: `(t_s, polylines as flat x, y lists)`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fronts {
+    /// Snapshot times, seconds.
+    pub t: Vec<f64>,
+    /// Per snapshot, its polylines, each `[x0, y0, x1, y1, ...]`.
+    pub lines: Vec<Vec<Vec<f64>>>,
+}
+
+/// A replay: one or more panels flown over the same fire.
+#[derive(Debug, Clone, Serialize)]
+pub struct Replay {
+    /// Page title.
+    pub title: String,
+    /// `[x0, y0, x1, y1]` of the fire grid's node span, metres.
+    pub domain: [f64; 4],
+    /// Near-miss distance, metres.
+    pub d_collision_m: f64,
+    /// Panels, side by side.
+    pub panels: Vec<Panel>,
+    /// The fronts.
+    pub fronts: Fronts,
+}
+
+/// A run folder read for replay: its scenario, summary and one episode's rows.
+pub struct RunEpisode {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The resolved scenario of `config.toml`.
+    pub scenario: Scenario,
+    /// `summary.json`.
+    pub summary: Summary,
+    /// The episode's rows, step-major, agents in order.
+    pub rows: Vec<TrajectoryRow>,
+    /// The episode.
+    pub episode: usize,
+}
+
+impl RunEpisode {
+    /// Reads episode `episode` of run folder `dir`; a folder that is not a run, a missing,
+    /// malformed or truncated `trajectories.csv` or an episode the run does not have is bad
+    /// input naming the file and the reason.
+    pub fn read(dir: &Path, episode: usize) -> anyhow::Result<Self> {
+        for f in [files::CONFIG, files::SUMMARY] {
+            if !dir.join(f).is_file() {
+                return Err(bad(format!("{}: not a run folder (no {f})", dir.display())));
+            }
+        }
+        let config = dir.join(files::CONFIG);
+        let scenario = crate::input::scenario(&config.display().to_string(), &[])?;
+        let summary = Summary::read(dir).map_err(|e| bad(format!("{e:#}")))?;
+        let Some(expected) = summary.episodes.get(episode) else {
+            return Err(bad(format!(
+                "--episode {episode}: {} has episodes 0 to {}",
+                dir.join(files::SUMMARY).display(),
+                summary.episodes.len().saturating_sub(1)
+            )));
+        };
+        let path = dir.join(files::TRAJECTORIES);
+        if !path.is_file() {
+            return Err(bad(format!("{}: missing", path.display())));
+        }
+        let mut reader =
+            csv::Reader::from_path(&path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let n = summary.n_uavs;
+        let mut rows = Vec::with_capacity(expected.steps * n);
+        for (k, row) in reader.deserialize::<TrajectoryRow>().enumerate() {
+            let row = row.map_err(|e| bad(format!("{}: row {}: {e}", path.display(), k + 2)))?;
+            if row.episode == episode {
+                let at = rows.len();
+                if row.agent != at % n || row.step != at / n + 1 {
+                    return Err(bad(format!(
+                        "{}: row {}: expected step {} of UAV {}, found step {} of UAV {}",
+                        path.display(),
+                        k + 2,
+                        at / n + 1,
+                        at % n,
+                        row.step,
+                        row.agent
+                    )));
+                }
+                rows.push(row);
+            }
+        }
+        if rows.len() != expected.steps * n {
+            return Err(bad(format!(
+                "{}: episode {episode} has {} rows, but summary.json says {} steps of {n} UAVs \
+                 (a truncated file?)",
+                path.display(),
+                rows.len(),
+                expected.steps
+            )));
+        }
+        Ok(Self { dir: dir.to_path_buf(), scenario, summary, rows, episode })
+    }
+
+    /// The episode as a panel, its reward split into the terms of eq. 10.
+    pub fn panel(&self) -> Panel {
+        let c = &self.scenario.config;
+        let (n, r, v_max) = (self.summary.n_uavs, c.reward, c.uav.v_max_mps);
+        let steps = self.rows.len() / n;
+        let round = |v: f64, k: f64| (v * k).round() / k;
+        let mut p = Panel {
+            label: format!(
+                "{}, seed {}, episode {}",
+                self.summary.method.name(),
+                self.summary.seed,
+                self.episode
+            ),
+            n,
+            t: Vec::with_capacity(steps),
+            x: Vec::new(),
+            y: Vec::new(),
+            heading: Vec::new(),
+            speed: Vec::new(),
+            phi: Vec::new(),
+            reward: Vec::new(),
+            terms: Default::default(),
+            d_des: Vec::with_capacity(steps),
+            events: Vec::new(),
+            colours: (0..n)
+                .map(|i| format!("#{:02x}{:02x}{:02x}", colour(i).0, colour(i).1, colour(i).2))
+                .collect(),
+        };
+        let mut close = vec![false; n * n];
+        for s in 0..steps {
+            let step = &self.rows[s * n..(s + 1) * n];
+            p.t.push(round(step[0].t_s, 100.0));
+            p.d_des.push(round(step[0].d_des_m, 100.0));
+            for (i, u) in step.iter().enumerate() {
+                let spacing: f64 =
+                    ring_neighbours(i, n).map(|j| (distance(u, &step[j]) - u.d_des_m).abs()).sum();
+                let tracking = wrap(u.heading_setpoint_rad - u.heading_rad).abs() / std::f64::consts::PI
+                    + (u.speed_setpoint_mps - u.speed_mps).abs() / v_max;
+                let terms = [
+                    r.g1 * u.phi_m.abs(),
+                    r.g2 * tracking,
+                    r.g3 * spacing,
+                    if u.phi_m < 0.0 { r.c_burned } else { 0.0 },
+                ];
+                for (dst, v) in p.terms.iter_mut().zip(terms) {
+                    dst.push(round(v, 100.0));
+                }
+                p.x.push(round(u.x_m, 10.0));
+                p.y.push(round(u.y_m, 10.0));
+                p.heading.push(round(u.heading_rad, 1000.0));
+                p.speed.push(round(u.speed_mps, 100.0));
+                p.phi.push(round(u.phi_m, 100.0));
+                p.reward.push(round(u.reward, 100.0));
+                for (j, w) in step.iter().enumerate().skip(i + 1) {
+                    let d = distance(u, w);
+                    let now = d < c.env.d_collision_m;
+                    if now && !close[i * n + j] {
+                        p.events.push((s, format!("near miss: UAVs {i} and {j} at {d:.1} m")));
+                    }
+                    close[i * n + j] = now;
+                }
+            }
+        }
+        if let Some(fireswarm_sim::Event::LeftDomain { agent }) = self.summary.episodes[self.episode].event {
+            p.events.push((steps - 1, format!("UAV {agent} left the domain; the episode ends")));
+        }
+        p
+    }
+}
+
+/// `N_i` of the reward: the previous and next UAV by index, cyclic, without `i` or repeats.
+fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
+    let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+    [prev, next]
+        .into_iter()
+        .enumerate()
+        .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
+        .map(|(_, j)| j)
+}
+
+fn distance(a: &TrajectoryRow, b: &TrajectoryRow) -> f64 {
+    (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
+}
+
+fn wrap(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI
+}
+
+/// The fronts of `fire` at its snapshots from one before `t0` to one after `t1`.
+pub fn fronts(fire: &FireHistory, t0: f64, t1: f64) -> Fronts {
+    let times = fire.times_s();
+    let first = times.iter().rposition(|&t| t <= t0).unwrap_or(0);
+    let last = times.iter().position(|&t| t >= t1).unwrap_or(times.len() - 1);
+    let mut out = Fronts { t: Vec::new(), lines: Vec::new() };
+    for (k, &t) in times.iter().enumerate().take(last + 1).skip(first) {
+        out.t.push(t);
+        out.lines.push(
+            fire.front(k)
+                .into_iter()
+                .map(|l| {
+                    l.into_iter()
+                        .flat_map(|(x, y)| [(x * 10.0).round() / 10.0, (y * 10.0).round() / 10.0])
+                        .collect()
+                })
+                .collect(),
+        );
+    }
+    out
+}
+
+impl Replay {
+    /// The replay of `runs` (one or several episodes over the same fire), `fire` computed from
+    /// the first one's scenario.
+    pub fn new(title: String, runs: &[RunEpisode], fire: &FireHistory) -> Self {
+        let panels: Vec<Panel> = runs.iter().map(RunEpisode::panel).collect();
+        let t0 = panels.iter().filter_map(|p| p.t.first()).copied().fold(f64::INFINITY, f64::min);
+        let t1 = panels.iter().filter_map(|p| p.t.last()).copied().fold(f64::NEG_INFINITY, f64::max);
+        let g = fire.grid();
+        Self {
+            title,
+            // The node span: a UAV beyond it has left the domain.
+            domain: [g.x0_m, g.y0_m, g.x0_m + g.width_m(), g.y0_m + g.height_m()],
+            d_collision_m: runs[0].scenario.config.env.d_collision_m,
+            panels,
+            fronts: fronts(fire, t0, t1),
+        }
+    }
+
+    /// The self-contained page: the template with the data inline.
+    pub fn html(&self) -> anyhow::Result<String> {
+        // `</` cannot end the script early once escaped.
+        let data = serde_json::to_string(self)?.replace("</", "<\\/");
+        Ok(TEMPLATE.replacen("/*REPLAY_DATA*/", &data, 1))
+    }
+}
+
+/// Writes `text` to `path` whole or not at all (a temporary file beside it, then a rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let name = path.file_name().context("an output file name")?.to_string_lossy();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
