@@ -31,7 +31,7 @@ from ._fireswarm import (
 )
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
-from .runs import Run, compare, evaluate_learners, load_run, run
+from .runs import Run, compare, evaluate_learners, load_run, replay, run
 
 __all__ = [
     "Env",
@@ -47,6 +47,7 @@ __all__ = [
     "compare",
     "derive_seed",
     "evaluate_learners",
+    "replay",
     "federation",
     "load_run",
     "parallel_env",

@@ -164,6 +164,17 @@ class WorldLink:
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, float]: ...
 
 def read_checkpoint(path: str) -> dict[str, npt.NDArray[np.float32]]: ...
+def replay(
+    dir: str,
+    episode: int = 0,
+    seed: int | None = None,
+    out: str | None = None,
+    gif: str | None = None,
+    fps: int = 10,
+    width: int = 480,
+    every: int = 3,
+    quiet: bool = True,
+) -> list[tuple[str, int]]: ...
 def evaluate_learners(
     scenario: str,
     method: str,

@@ -147,6 +147,29 @@ def evaluate_learners(
     return load_run(path)
 
 
+def replay(
+    folder: str | Path | Run,
+    out: str | Path | None = None,
+    episode: int = 0,
+    seed: int | None = None,
+    gif: str | Path | None = None,
+    fps: int = 10,
+    width: int = 480,
+    every: int = 3,
+    quiet: bool = True,
+) -> list[Path]:
+    """``fireswarm replay``: an evaluation episode of a run folder (or, for a comparison
+    folder, of every method on ``seed`` side by side) as one self-contained web page — by
+    default ``FOLDER/replay-episodeK.html`` — and/or, with ``gif``, an animated GIF. Drawn from
+    the folder's own files; returns the paths written."""
+    path = folder.path if isinstance(folder, Run) else Path(folder)
+    written = _fireswarm.replay(
+        str(path), episode, seed, None if out is None else str(out), None if gif is None else str(gif),
+        fps, width, every, quiet,
+    )  # fmt: skip
+    return [Path(p) for p, _ in written]
+
+
 @dataclass
 class Comparison:
     """A comparison folder read back: ``results`` is ``results.json``."""

@@ -49,3 +49,19 @@ def test_compare_in_process_tabulates_every_method_and_seed(small, tmp_path):
     rows = {(m["method"]) for m in c.results["methods"]}
     assert rows == {"geometric", "ddpg"}
     assert c.run("ddpg", 1).summary["seed"] == 1
+
+
+def test_replay_writes_a_page_and_a_gif_of_a_run_and_of_a_comparison(small, tmp_path):
+    r = fireswarm.run(small, method="geometric", out=tmp_path / "g", eval_episodes=2)
+    page, gif = fireswarm.replay(r, episode=1, out=tmp_path / "g.html", gif=tmp_path / "g.gif", width=120)
+    assert page.read_text().startswith("<!DOCTYPE html>") and gif.read_bytes()[:6] == b"GIF89a"
+    # The default page lies in the run folder.
+    assert fireswarm.replay(r.path) == [r.path / "replay-episode0.html"]
+    c = fireswarm.compare(small, methods=["geometric", "ddpg"], seeds=1, episodes=1, overrides=QUICK, out=tmp_path / "c")
+    (side,) = fireswarm.replay(c.path, seed=0)
+    assert side == c.path / "replay-seed0-episode0.html" and side.read_text().count('"label"') == 2
+    with pytest.raises(ValueError, match="has episodes 0 to 1"):
+        fireswarm.replay(r, episode=5, out=tmp_path / "none.html")
+    with pytest.raises(ValueError, match="--gif"):
+        fireswarm.replay(c.path, gif=tmp_path / "none.gif")
+    assert not (tmp_path / "none.html").exists() and not (tmp_path / "none.gif").exists()

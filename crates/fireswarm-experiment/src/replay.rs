@@ -290,3 +290,102 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
+
+/// What `fireswarm replay` (and `fireswarm.replay` in Python) writes.
+#[derive(Debug, Clone, Default)]
+pub struct ReplayRequest {
+    /// A run folder, or a comparison folder (its runs of one seed side by side).
+    pub dir: PathBuf,
+    /// Evaluation episode.
+    pub episode: usize,
+    /// A comparison's seed (default its first).
+    pub seed: Option<u64>,
+    /// The page (default `DIR/replay-episodeK.html`, a comparison's
+    /// `DIR/replay-seedS-episodeK.html`; none when only `gif` is given).
+    pub out: Option<PathBuf>,
+    /// A GIF too (a run folder only).
+    pub gif: Option<(PathBuf, crate::replay_gif::GifOptions)>,
+}
+
+/// The runs a request shows and the page's title and default path; bad input names the
+/// folder, file and reason.
+fn runs_of(r: &ReplayRequest) -> anyhow::Result<(Vec<RunEpisode>, String, PathBuf)> {
+    let compare = r.dir.join(files::COMPARE);
+    if !compare.is_file() {
+        let run = RunEpisode::read(&r.dir, r.episode)?;
+        let s = &run.summary;
+        let title = format!("{} — {} (seed {}), episode {}", s.scenario, s.method.name(), s.seed, r.episode);
+        let out = r.dir.join(format!("replay-episode{}.html", r.episode));
+        return Ok((vec![run], title, out));
+    }
+    if r.gif.is_some() {
+        return Err(bad("--gif: takes a run folder; for a comparison, name one of its runs/ folders"));
+    }
+    let text = std::fs::read_to_string(&compare).map_err(|e| bad(format!("{}: {e}", compare.display())))?;
+    let request: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("{}: {e}", compare.display())))?;
+    let seeds: Vec<u64> =
+        request["seeds"].as_array().into_iter().flatten().filter_map(|s| s.as_u64()).collect();
+    let methods: Vec<&str> =
+        request["methods"].as_array().into_iter().flatten().filter_map(|m| m.as_str()).collect();
+    let seed =
+        r.seed.or(seeds.first().copied()).ok_or_else(|| bad(format!("{}: no seeds", compare.display())))?;
+    if !seeds.contains(&seed) {
+        return Err(bad(format!("--seed {seed}: {} ran seeds {seeds:?}", compare.display())));
+    }
+    let folder = r.dir.join(files::RUNS);
+    let suffix = format!("-seed{seed}");
+    let mut names: Vec<String> = std::fs::read_dir(&folder)
+        .map_err(|e| bad(format!("{}: {e}", folder.display())))?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(&suffix) && !n.starts_with('.'))
+        .collect();
+    // The comparison's method order (variants of a method side by side).
+    names.sort_by_key(|n| {
+        let stem = &n[..n.len() - suffix.len()];
+        let method = stem.rsplit('-').next().unwrap_or(stem);
+        (methods.iter().position(|m| *m == method).unwrap_or(usize::MAX), n.clone())
+    });
+    if names.is_empty() {
+        return Err(bad(format!("{}: no finished run of seed {seed}", folder.display())));
+    }
+    let runs = names
+        .iter()
+        .map(|n| RunEpisode::read(&folder.join(n), r.episode))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let title = format!("{}: every method, seed {seed}, episode {}", runs[0].summary.scenario, r.episode);
+    Ok((runs, title, r.dir.join(format!("replay-seed{seed}-episode{}.html", r.episode))))
+}
+
+/// Reads and checks everything, computes the fire once, then writes the page and/or the GIF;
+/// returns each file written with its size in bytes.
+pub fn write(r: &ReplayRequest, quiet: bool) -> anyhow::Result<Vec<(PathBuf, usize)>> {
+    let (runs, title, default_out) = runs_of(r)?;
+    if let Some((_, o)) = &r.gif {
+        o.check().map_err(bad)?;
+    }
+    let page = match (&r.out, &r.gif) {
+        (Some(o), _) => Some(o.clone()),
+        (None, Some(_)) => None,
+        (None, None) => Some(default_out),
+    };
+    for p in page.iter().chain(r.gif.as_ref().map(|g| &g.0)) {
+        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !parent.is_dir() {
+            return Err(bad(format!("{}: its folder does not exist", p.display())));
+        }
+    }
+    let fire = crate::evaluation::fire_history(&runs[0].scenario, quiet);
+    let replay = Replay::new(title, &runs, &fire);
+    let mut written = Vec::new();
+    if let Some(out) = page {
+        let html = replay.html()?;
+        write_atomic(&out, html.as_bytes())?;
+        written.push((out, html.len()));
+    }
+    if let Some((gif, opts)) = &r.gif {
+        let bytes = crate::replay_gif::write_gif(&replay.panels[0], &fire, gif, *opts)?;
+        written.push((gif.clone(), bytes));
+    }
+    Ok(written)
+}

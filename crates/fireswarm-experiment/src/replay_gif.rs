@@ -28,6 +28,22 @@ pub struct GifOptions {
     pub every: usize,
 }
 
+impl GifOptions {
+    /// Refuses values out of range, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        if !(1..=100).contains(&self.fps) {
+            return Err(format!("--fps: must be between 1 and 100, got {}", self.fps));
+        }
+        if !(64..=4096).contains(&self.width) {
+            return Err(format!("--width: must be between 64 and 4096, got {}", self.width));
+        }
+        if self.every == 0 {
+            return Err("--every: must be >= 1".into());
+        }
+        Ok(())
+    }
+}
+
 impl Default for GifOptions {
     fn default() -> Self {
         Self { fps: 10, width: 480, every: 3 }

@@ -31,6 +31,7 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learner::evaluate_learners, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run, m)?)?;
     m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::replay, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(world::derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(federation::aggregate, m)?)?;

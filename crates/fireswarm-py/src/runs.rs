@@ -44,6 +44,31 @@ pub fn run(
     .map_err(from_anyhow)
 }
 
+/// Writes the replay page and/or GIF of a run or comparison folder (`fireswarm replay`);
+/// returns `[(path, bytes)]` of the files written.
+#[pyfunction]
+#[pyo3(signature = (dir, episode = 0, seed = None, out = None, gif = None, fps = 10, width = 480, every = 3, quiet = true))]
+#[allow(clippy::too_many_arguments)]
+pub fn replay(
+    py: Python<'_>,
+    dir: PathBuf,
+    episode: usize,
+    seed: Option<u64>,
+    out: Option<PathBuf>,
+    gif: Option<PathBuf>,
+    fps: u32,
+    width: usize,
+    every: usize,
+    quiet: bool,
+) -> PyResult<Vec<(String, usize)>> {
+    let opts = fireswarm_experiment::replay_gif::GifOptions { fps, width, every };
+    let request =
+        fireswarm_experiment::replay::ReplayRequest { dir, episode, seed, out, gif: gif.map(|g| (g, opts)) };
+    py.detach(|| fireswarm_experiment::replay::write(&request, quiet))
+        .map(|w| w.into_iter().map(|(p, b)| (p.display().to_string(), b)).collect())
+        .map_err(from_anyhow)
+}
+
 /// Runs a comparison and returns its folder. With `runner = None` every run is flown in this
 /// process (`jobs` threads); otherwise `runner(job)` is called for each, from several threads
 /// at once, with `job` a dict (`scenario`, `set`, `method`, `seed`, `dir`, `resume`), and must
