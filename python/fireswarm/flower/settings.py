@@ -80,7 +80,9 @@ class Settings:
             "method": self.method,
             "seed": self.seed,
             "episodes": self.episodes,
-            "overrides": ";".join(self.overrides),
+            # Flower's run-config strings cannot hold escaped quotes: TOML strings in the
+            # overrides travel as literal ('single-quoted') strings, which mean the same.
+            "overrides": ";".join(o.replace('"', "'") for o in self.overrides),
             "world": self.world,
             "out": self.out,
             "round-timeout-s": self.round_timeout_s,
