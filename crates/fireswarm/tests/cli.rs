@@ -341,11 +341,11 @@ fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
     let eval: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("eval.json")).unwrap()).unwrap();
     assert_eq!(eval["eval"], summary["eval"]);
-    // A corrupt checkpoint is refused with its path.
-    std::fs::write(dir.join("checkpoints/latest.safetensors"), b"garbage").unwrap();
+    // A corrupt checkpoint is refused with its path (the learners the run kept and evaluated).
+    std::fs::write(dir.join("checkpoints/selected.safetensors"), b"garbage").unwrap();
     let o = fireswarm(&["eval", "a", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("latest.safetensors"), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("selected.safetensors"), "{}", text(&o));
 
     // A bad learner setting is bad input.
     let o =
