@@ -7,12 +7,16 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use fireswarm_fire::FireHistory;
 use fireswarm_sim::{rollout::TrajectoryRow, Scenario};
 use serde::Serialize;
 
-use crate::{files, input::bad, plots::colour, records::Summary};
+use crate::{
+    files,
+    input::bad,
+    plots::colour,
+    records::{write_atomic, Summary},
+};
 
 /// The page's code and layout; the data goes where `/*REPLAY_DATA*/` stands.
 const TEMPLATE: &str = include_str!("replay.html");
@@ -179,9 +183,11 @@ impl RunEpisode {
             p.t.push(round(step[0].t_s, 100.0));
             p.d_des.push(round(step[0].d_des_m, 100.0));
             for (i, u) in step.iter().enumerate() {
-                let spacing: f64 =
-                    ring_neighbours(i, n).map(|j| (distance(u, &step[j]) - u.d_des_m).abs()).sum();
-                let tracking = wrap(u.heading_setpoint_rad - u.heading_rad).abs() / std::f64::consts::PI
+                let spacing: f64 = fireswarm_sim::env::ring_neighbours(i, n)
+                    .map(|j| (distance(u, &step[j]) - u.d_des_m).abs())
+                    .sum();
+                let tracking = fireswarm_sim::uav::wrap_angle(u.heading_setpoint_rad - u.heading_rad).abs()
+                    / std::f64::consts::PI
                     + (u.speed_setpoint_mps - u.speed_mps).abs() / v_max;
                 let terms = [
                     r.g1 * u.phi_m.abs(),
@@ -215,23 +221,8 @@ impl RunEpisode {
     }
 }
 
-/// `N_i` of the reward: the previous and next UAV by index, cyclic, without `i` or repeats.
-fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
-    let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
-    [prev, next]
-        .into_iter()
-        .enumerate()
-        .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
-        .map(|(_, j)| j)
-}
-
 fn distance(a: &TrajectoryRow, b: &TrajectoryRow) -> f64 {
     (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
-}
-
-fn wrap(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI
 }
 
 /// The fronts of `fire` at its snapshots from one before `t0` to one after `t1`.
@@ -280,15 +271,6 @@ impl Replay {
         let data = serde_json::to_string(self)?.replace("</", "<\\/");
         Ok(TEMPLATE.replacen("/*REPLAY_DATA*/", &data, 1))
     }
-}
-
-/// Writes `text` to `path` whole or not at all (a temporary file beside it, then a rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let name = path.file_name().context("an output file name")?.to_string_lossy();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
 }
 
 /// What `fireswarm replay` (and `fireswarm.replay` in Python) writes.

@@ -12,10 +12,7 @@ use anyhow::Context;
 use fireswarm_fire::FireHistory;
 use fireswarm_sim::uav::UavState;
 
-use crate::{
-    frame::draw_frame,
-    replay::{write_atomic, Panel},
-};
+use crate::{frame::draw_frame, records::write_atomic, replay::Panel};
 
 /// GIF settings (`--fps`, `--width`, `--every`).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -124,10 +124,7 @@ impl Selection {
             "{episodes_done},{team_return},{tracking},{cv},{near_misses},{left},{}\n",
             u8::from(better)
         ));
-        let path = dir.join(files::VALIDATION);
-        let tmp = path.with_extension("csv.tmp");
-        std::fs::write(&tmp, &self.rows).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, &path)?;
+        crate::records::write_atomic(&dir.join(files::VALIDATION), self.rows.as_bytes())?;
         Ok(vec![
             ("validate/team_return", team_return),
             ("validate/tracking_error_m", tracking),

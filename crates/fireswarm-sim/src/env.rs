@@ -67,6 +67,18 @@ pub const ACTION_HEADS: [ActionHead; 4] = [
 /// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
 pub type Action = [f64; ACTION_DIM];
 
+/// The neighbours `N_i = {i-1, i+1}` of UAV `i` in a fleet of `n` (cyclic by index, as a set
+/// without `i`): the reward's and the formation metrics' rule, for replays too.
+pub fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
+    let prev = (i + n - 1) % n;
+    let next = (i + 1) % n;
+    [prev, next]
+        .into_iter()
+        .enumerate()
+        .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
+        .map(|(_, j)| j)
+}
+
 /// Length of one agent's observation for `n` agents: `x, y, v, Phi_x, Phi_y`, the `n - 1`
 /// distances, and the opt-in extras.
 pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
@@ -338,14 +350,7 @@ impl FireSwarmEnv {
 
     /// The neighbours `N_i = {i-1, i+1}` (cyclic by index, as a set without `i`).
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> {
-        let n = self.n;
-        let prev = (i + n - 1) % n;
-        let next = (i + 1) % n;
-        [prev, next]
-            .into_iter()
-            .enumerate()
-            .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
-            .map(|(_, j)| j)
+        ring_neighbours(i, self.n)
     }
 
     /// Observations of the current state, `n_agents * obs_dim`.
