@@ -11,6 +11,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo test --workspace
+if [ "${FIRESWARM_TEST_LOW_DISK:-0}" = 1 ]; then
+  # CI on a small disk: the debug build is not used past this point (the Python package is
+  # built in release); 1.6 GB back before the Python environment's ~5 GB.
+  rm -rf target/debug
+fi
 
 venv=target/py
 if [ ! -x "$venv/bin/python" ]; then
@@ -18,7 +23,17 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 # No wheel cache: torch and its CUDA wheels would take ~3 GB more disk a second time.
 pip() { "$venv/bin/pip" --disable-pip-version-check --no-cache-dir "$@"; }
-pip install --quiet -r python/requirements.txt
+# Exact versions of everything (python/requirements.lock, resolved from requirements.txt),
+# installed unless the environment already holds exactly them. pip keeps every wheel of one
+# call on disk until the call ends, so the largest ones go one call each.
+lock=python/requirements.lock
+pins() { grep -v '^#' "$lock" | sort -f; }
+installed() { pip freeze --all | grep -v -i '^fireswarm\|^triton\|^pip==' | sort -f; }
+if [ "$(pins)" != "$(installed)" ]; then
+  heavy='^(torch|ray)==|^(nvidia|cuda)-'
+  for req in $(pins | grep -E "$heavy"); do pip install --quiet --no-deps "$req"; done
+  pins | grep -v -E "$heavy" | pip install --quiet --no-deps -r /dev/stdin
+fi
 # maturin is found on PATH by the build; the build reuses target/ like cargo does.
 PATH="$PWD/$venv/bin:$PATH" pip install --quiet --no-build-isolation .
 py="$PWD/$venv/bin/python"
