@@ -12,7 +12,7 @@ use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
 
 use crate::{
     backend::{self, Learner},
-    config::{LearnConfig, Select},
+    config::{LearnConfig, Select, ValidateReward},
     files,
     fleet_env::FleetEnv,
     selection::Selection,
@@ -128,7 +128,10 @@ pub fn train(
         Select::Last => None,
         Select::Validation => Some(Selection::new(
             scenario,
-            FireSwarmEnv::new(scenario, fire),
+            match cfg.train.validate_reward {
+                ValidateReward::Scenario => FireSwarmEnv::new(scenario, fire),
+                ValidateReward::Train => FireSwarmEnv::with_reward(scenario, fire, reward),
+            },
             &cfg.train,
             seed,
             dir,
