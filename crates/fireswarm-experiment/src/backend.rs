@@ -1,16 +1,17 @@
 //! The learner backend, chosen here and nowhere else: the training loop, the policies and
 //! `fireswarm eval` hold a [`Learner`] and use it through the `DdpgLearner` trait.
 
-use fireswarm_learn::{ActionSpec, CandleDdpg, DdpgConfig};
+use fireswarm_learn::{ActionSpec, DdpgConfig, GemmDdpg};
 use fireswarm_sim::ACTION_HEADS;
 
-/// The DDPG implementation every run trains (candle, on the CPU).
-pub type Learner = CandleDdpg;
+/// The DDPG implementation every run trains: host buffers and direct gemm calls, equal to the
+/// bit to the candle reference backend (`fireswarm_learn::CandleDdpg`) and faster (README "Speed").
+pub type Learner = GemmDdpg;
 
 /// Fresh learners for `n_agents` UAVs observing `obs_dim` numbers each, networks initialised
 /// from `seed`.
 pub fn new_learner(n_agents: usize, obs_dim: usize, ddpg: DdpgConfig, seed: u64) -> anyhow::Result<Learner> {
-    Ok(CandleDdpg::new(n_agents, obs_dim, action_spec(), ddpg, seed)?)
+    Ok(GemmDdpg::new(n_agents, obs_dim, action_spec(), ddpg, seed)?)
 }
 
 /// The environment's action layout (`fireswarm_sim::ACTION_HEADS`) as the learners' heads.

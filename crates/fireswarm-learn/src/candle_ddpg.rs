@@ -7,21 +7,20 @@
 //! element-wise: this is the same algorithm as N separate learners (a test checks it against
 //! one-agent learners).
 //!
-//! Networks (CleanRL-style): actor `obs -> hidden -> hidden` (ReLU), then one linear head per
-//! action group with its squash; critic `[obs, action] -> hidden -> hidden -> 1` (ReLU).
-//! Weights and biases start uniform in `±1/sqrt(fan_in)` (PyTorch's default for `Linear`).
+//! The networks are those of `nets.rs`. This is the reference backend: its hand-written
+//! gradients are checked against candle's autograd, and [`crate::GemmDdpg`] against it, to
+//! the bit.
 
 use candle_core::{Device, Tensor};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 use crate::{
     config::{DdpgConfig, Mixer},
     error::LearnError,
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
     mlp,
+    nets::{self, check_len, per_agent_mean, Squashes},
     params::Group,
-    spec::{ActionSpec, Squash},
+    spec::ActionSpec,
 };
 
 /// N DDPG agents with stacked parameters.
@@ -34,36 +33,55 @@ pub struct CandleDdpg {
     device: Device,
     actor: Group,
     critic: Group,
+    /// The groups' parameters as candle tensors, rebuilt whenever they change.
+    actor_t: Tensors,
+    critic_t: Tensors,
     squash: SquashColumns,
 }
 
-/// Every head's squash and scale as one per-column map on the fused head output `z`:
-/// `a = out_scale * tanh(in_scale * z) + offset`, since `sigmoid(z) = (tanh(z / 2) + 1) / 2`.
-/// Each factor is `[1, 1, action_dim]`.
+/// A group's online and target parameters as the forward passes take them.
+#[derive(Debug)]
+struct Tensors {
+    online: Vec<Tensor>,
+    target: Vec<Tensor>,
+}
+
+impl Tensors {
+    fn of(group: &Group) -> candle_core::Result<Self> {
+        let t = |data: &[Vec<f32>]| -> candle_core::Result<Vec<Tensor>> {
+            data.iter()
+                .zip(group.shapes())
+                .map(|(d, s)| Tensor::from_slice(d, s.as_slice(), &Device::Cpu))
+                .collect()
+        };
+        Ok(Self { online: t(&group.theta)?, target: t(&group.target)? })
+    }
+}
+
+/// Gradients as host vectors, one per fused tensor.
+fn host(grads: &[Tensor]) -> candle_core::Result<Vec<Vec<f32>>> {
+    grads.iter().map(|g| g.flatten_all()?.to_vec1::<f32>()).collect()
+}
+
+/// [`Squashes`] as `[1, 1, action_dim]` tensors.
 #[derive(Debug)]
 struct SquashColumns {
     in_scale: Tensor,
     out_scale: Tensor,
     offset: Tensor,
-    /// `in_scale * out_scale`, the chain-rule factor of the backward pass.
     gain: Tensor,
 }
 
 impl SquashColumns {
     fn new(spec: &ActionSpec, device: &Device) -> Result<Self, LearnError> {
-        let (mut ins, mut outs, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
-        for head in &spec.heads {
-            let (i, o, off) = match head.squash {
-                Squash::Tanh => (1.0, head.scale, 0.0),
-                Squash::Sigmoid => (0.5, head.scale / 2.0, head.scale / 2.0),
-            };
-            ins.extend(std::iter::repeat_n(i, head.size));
-            outs.extend(std::iter::repeat_n(o, head.size));
-            offsets.extend(std::iter::repeat_n(off, head.size));
-        }
-        let gain: Vec<f32> = ins.iter().zip(&outs).map(|(i, o)| i * o).collect();
+        let s = Squashes::new(spec);
         let t = |v: &[f32]| Tensor::from_slice(v, (1, 1, v.len()), device);
-        Ok(Self { in_scale: t(&ins)?, out_scale: t(&outs)?, offset: t(&offsets)?, gain: t(&gain)? })
+        Ok(Self {
+            in_scale: t(&s.in_scale)?,
+            out_scale: t(&s.out_scale)?,
+            offset: t(&s.offset)?,
+            gain: t(&s.gain)?,
+        })
     }
 }
 
@@ -75,24 +93,6 @@ struct ActorPass {
     trace: mlp::Trace,
 }
 
-/// A layer's name, fan-in and fan-out.
-type LayerShape = (String, usize, usize);
-
-/// Layer shapes of the actor and critic.
-fn layers(obs_dim: usize, spec: &ActionSpec, hidden: usize) -> (Vec<LayerShape>, Vec<LayerShape>) {
-    let mut actor = vec![("actor.l1".to_string(), obs_dim, hidden), ("actor.l2".to_string(), hidden, hidden)];
-    actor.extend(spec.heads.iter().map(|h| (format!("actor.head.{}", h.name), hidden, h.size)));
-    let critic = vec![
-        ("critic.l1".to_string(), obs_dim + spec.dim(), hidden),
-        ("critic.l2".to_string(), hidden, hidden),
-        ("critic.l3".to_string(), hidden, 1),
-    ];
-    (actor, critic)
-}
-
-/// The actor's parameters before its heads: two hidden layers, a weight and a bias each.
-const ACTOR_TRUNK_PARAMS: usize = 4;
-
 impl CandleDdpg {
     /// `n` fresh agents for observations of `obs_dim` and actions `spec`, initialised from
     /// `seed`.
@@ -103,29 +103,11 @@ impl CandleDdpg {
         cfg: DdpgConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (actor_layers, critic_layers) = layers(obs_dim, &spec, cfg.hidden);
-        let mut init = |specs: &[LayerShape], lr: f64, heads_from: usize| -> Result<Group, LearnError> {
-            let (mut names, mut shapes, mut theta) = (Vec::new(), Vec::new(), Vec::new());
-            for (name, fan_in, fan_out) in specs {
-                let bound = 1.0 / (*fan_in as f32).sqrt();
-                for (suffix, shape) in
-                    [("weight", vec![n, *fan_in, *fan_out]), ("bias", vec![n, 1, *fan_out])]
-                {
-                    let count: usize = shape.iter().product();
-                    theta.push((0..count).map(|_| rng.random_range(-bound..bound)).collect());
-                    names.push(format!("{name}.{suffix}"));
-                    shapes.push(shape);
-                }
-            }
-            let heads_from = heads_from.min(names.len());
-            Group::new(names, shapes, theta, lr, heads_from)
-        };
-        let actor = init(&actor_layers, cfg.actor_lr, ACTOR_TRUNK_PARAMS)?;
-        let critic = init(&critic_layers, cfg.critic_lr, usize::MAX)?;
+        let (actor, critic) = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
         let device = Device::Cpu;
         let squash = SquashColumns::new(&spec, &device)?;
-        Ok(Self { n, obs_dim, spec, cfg, device, actor, critic, squash })
+        let (actor_t, critic_t) = (Tensors::of(&actor)?, Tensors::of(&critic)?);
+        Ok(Self { n, obs_dim, spec, cfg, device, actor, critic, actor_t, critic_t, squash })
     }
 
     fn actor_forward(&self, params: &[Tensor], obs: &Tensor) -> candle_core::Result<ActorPass> {
@@ -135,7 +117,7 @@ impl CandleDdpg {
         Ok(ActorPass { actions, tanh, trace })
     }
 
-    /// The critic's gradients (in [`Group::tensors`] layout) for the loss
+    /// The critic's gradients (in the layout of the fused tensors) for the loss
     /// `sum over agents of mean((Q(s, a) - y)^2)`, `y = r + gamma * not_done * Q'(s', mu'(s'))`,
     /// and the errors `Q - y`, `[N, B, 1]`. With the `vdn` mixer, the loss is
     /// `mean((Q_tot - y_tot)^2)` on sums over agents, and every agent's error is the team's.
@@ -149,11 +131,11 @@ impl CandleDdpg {
         not_done: &Tensor,
         ones: &Tensor,
     ) -> candle_core::Result<(Vec<Tensor>, Tensor)> {
-        let next_act = self.actor_forward(&self.actor.target_tensors, next)?.actions;
+        let next_act = self.actor_forward(&self.actor_t.target, next)?.actions;
         let next_input = Tensor::cat(&[next, &next_act], 2)?;
-        let q_next = mlp::forward(&self.critic.target_tensors, &next_input)?.out;
+        let q_next = mlp::forward(&self.critic_t.target, &next_input)?.out;
         let input = Tensor::cat(&[obs, act], 2)?;
-        let trace = mlp::forward(&self.critic.online_tensors, &input)?;
+        let trace = mlp::forward(&self.critic_t.online, &input)?;
         let error = match self.cfg.mixer {
             Mixer::None => (&trace.out - (rew + ((q_next * not_done)? * self.cfg.gamma)?)?)?,
             Mixer::Vdn => {
@@ -166,22 +148,22 @@ impl CandleDdpg {
         };
         let d_q = error.affine(2.0 / obs.dim(1)? as f64, 0.0)?;
         let wanted = mlp::Wanted { params: true, input: false };
-        let (grads, _) = mlp::backward(&self.critic.online_tensors, &trace, &d_q, ones, wanted)?;
+        let (grads, _) = mlp::backward(&self.critic_t.online, &trace, &d_q, ones, wanted)?;
         Ok((grads, error))
     }
 
-    /// The actor's gradients (in [`Group::tensors`] layout) for the loss
+    /// The actor's gradients (in the layout of the fused tensors) for the loss
     /// `sum over agents of mean(-Q(s, mu(s)) + preact_l2 * |z(s)|^2)` (`z` the pre-squash
     /// head outputs), the critic's parameters held fixed, and
     /// `Q(s, mu(s))`, `[N, B, 1]`.
     fn actor_gradients(&self, obs: &Tensor, ones: &Tensor) -> candle_core::Result<(Vec<Tensor>, Tensor)> {
         let (n, b, o) = obs.dims3()?;
-        let pass = self.actor_forward(&self.actor.online_tensors, obs)?;
+        let pass = self.actor_forward(&self.actor_t.online, obs)?;
         let input = Tensor::cat(&[obs, &pass.actions], 2)?;
-        let trace = mlp::forward(&self.critic.online_tensors, &input)?;
+        let trace = mlp::forward(&self.critic_t.online, &input)?;
         let d_q = Tensor::full(-1.0 / b as f32, (n, b, 1), obs.device())?;
         let wanted = mlp::Wanted { params: false, input: true };
-        let (_, d_input) = mlp::backward(&self.critic.online_tensors, &trace, &d_q, ones, wanted)?;
+        let (_, d_input) = mlp::backward(&self.critic_t.online, &trace, &d_q, ones, wanted)?;
         let Some(d_input) = d_input else { candle_core::bail!("no input gradient") };
         let d_actions = d_input.narrow(2, o, self.spec.dim())?;
         // a = out * tanh(in * z) + offset  =>  da/dz = in * out * (1 - tanh^2).
@@ -190,21 +172,9 @@ impl CandleDdpg {
             d_z = (d_z + pass.trace.out.affine(2.0 * self.cfg.preact_l2 / b as f64, 0.0)?)?;
         }
         let wanted = mlp::Wanted { params: true, input: false };
-        let (grads, _) = mlp::backward(&self.actor.online_tensors, &pass.trace, &d_z, ones, wanted)?;
+        let (grads, _) = mlp::backward(&self.actor_t.online, &pass.trace, &d_z, ones, wanted)?;
         Ok((grads, trace.out))
     }
-
-    fn check_len(what: &'static str, v: &[f32], expected: usize) -> Result<(), LearnError> {
-        if v.len() != expected {
-            return Err(LearnError::Length { what, expected, got: v.len() });
-        }
-        Ok(())
-    }
-}
-
-/// Sums `v`, `[N * B]` in agent-major order, over each agent's `B` entries after `f`, divided by `B`.
-fn per_agent_mean(v: &[f32], batch: usize, f: impl Fn(f32) -> f32) -> Vec<f32> {
-    v.chunks_exact(batch).map(|c| c.iter().map(|&x| f(x)).sum::<f32>() / batch as f32).collect()
 }
 
 impl DdpgLearner for CandleDdpg {
@@ -214,7 +184,7 @@ impl DdpgLearner for CandleDdpg {
 
     fn act(&self, obs: &[f32], out: &mut [f32]) -> Result<(), LearnError> {
         let act_dim = self.spec.dim();
-        Self::check_len("observations", obs, self.n * self.obs_dim)?;
+        check_len("observations", obs, self.n * self.obs_dim)?;
         if out.len() != self.n * act_dim {
             return Err(LearnError::Length {
                 what: "action buffer",
@@ -223,29 +193,29 @@ impl DdpgLearner for CandleDdpg {
             });
         }
         let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
-        let a = self.actor_forward(&self.actor.online_tensors, &x)?.actions;
+        let a = self.actor_forward(&self.actor_t.online, &x)?.actions;
         out.copy_from_slice(&a.flatten_all()?.to_vec1::<f32>()?);
         Ok(())
     }
 
     fn q_values(&self, obs: &[f32], actions: &[f32], out: &mut [f32]) -> Result<(), LearnError> {
-        Self::check_len("observations", obs, self.n * self.obs_dim)?;
-        Self::check_len("actions", actions, self.n * self.spec.dim())?;
-        Self::check_len("Q buffer", out, self.n)?;
+        check_len("observations", obs, self.n * self.obs_dim)?;
+        check_len("actions", actions, self.n * self.spec.dim())?;
+        check_len("Q buffer", out, self.n)?;
         let x = Tensor::from_slice(obs, (self.n, 1, self.obs_dim), &self.device)?;
         let a = Tensor::from_slice(actions, (self.n, 1, self.spec.dim()), &self.device)?;
-        let q = mlp::forward(&self.critic.online_tensors, &Tensor::cat(&[&x, &a], 2)?)?.out;
+        let q = mlp::forward(&self.critic_t.online, &Tensor::cat(&[&x, &a], 2)?)?.out;
         out.copy_from_slice(&q.flatten_all()?.to_vec1::<f32>()?);
         Ok(())
     }
 
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError> {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
-        Self::check_len("batch observations", &batch.obs, n * b * o)?;
-        Self::check_len("batch next observations", &batch.next_obs, n * b * o)?;
-        Self::check_len("batch actions", &batch.actions, n * b * a)?;
-        Self::check_len("batch rewards", &batch.rewards, n * b)?;
-        Self::check_len("batch not_done", &batch.not_done, n * b)?;
+        check_len("batch observations", &batch.obs, n * b * o)?;
+        check_len("batch next observations", &batch.next_obs, n * b * o)?;
+        check_len("batch actions", &batch.actions, n * b * a)?;
+        check_len("batch rewards", &batch.rewards, n * b)?;
+        check_len("batch not_done", &batch.not_done, n * b)?;
         let dev = &self.device;
         let obs = Tensor::from_slice(&batch.obs, (n, b, o), dev)?;
         let act = Tensor::from_slice(&batch.actions, (n, b, a), dev)?;
@@ -255,16 +225,18 @@ impl DdpgLearner for CandleDdpg {
         let ones = Tensor::ones((n, 1, b), candle_core::DType::F32, dev)?;
 
         let (grads, error) = self.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones)?;
-        self.critic.adam_step(&grads)?;
+        self.critic.adam_step(&host(&grads)?);
+        self.critic_t.online = Tensors::of(&self.critic)?.online;
         let critic_loss = per_agent_mean(&error.flatten_all()?.to_vec1::<f32>()?, b, |e| e * e);
         // The actor learns through the critic just updated.
         let (grads, q) = self.actor_gradients(&obs, &ones)?;
-        self.actor.adam_step(&grads)?;
+        self.actor.adam_step(&host(&grads)?);
         let actor_loss = per_agent_mean(&q.flatten_all()?.to_vec1::<f32>()?, b, |q| -q);
 
         // Soft target updates.
-        self.actor.soft_update(self.cfg.tau)?;
-        self.critic.soft_update(self.cfg.tau)?;
+        self.actor.soft_update(self.cfg.tau);
+        self.critic.soft_update(self.cfg.tau);
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
         Ok(Losses { critic: critic_loss, actor: actor_loss })
     }
 
@@ -293,10 +265,9 @@ impl DdpgLearner for CandleDdpg {
         }
         for (t, (actor, k)) in params.iter().zip(places) {
             let group = if actor { &mut self.actor } else { &mut self.critic };
-            group.theta[k].copy_from_slice(&t.data);
+            group.set_parameter(k, &t.data);
         }
-        self.actor.online_tensors = self.actor.tensors(&self.actor.theta)?;
-        self.critic.online_tensors = self.critic.tensors(&self.critic.theta)?;
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
         Ok(())
     }
 
@@ -311,8 +282,10 @@ impl DdpgLearner for CandleDdpg {
         // Check everything before changing anything.
         let actor = self.actor.staged("actor", state)?;
         let critic = self.critic.staged("critic", state)?;
-        self.actor.apply(actor)?;
-        self.critic.apply(critic)
+        self.actor.apply(actor);
+        self.critic.apply(critic);
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
+        Ok(())
     }
 }
 
@@ -364,7 +337,8 @@ mod tests {
         let (n, b, o) = (3, 16, 6);
         let cfg = DdpgConfig { mixer, preact_l2, ..DdpgConfig::default() };
         let mut ddpg = CandleDdpg::new(n, o, ActionSpec::example(), cfg, 3).unwrap();
-        ddpg.actor.target_tensors = ddpg.actor.tensors(&ddpg.actor.m).unwrap(); // targets differ
+        ddpg.actor.target.iter_mut().flatten().for_each(|x| *x *= 0.5); // targets differ
+        ddpg.actor_t = Tensors::of(&ddpg.actor).unwrap();
         let a = ddpg.spec.dim();
         let (obs, act, next) = (tensor(&[n, b, o], 0.37), tensor(&[n, b, a], 0.71), tensor(&[n, b, o], 0.53));
         let rew = tensor(&[n, b, 1], 1.1);
@@ -376,11 +350,10 @@ mod tests {
 
         // Critic.
         let (grads, _) = ddpg.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones).unwrap();
-        let next_act = ddpg.actor_forward(&ddpg.actor.target_tensors, &next).unwrap().actions;
-        let q_next = mlp::forward(&ddpg.critic.target_tensors, &Tensor::cat(&[&next, &next_act], 2).unwrap())
-            .unwrap()
-            .out;
-        let critic = vars(&ddpg.critic.online_tensors);
+        let next_act = ddpg.actor_forward(&ddpg.actor_t.target, &next).unwrap().actions;
+        let q_next =
+            mlp::forward(&ddpg.critic_t.target, &Tensor::cat(&[&next, &next_act], 2).unwrap()).unwrap().out;
+        let critic = vars(&ddpg.critic_t.online);
         let p: Vec<Tensor> = critic.iter().map(|v| v.as_tensor().clone()).collect();
         let q = mlp::forward(&p, &Tensor::cat(&[&obs, &act], 2).unwrap()).unwrap().out;
         let loss = match mixer {
@@ -403,10 +376,10 @@ mod tests {
 
         // Actor, through the critic.
         let (grads, _) = ddpg.actor_gradients(&obs, &ones).unwrap();
-        let actor = vars(&ddpg.actor.online_tensors);
+        let actor = vars(&ddpg.actor_t.online);
         let p: Vec<Tensor> = actor.iter().map(|v| v.as_tensor().clone()).collect();
         let pass = ddpg.actor_forward(&p, &obs).unwrap();
-        let q = mlp::forward(&ddpg.critic.online_tensors, &Tensor::cat(&[&obs, &pass.actions], 2).unwrap())
+        let q = mlp::forward(&ddpg.critic_t.online, &Tensor::cat(&[&obs, &pass.actions], 2).unwrap())
             .unwrap()
             .out;
         let penalty = (pass.trace.out.sqr().unwrap().sum_keepdim(2).unwrap() * preact_l2).unwrap();

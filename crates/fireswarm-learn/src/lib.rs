@@ -1,8 +1,10 @@
 //! # fireswarm-learn
 //!
 //! DDPG (SPEC §5) for a team of agents whose networks are stacked on a leading agent axis,
-//! behind a small [`DdpgLearner`] trait so that the tensor backend (candle today) can change
-//! without touching the algorithm. The learners know nothing of UAVs: they train on any
+//! behind a small [`DdpgLearner`] trait so that the backend can change without touching the
+//! algorithm. Two backends compute the same numbers to the bit: [`CandleDdpg`] on candle
+//! tensors, the reference whose gradients are checked against candle's autograd, and
+//! [`GemmDdpg`] on host buffers with direct gemm calls, the one runs train (faster). The learners know nothing of UAVs: they train on any
 //! [`MultiAgentEnv`], Pendulum included ([`pendulum`]). [`Mixer::Vdn`] turns the independent
 //! critics into a value-decomposed team critic; [`federation`] averages named parameters
 //! between agents (SPEC §6), and the [`Trainer`] holds its rounds.
@@ -14,8 +16,12 @@ pub mod config;
 pub mod env;
 pub mod error;
 pub mod federation;
+mod gemm_ddpg;
+mod host_mlp;
 pub mod learner;
+mod matmul;
 pub mod mlp;
+mod nets;
 pub mod noise;
 mod params;
 pub mod pendulum;
@@ -29,6 +35,7 @@ pub use config::{DdpgConfig, Mixer, NoiseConfig, OnTerminal};
 pub use env::{MultiAgentEnv, Transition};
 pub use error::LearnError;
 pub use federation::{FederationConfig, Rule, Scope};
+pub use gemm_ddpg::GemmDdpg;
 pub use learner::{Batch, DdpgLearner, Losses, NamedTensor};
 pub use spec::{ActionSpec, Head, Squash};
 pub use trainer::{EpisodeLog, RoundLog, Trainer};

@@ -1,35 +1,42 @@
 //! The parameters of one network for N stacked agents, kept on the host: online values,
-//! targets, Adam's moments, the soft update, and the candle tensors the forward passes read.
-
-use candle_core::{Device, Tensor};
+//! targets, Adam's moments and the soft update, in the layout the forward passes read.
 
 use crate::{error::LearnError, learner::NamedTensor};
 
 /// The parameters of one network (actor or critic) for all agents, on the host, with their
-/// targets and Adam's moments, and the candle tensors the forward passes use.
+/// targets and Adam's moments.
 ///
-/// Adam (Kingma & Ba 2015) and the soft target update run on the host copies in one fused
-/// loop per tensor, instead of a dozen candle operations each (each allocating a tensor):
-/// measured, that was most of an update's time for tensors this small.
+/// Storage is by *layer*: tensor `2l` is layer `l`'s weight `[N, in, out]`, `2l + 1` its bias
+/// `[N, 1, out]`, which is what the forward passes read. Output heads (the parameters from
+/// `heads_from` on, `(weight, bias)` pairs) are one fused layer whose outputs are the heads'
+/// side by side; they are still named, checkpointed and federated one head at a time, as
+/// column ranges of the fused tensors.
 ///
-/// Parameters from `heads_from` on are `(weight, bias)` pairs of output heads: they are kept
-/// (and named, checkpointed, federated) one head at a time, and run as one fused layer whose
-/// outputs are the heads' outputs side by side.
+/// Adam (Kingma & Ba 2015) and the soft target update are element-wise, so they run in one
+/// vectorised loop per fused tensor.
 #[derive(Debug)]
 pub(crate) struct Group {
-    names: Vec<String>,
-    shapes: Vec<Vec<usize>>,
+    /// Each fused tensor's shape `[N, rows, cols]`.
+    shapes: Vec<[usize; 3]>,
+    /// The named parameters, in the order they were given.
+    named: Vec<Named>,
+    /// Online values, one per fused tensor.
     pub(crate) theta: Vec<Vec<f32>>,
-    target: Vec<Vec<f32>>,
-    pub(crate) m: Vec<Vec<f32>>,
+    /// Target values.
+    pub(crate) target: Vec<Vec<f32>>,
+    m: Vec<Vec<f32>>,
     v: Vec<Vec<f32>>,
     step: usize,
     lr: f64,
-    heads_from: usize,
-    /// The online parameters as forward passes take them (heads fused).
-    pub(crate) online_tensors: Vec<Tensor>,
-    /// The target parameters, likewise.
-    pub(crate) target_tensors: Vec<Tensor>,
+}
+
+/// A named parameter: columns `col..col + shape[2]` of fused tensor `tensor`.
+#[derive(Debug)]
+struct Named {
+    name: String,
+    shape: Vec<usize>,
+    tensor: usize,
+    col: usize,
 }
 
 const BETA1: f64 = 0.9;
@@ -52,41 +59,13 @@ fn flush_subnormal(x: f32) -> f32 {
     }
 }
 
-/// `[online, target, m, v]` of each parameter, checked, and the step count.
+/// `[online, target, m, v]` of each named parameter, checked, and the step count.
 pub(crate) type Staged = (Vec<[Vec<f32>; 4]>, usize);
 
-/// Joins `[N, rows, cols_k]` arrays along their last axis.
-fn fuse_columns(parts: &[(&[f32], &[usize])]) -> (Vec<f32>, Vec<usize>) {
-    let (n, rows) = (parts[0].1[0], parts[0].1[1]);
-    let cols: usize = parts.iter().map(|(_, s)| s[2]).sum();
-    let mut out = Vec::with_capacity(n * rows * cols);
-    for a in 0..n {
-        for r in 0..rows {
-            for (data, shape) in parts {
-                let c = shape[2];
-                let at = (a * rows + r) * c;
-                out.extend_from_slice(&data[at..at + c]);
-            }
-        }
-    }
-    (out, vec![n, rows, cols])
-}
-
-/// The inverse of [`fuse_columns`]: splits `[N, rows, sum(cols)]` into `[N, rows, cols_k]`.
-fn split_columns(fused: &[f32], n: usize, rows: usize, cols: &[usize]) -> Vec<Vec<f32>> {
-    let total: usize = cols.iter().sum();
-    let mut out: Vec<Vec<f32>> = cols.iter().map(|c| Vec::with_capacity(n * rows * c)).collect();
-    for row in fused.chunks_exact(total).take(n * rows) {
-        let mut at = 0;
-        for (part, &c) in out.iter_mut().zip(cols) {
-            part.extend_from_slice(&row[at..at + c]);
-            at += c;
-        }
-    }
-    out
-}
-
 impl Group {
+    /// A group from its named parameters in order (`names`, `shapes`, values `theta`): each
+    /// weight `[N, in, out]` followed by its bias `[N, 1, out]`; those from `heads_from` on are
+    /// output heads, fused into one layer.
     pub(crate) fn new(
         names: Vec<String>,
         shapes: Vec<Vec<usize>>,
@@ -94,69 +73,98 @@ impl Group {
         lr: f64,
         heads_from: usize,
     ) -> Result<Self, LearnError> {
-        let zeros: Vec<Vec<f32>> = theta.iter().map(|d| vec![0.0; d.len()]).collect();
+        let heads_from = heads_from.min(names.len());
+        for ((name, shape), data) in names.iter().zip(&shapes).zip(&theta) {
+            if shape.len() != 3 || data.len() != shape.iter().product::<usize>() {
+                return Err(LearnError::BadTensor {
+                    name: name.clone(),
+                    reason: format!("shape {shape:?} for {} values", data.len()),
+                });
+            }
+        }
+        let mut fused: Vec<[usize; 3]> = shapes[..heads_from].iter().map(|s| [s[0], s[1], s[2]]).collect();
+        let mut named: Vec<Named> = names[..heads_from]
+            .iter()
+            .zip(&shapes)
+            .enumerate()
+            .map(|(k, (name, shape))| Named { name: name.clone(), shape: shape.clone(), tensor: k, col: 0 })
+            .collect();
+        // Heads: weights side by side in one tensor, biases in the next.
+        let mut cols = [0usize; 2];
+        for (k, (name, shape)) in names.iter().zip(&shapes).enumerate().skip(heads_from) {
+            let parity = (k - heads_from) % 2;
+            let tensor = heads_from + parity;
+            named.push(Named { name: name.clone(), shape: shape.clone(), tensor, col: cols[parity] });
+            cols[parity] += shape[2];
+        }
+        if heads_from < names.len() {
+            for parity in 0..2 {
+                let s = &shapes[heads_from + parity];
+                fused.push([s[0], s[1], cols[parity]]);
+            }
+        }
+        let zeros: Vec<Vec<f32>> = fused.iter().map(|s| vec![0.0; s.iter().product()]).collect();
         let mut group = Self {
-            names,
-            shapes,
-            target: theta.clone(),
-            theta,
+            shapes: fused,
+            named,
+            theta: zeros.clone(),
+            target: zeros.clone(),
             m: zeros.clone(),
             v: zeros,
             step: 0,
             lr,
-            heads_from,
-            online_tensors: Vec::new(),
-            target_tensors: Vec::new(),
         };
-        group.online_tensors = group.tensors(&group.theta)?;
-        group.target_tensors = group.tensors(&group.target)?;
+        for (k, data) in theta.iter().enumerate() {
+            group.write(Part::Theta, k, data);
+            group.write(Part::Target, k, data);
+        }
         Ok(group)
     }
 
-    /// `data` (online or target values, one per parameter) laid out for the forward pass.
-    pub(crate) fn tensors(&self, data: &[Vec<f32>]) -> Result<Vec<Tensor>, LearnError> {
-        let tensor = |d: &[f32], s: &[usize]| Tensor::from_slice(d, s, &Device::Cpu);
-        let mut out = Vec::with_capacity(self.heads_from + 2);
-        for (d, shape) in data.iter().zip(&self.shapes).take(self.heads_from) {
-            out.push(tensor(d, shape)?);
-        }
-        if self.heads_from < data.len() {
-            for first in [self.heads_from, self.heads_from + 1] {
-                let parts: Vec<(&[f32], &[usize])> = (first..data.len())
-                    .step_by(2)
-                    .map(|k| (data[k].as_slice(), self.shapes[k].as_slice()))
-                    .collect();
-                let (fused, shape) = fuse_columns(&parts);
-                out.push(tensor(&fused, &shape)?);
-            }
-        }
-        Ok(out)
+    /// Each fused tensor's shape `[N, rows, cols]`.
+    pub(crate) fn shapes(&self) -> &[[usize; 3]] {
+        &self.shapes
     }
 
-    /// Gradients in the layout of [`Group::tensors`], back to one per parameter.
-    fn unfuse(&self, grads: &[Tensor]) -> Result<Vec<Vec<f32>>, LearnError> {
-        let host = |t: &Tensor| t.flatten_all().and_then(|t| t.to_vec1::<f32>());
-        let mut out = Vec::with_capacity(self.names.len());
-        for g in &grads[..self.heads_from] {
-            out.push(host(g)?);
+    fn part(&self, part: Part) -> &[Vec<f32>] {
+        match part {
+            Part::Theta => &self.theta,
+            Part::Target => &self.target,
+            Part::M => &self.m,
+            Part::V => &self.v,
         }
-        if self.heads_from < self.names.len() {
-            let cols: Vec<usize> =
-                (self.heads_from..self.names.len()).step_by(2).map(|k| self.shapes[k][2]).collect();
-            let (w, b) = (&grads[self.heads_from], &grads[self.heads_from + 1]);
-            let (n, rows, _) = w.dims3()?;
-            let weights = split_columns(&host(w)?, n, rows, &cols);
-            let biases = split_columns(&host(b)?, n, 1, &cols);
-            for (w, b) in weights.into_iter().zip(biases) {
-                out.push(w);
-                out.push(b);
-            }
-        }
-        Ok(out)
     }
 
-    pub(crate) fn adam_step(&mut self, grads: &[Tensor]) -> Result<(), LearnError> {
-        let grads = self.unfuse(grads)?;
+    /// Named parameter `k`'s values in `part`.
+    fn read(&self, part: Part, k: usize) -> Vec<f32> {
+        let p = &self.named[k];
+        let [_, _, width] = self.shapes[p.tensor];
+        let data = &self.part(part)[p.tensor];
+        if p.shape[2] == width {
+            return data.clone();
+        }
+        let cols = p.shape[2];
+        data.chunks_exact(width).flat_map(|row| &row[p.col..p.col + cols]).copied().collect()
+    }
+
+    /// Sets named parameter `k`'s values in `part`.
+    fn write(&mut self, part: Part, k: usize, values: &[f32]) {
+        let p = &self.named[k];
+        let (tensor, col, cols) = (p.tensor, p.col, p.shape[2]);
+        let [_, _, width] = self.shapes[tensor];
+        let data = match part {
+            Part::Theta => &mut self.theta[tensor],
+            Part::Target => &mut self.target[tensor],
+            Part::M => &mut self.m[tensor],
+            Part::V => &mut self.v[tensor],
+        };
+        for (row, src) in data.chunks_exact_mut(width).zip(values.chunks_exact(cols)) {
+            row[col..col + cols].copy_from_slice(src);
+        }
+    }
+
+    /// One Adam step with `grads`, one per fused tensor in its layout.
+    pub(crate) fn adam_step(&mut self, grads: &[Vec<f32>]) {
         self.step += 1;
         let step_size = (self.lr / (1.0 - BETA1.powi(self.step as i32))) as f32;
         let bias2 = (1.0 - BETA2.powi(self.step as i32)) as f32;
@@ -171,33 +179,34 @@ impl Group {
                 *t -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + ADAM_EPS);
             }
         }
-        self.online_tensors = self.tensors(&self.theta)?;
-        Ok(())
     }
 
-    pub(crate) fn soft_update(&mut self, tau: f64) -> Result<(), LearnError> {
+    pub(crate) fn soft_update(&mut self, tau: f64) {
         let tau = tau as f32;
         for (target, theta) in self.target.iter_mut().zip(&self.theta) {
             for (t, p) in target.iter_mut().zip(theta) {
                 *t = (1.0 - tau) * *t + tau * p;
             }
         }
-        self.target_tensors = self.tensors(&self.target)?;
-        Ok(())
     }
 
     pub(crate) fn parameters(&self, out: &mut Vec<NamedTensor>) {
-        for ((name, shape), data) in self.names.iter().zip(&self.shapes).zip(&self.theta) {
-            out.push(NamedTensor { name: name.clone(), shape: shape.clone(), data: data.clone() });
+        for (k, p) in self.named.iter().enumerate() {
+            out.push(NamedTensor {
+                name: p.name.clone(),
+                shape: p.shape.clone(),
+                data: self.read(Part::Theta, k),
+            });
         }
     }
 
     /// Index of parameter `t.name` in this group, if it is one, after checking `t`.
     pub(crate) fn check_parameter(&self, t: &NamedTensor) -> Result<Option<usize>, LearnError> {
-        let Some(k) = self.names.iter().position(|n| n == &t.name) else { return Ok(None) };
+        let Some(k) = self.named.iter().position(|p| p.name == t.name) else { return Ok(None) };
         let bad = |reason: String| LearnError::BadTensor { name: t.name.clone(), reason };
-        if t.shape != self.shapes[k] || t.data.len() != self.theta[k].len() {
-            return Err(bad(format!("shape {:?}, expected {:?}", t.shape, self.shapes[k])));
+        let shape = &self.named[k].shape;
+        if &t.shape != shape || t.data.len() != shape.iter().product::<usize>() {
+            return Err(bad(format!("shape {:?}, expected {:?}", t.shape, shape)));
         }
         if let Some(v) = t.data.iter().find(|v| !v.is_finite()) {
             return Err(bad(format!("holds a non-finite value ({v})")));
@@ -205,20 +214,20 @@ impl Group {
         Ok(Some(k))
     }
 
+    /// Sets the online values of parameter `k` (checked by [`Group::check_parameter`]).
+    pub(crate) fn set_parameter(&mut self, k: usize, values: &[f32]) {
+        self.write(Part::Theta, k, values);
+    }
+
     pub(crate) fn state(&self, group: &str, out: &mut Vec<NamedTensor>) {
-        for (k, name) in self.names.iter().enumerate() {
-            let shape = &self.shapes[k];
-            let parts = [
-                ("", &self.theta[k]),
-                ("target.", &self.target[k]),
-                ("adam.m.", &self.m[k]),
-                ("adam.v.", &self.v[k]),
-            ];
-            for (prefix, data) in parts {
+        for (k, p) in self.named.iter().enumerate() {
+            for (prefix, part) in
+                [("", Part::Theta), ("target.", Part::Target), ("adam.m.", Part::M), ("adam.v.", Part::V)]
+            {
                 out.push(NamedTensor {
-                    name: format!("{prefix}{name}"),
-                    shape: shape.clone(),
-                    data: data.clone(),
+                    name: format!("{prefix}{}", p.name),
+                    shape: p.shape.clone(),
+                    data: self.read(part, k),
                 });
             }
         }
@@ -250,8 +259,9 @@ impl Group {
             }
             Ok(t.data.clone())
         };
-        let mut staged = Vec::with_capacity(self.names.len());
-        for (name, shape) in self.names.iter().zip(&self.shapes) {
+        let mut staged = Vec::with_capacity(self.named.len());
+        for p in &self.named {
+            let (name, shape) = (&p.name, &p.shape);
             staged.push([
                 find(name, shape)?,
                 find(&format!("target.{name}"), shape)?,
@@ -263,15 +273,24 @@ impl Group {
         Ok((staged, step))
     }
 
-    pub(crate) fn apply(&mut self, (staged, step): Staged) -> Result<(), LearnError> {
+    pub(crate) fn apply(&mut self, (staged, step): Staged) {
         for (k, [online, target, m, v]) in staged.into_iter().enumerate() {
-            (self.theta[k], self.target[k], self.m[k], self.v[k]) = (online, target, m, v);
+            self.write(Part::Theta, k, &online);
+            self.write(Part::Target, k, &target);
+            self.write(Part::M, k, &m);
+            self.write(Part::V, k, &v);
         }
         self.step = step;
-        self.online_tensors = self.tensors(&self.theta)?;
-        self.target_tensors = self.tensors(&self.target)?;
-        Ok(())
     }
+}
+
+/// Which of a group's copies of its parameters.
+#[derive(Debug, Clone, Copy)]
+enum Part {
+    Theta,
+    Target,
+    M,
+    V,
 }
 
 #[cfg(test)]
@@ -279,12 +298,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fused_heads_split_back_into_their_own_tensors() {
-        let a: Vec<f32> = (0..12).map(|x| x as f32).collect(); // [2, 3, 2]
-        let b: Vec<f32> = (100..106).map(|x| x as f32).collect(); // [2, 3, 1]
-        let (fused, shape) = fuse_columns(&[(&a, &[2, 3, 2]), (&b, &[2, 3, 1])]);
-        assert_eq!(shape, vec![2, 3, 3]);
-        assert_eq!(&fused[..6], &[0.0, 1.0, 100.0, 2.0, 3.0, 101.0]);
-        assert_eq!(split_columns(&fused, 2, 3, &[2, 1]), vec![a, b]);
+    fn fused_heads_are_named_read_and_written_as_their_own_tensors() {
+        // Two agents, a trunk layer [2, 3, 2] and two heads of 2 and 1 outputs on 2 inputs.
+        let values = |len: usize, from: f32| (0..len).map(|i| from + i as f32).collect::<Vec<f32>>();
+        let names = ["l1.weight", "l1.bias", "a.weight", "a.bias", "b.weight", "b.bias"];
+        let shapes =
+            vec![vec![2, 3, 2], vec![2, 1, 2], vec![2, 2, 2], vec![2, 1, 2], vec![2, 2, 1], vec![2, 1, 1]];
+        let theta: Vec<Vec<f32>> =
+            shapes.iter().enumerate().map(|(k, s)| values(s.iter().product(), 100.0 * k as f32)).collect();
+        let g =
+            Group::new(names.iter().map(|s| s.to_string()).collect(), shapes.clone(), theta.clone(), 1e-3, 2)
+                .unwrap();
+        assert_eq!(g.shapes(), &[[2, 3, 2], [2, 1, 2], [2, 2, 3], [2, 1, 3]]);
+        // Head weights side by side: agent 0's first row is a's [200, 201] then b's [400].
+        assert_eq!(&g.theta[2][..3], &[200.0, 201.0, 400.0]);
+        let mut out = Vec::new();
+        g.parameters(&mut out);
+        for ((t, name), data) in out.iter().zip(names).zip(&theta) {
+            assert_eq!((t.name.as_str(), &t.data), (name, data));
+        }
     }
 }

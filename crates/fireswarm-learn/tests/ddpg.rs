@@ -253,3 +253,56 @@ fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
     // Like a time limit: the target bootstraps.
     assert_eq!(stored(OnTerminal::Bootstrap), (vec![-6.0], vec![1.0]));
 }
+
+/// The buffer-reusing backend is the reference backend's arithmetic, operation for operation:
+/// after many updates every tensor of the state, every loss, action and Q value is equal to
+/// the bit — with and without VDN's team critic and the pre-squash penalty, for 1, 3 and 5
+/// agents (the last at the default sizes, hidden 64 and batch 64, where the kernel's blocking
+/// differs), through a parameter write (federation) and a state round trip (checkpoints).
+#[test]
+fn the_gemm_backend_equals_the_candle_backend_to_the_bit() {
+    use fireswarm_learn::{GemmDdpg, Mixer};
+    let cases = [
+        (1, Mixer::None, 0.0, cfg()),
+        (3, Mixer::None, 0.0, cfg()),
+        (3, Mixer::Vdn, 0.0, cfg()),
+        (3, Mixer::None, 0.2, cfg()),
+        (5, Mixer::None, 0.0, DdpgConfig::default()),
+    ];
+    for (n, mixer, preact_l2, base) in cases {
+        let cfg = DdpgConfig { mixer, preact_l2, ..base };
+        let spec = ActionSpec::example();
+        let mut reference = CandleDdpg::new(n, OBS, spec.clone(), cfg, 11).unwrap();
+        let mut gemm = GemmDdpg::new(n, OBS, spec.clone(), cfg, 11).unwrap();
+        assert_eq!(reference.state().unwrap(), gemm.state().unwrap());
+        for step in 0..60u64 {
+            let batch = random_batch(n, cfg.batch, 1000 + step);
+            let (l_ref, l_gemm) = (reference.update(&batch).unwrap(), gemm.update(&batch).unwrap());
+            assert_eq!(l_ref, l_gemm, "losses differ at update {step} ({mixer:?}, n = {n})");
+            if step == 20 {
+                // A federation round writes online parameters; a checkpoint restores a state.
+                let mut params = reference.parameters();
+                params.iter_mut().flat_map(|t| t.data.iter_mut()).for_each(|x| *x *= 0.9);
+                reference.set_parameters(&params).unwrap();
+                gemm.set_parameters(&params).unwrap();
+                gemm.load_state(&reference.state().unwrap()).unwrap();
+            }
+        }
+        let (s_ref, s_gemm) = (reference.state().unwrap(), gemm.state().unwrap());
+        for (a, b) in s_ref.iter().zip(&s_gemm) {
+            assert_eq!(a.name, b.name);
+            let bits = |t: &NamedTensor| t.data.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+            assert_eq!(bits(a), bits(b), "{} differs ({mixer:?}, n = {n})", a.name);
+        }
+        let probe = random_batch(n, 1, 7);
+        let a = spec.dim();
+        let (mut act_ref, mut act_gemm) = (vec![0.0; n * a], vec![0.0; n * a]);
+        reference.act(&probe.obs, &mut act_ref).unwrap();
+        gemm.act(&probe.obs, &mut act_gemm).unwrap();
+        assert_eq!(act_ref, act_gemm);
+        let (mut q_ref, mut q_gemm) = (vec![0.0; n], vec![0.0; n]);
+        reference.q_values(&probe.obs, &act_ref, &mut q_ref).unwrap();
+        gemm.q_values(&probe.obs, &act_ref, &mut q_gemm).unwrap();
+        assert_eq!(q_ref, q_gemm);
+    }
+}
