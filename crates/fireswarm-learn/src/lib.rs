@@ -4,8 +4,8 @@
 //! behind a small [`DdpgLearner`] trait so that the backend can change without touching the
 //! algorithm. Two backends compute the same numbers to the bit: [`CandleDdpg`] on candle
 //! tensors, the reference whose gradients are checked against candle's autograd, and
-//! [`GemmDdpg`] on host buffers with direct gemm calls, the one runs train (faster). The learners know nothing of UAVs: they train on any
-//! [`MultiAgentEnv`], Pendulum included ([`pendulum`]). [`Mixer::Vdn`] turns the independent
+//! [`GemmDdpg`] on host buffers with direct gemm calls, the one runs train (faster). The
+//! learners know nothing of UAVs: they train on any [`MultiAgentEnv`], Pendulum included ([`pendulum`]). [`Mixer::Vdn`] turns the independent
 //! critics into a value-decomposed team critic; [`federation`] averages named parameters
 //! between agents (SPEC §6), and the [`Trainer`] holds its rounds.
 
