@@ -20,6 +20,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 fn main() -> ExitCode {
     // Before any thread exists: tensor work runs on one thread (see fireswarm_learn).
     fireswarm_learn::use_one_thread();
+    commands::compare::exit_with_parent_if_asked();
     let args = cli::Cli::parse();
     match commands::run(args) {
         Ok(code) => code,

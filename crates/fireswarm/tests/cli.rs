@@ -633,3 +633,57 @@ fn a_killed_comparison_resumes_to_the_same_results() {
     };
     assert_eq!(results("cut"), results("whole"));
 }
+
+/// The processes whose command line holds `needle` (Linux: `/proc/PID/cmdline`).
+#[cfg(target_os = "linux")]
+fn processes_with(needle: &str) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .filter_map(|e| e.file_name().to_string_lossy().parse::<u32>().ok())
+        .filter(|pid| {
+            let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            String::from_utf8_lossy(&cmdline).contains(needle)
+        })
+        .collect()
+}
+
+/// A signal to the comparison alone (a scheduler's SIGTERM) stops its runs too, and leaves the
+/// staging folder that `compare --resume` continues (resuming is tested above).
+#[test]
+#[cfg(target_os = "linux")]
+fn the_runs_of_a_killed_comparison_stop_with_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    // A budget of minutes: the run cannot end by itself within the test's 10 s.
+    let args = [
+        "compare",
+        "small.toml",
+        "--methods",
+        "ddpg",
+        "--seeds",
+        "1",
+        "--episodes",
+        "5000",
+        "--quiet",
+        "--out",
+        "alone",
+    ];
+    let mut child =
+        Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(args).current_dir(tmp.path()).spawn().unwrap();
+    // The run's `--out` is inside the comparison's staging folder; no other test uses the name.
+    let needle = ".alone.partial-";
+    wait_for_partial(tmp.path(), "alone", &mut child, |_| !processes_with(needle).is_empty());
+    assert!(Command::new("kill").arg(child.id().to_string()).status().unwrap().success());
+    child.wait().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while !processes_with(needle).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "a run outlived its comparison by 10 s");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let staged = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().starts_with(needle));
+    assert!(staged, "the staging folder is kept for `--resume`");
+}

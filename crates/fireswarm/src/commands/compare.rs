@@ -10,6 +10,33 @@ use fireswarm_experiment::{
 
 use crate::cli::CompareArgs;
 
+/// Set by `compare` on the runs it starts, to its own pid. A signal that ends a comparison (a
+/// scheduler's SIGTERM at its time limit, `kill PID`) reaches the comparison alone; its runs
+/// would go on unattended, holding the cores. With this set, a run stops once its parent has
+/// gone, and `compare --resume` continues it from its last checkpoint.
+const EXIT_WITH_PARENT: &str = "FIRESWARM_EXIT_WITH_PARENT";
+
+/// In a run started by `compare`: a thread that ends the process once the comparison has gone
+/// (the run is then a child of another process). Call before the work starts.
+pub fn exit_with_parent_if_asked() {
+    // The comparison's pid comes with the variable: one that died before this process got
+    // here has already handed it to another parent.
+    #[cfg(unix)]
+    if let Some(parent) = std::env::var(EXIT_WITH_PARENT).ok().and_then(|p| p.parse::<u32>().ok()) {
+        std::thread::spawn(move || loop {
+            if std::os::unix::process::parent_id() != parent {
+                // Its stderr was a pipe to the comparison: the message may have nowhere to go
+                // (`eprintln!` would panic on the closed pipe), and the exit must not wait on it.
+                let message = "error: the comparison that started this run has ended; stopping \
+                               (`compare --resume` continues it)\n";
+                let _ = std::io::Write::write_all(&mut std::io::stderr(), message.as_bytes());
+                std::process::exit(1);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        });
+    }
+}
+
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let request = CompareRequest {
         scenario: args.scenario.scenario,
@@ -36,6 +63,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         if job.resume {
             cmd.arg("--resume");
         }
+        cmd.env(EXIT_WITH_PARENT, std::process::id().to_string());
         match cmd.output() {
             Ok(o) if o.status.success() => Ok(()),
             Ok(o) => Err(String::from_utf8_lossy(&o.stderr).trim().to_string()),

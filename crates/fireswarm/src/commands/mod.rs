@@ -1,7 +1,7 @@
 //! One module per command; each validates all of its input before any work.
 
 mod check;
-mod compare;
+pub mod compare;
 mod eval;
 mod fire;
 mod plot;
