@@ -287,12 +287,14 @@ impl Experiment {
 }
 
 /// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, the checkpoint
-/// its run evaluated) with `seed` (default the run's) over `episodes` (default the run's), and writes
-/// `eval.json` next to its summary. Everything is checked before the fire is computed.
+/// its run evaluated, or with `last` the learners as training left them) with `seed` (default
+/// the run's) over `episodes` (default the run's), and writes `eval.json` next to its summary.
+/// Everything is checked before the fire is computed.
 pub fn reevaluate(
     dir: &Path,
     seed: Option<u64>,
     episodes: Option<usize>,
+    last: bool,
     quiet: bool,
 ) -> anyhow::Result<EvalRecord> {
     let config = dir.join(files::CONFIG);
@@ -304,23 +306,32 @@ pub fn reevaluate(
     let set: Vec<String> = episodes.map(|k| format!("eval.episodes={k}")).into_iter().collect();
     let scenario = input::scenario(&config.display().to_string(), &set)?;
     let n = scenario.config.fleet.n_uavs;
-    let learner = if summary.method.learns() {
+    if last && !summary.method.learns() {
+        return Err(bad(format!(
+            "{}: --last: a {} run has no learners",
+            dir.display(),
+            summary.method.name()
+        )));
+    }
+    let (learner, learners) = if summary.method.learns() {
         let cfg = LearnConfig::from_scenario(&scenario, summary.method)?;
         let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
         let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
         // The learners the run evaluated: those `train.select` kept, else the last.
-        let selected = dir.join(files::SELECTED);
-        let path = if selected.is_file() { selected } else { dir.join(files::CHECKPOINT) };
+        let file =
+            if !last && dir.join(files::SELECTED).is_file() { files::SELECTED } else { files::CHECKPOINT };
+        let path = dir.join(file);
         let state = checkpoint::load(&path).map_err(bad)?;
         learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-        Some(learner)
+        (Some(learner), Some(file.to_string()))
     } else {
-        None
+        (None, None)
     };
     let mut env = FireSwarmEnv::new(&scenario, fire_history(&scenario, quiet));
     let mut policy = policy::policy(&scenario, learner.as_ref());
     let episodes = evaluate(&mut env, policy.as_mut(), &scenario, seed, quiet, &mut |_| {})?;
-    let record = EvalRecord { method: summary.method, seed, eval: summarise(&episodes, n), episodes };
+    let record =
+        EvalRecord { method: summary.method, seed, eval: summarise(&episodes, n), episodes, learners };
     record.write(dir)?;
     Ok(record)
 }

@@ -64,6 +64,10 @@ pub struct EvalRecord {
     pub method: Method,
     /// The evaluation seed.
     pub seed: u64,
+    /// The learners flown: their checkpoint, relative to the run folder (none for the
+    /// geometric controller).
+    #[serde(default)]
+    pub learners: Option<String>,
 }
 
 /// One line of `federation.jsonl`, as far as the tables read it.

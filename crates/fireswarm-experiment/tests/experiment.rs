@@ -68,8 +68,15 @@ fn validation_keeps_the_best_learners_and_eval_flies_them() {
         outcome.summary.departures_from_paper
     );
     // `fireswarm eval` flies the learners the run evaluated: the selected ones.
-    let record = fireswarm_experiment::experiment::reevaluate(&out, None, None, true).unwrap();
+    let record = fireswarm_experiment::experiment::reevaluate(&out, None, None, false, true).unwrap();
     assert_eq!(record.eval, outcome.summary.eval);
+    assert_eq!(record.learners.as_deref(), Some(files::SELECTED));
+    // `--last` flies the last learners: what the run flies without its selection.
+    let last = fireswarm_experiment::experiment::reevaluate(&out, None, None, true, true).unwrap();
+    assert_eq!(last.learners.as_deref(), Some(files::CHECKPOINT));
+    std::fs::remove_file(out.join(files::SELECTED)).unwrap();
+    let unselected = fireswarm_experiment::experiment::reevaluate(&out, None, None, false, true).unwrap();
+    assert_eq!(last.episodes, unselected.episodes);
     // Bad values name their key.
     let mut bad = tiny(5);
     bad.set.push("train.validate_from=1.5".into());

@@ -175,6 +175,10 @@ pub struct EvalArgs {
     /// Evaluation episodes. Default: the run's `eval.episodes`.
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// Fly the learners as training left them (checkpoints/latest.safetensors) instead of
+    /// those the run kept (`train.select`).
+    #[arg(long)]
+    pub last: bool,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,

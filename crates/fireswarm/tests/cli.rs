@@ -114,6 +114,10 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
     assert!(o.status.success(), "{}", text(&o));
     let eval: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(eval["eval"], summary["eval"]);
+    // A geometric run has no learners to take the last of.
+    let o = fireswarm(&["eval", "a", "--last", "--quiet"], tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--last"), "{}", text(&o));
 
     // Plots are redrawn from the files alone.
     std::fs::remove_file(dir.join("reward.png")).unwrap();
