@@ -20,11 +20,38 @@ struct EdgeId {
     horizontal: bool,
 }
 
+/// The cells that can hold a piece of the contour: those with a corner `< 0`, i.e. within
+/// one cell of the box of the negative nodes, as `(i0..i1, j0..j1)` of cell corners; `None`
+/// if no node is negative. Scanning only these visits the same crossing cells in the same
+/// order as the whole grid: a small fire on a large grid costs what it would on a small one.
+fn cells_near_negatives(grid: &Grid, f: &[f64]) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+    let nx = grid.nx;
+    if nx < 2 || grid.ny < 2 {
+        return None;
+    }
+    let rows: Vec<usize> = f
+        .chunks_exact(nx)
+        .enumerate()
+        .filter(|(_, row)| row.iter().any(|&x| x < 0.0))
+        .map(|(j, _)| j)
+        .collect();
+    let (&first, &last) = (rows.first()?, rows.last()?);
+    let (mut lo, mut hi) = (nx, 0);
+    for &j in &rows {
+        let row = &f[j * nx..(j + 1) * nx];
+        lo = lo.min(row.iter().position(|&x| x < 0.0).unwrap_or(nx));
+        hi = hi.max(row.iter().rposition(|&x| x < 0.0).unwrap_or(0));
+    }
+    // A cell (i, j) has corners i..=i+1, j..=j+1.
+    Some((lo.saturating_sub(1)..hi.min(nx - 2) + 1, first.saturating_sub(1)..last.min(grid.ny - 2) + 1))
+}
+
 /// Calls `emit(cell_index, segment, edges)` for every piece of the zero contour of `f`.
 fn march(grid: &Grid, f: &[f64], mut emit: impl FnMut(usize, Segment, [EdgeId; 2])) {
-    let (nx, ny, h) = (grid.nx, grid.ny, grid.cell_m);
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
+    let (nx, h) = (grid.nx, grid.cell_m);
+    let Some((cols, rows)) = cells_near_negatives(grid, f) else { return };
+    for j in rows {
+        for i in cols.clone() {
             let k = grid.index(i, j);
             let v = [f[k], f[k + 1], f[k + nx + 1], f[k + nx]]; // 00, 10, 11, 01
             let neg = v.map(|x| x < 0.0);
@@ -227,6 +254,27 @@ mod tests {
         assert_eq!(polylines(&g, &f).len(), 2);
         let sum = negative_area(&g, &a) + negative_area(&g, &b);
         assert!((negative_area(&g, &f) - sum).abs() < 1e-9);
+    }
+
+    /// Fires against the grid's edges and corners: the scan limited to the negatives' box
+    /// still finds a segment in every cell whose corners differ in sign (none is a saddle).
+    #[test]
+    fn fires_at_the_edges_cut_every_crossing_cell() {
+        let g = grid();
+        let (far_x, far_y) = g.node_xy(g.nx - 1, g.ny - 1);
+        for (cx, cy) in [(0.0, 0.0), (far_x, far_y), (0.0, far_y), (far_x / 2.0, 0.0)] {
+            let f = circle(&g, cx, cy, 35.0);
+            let mixed = (0..g.ny - 1)
+                .flat_map(|j| (0..g.nx - 1).map(move |i| (i, j)))
+                .filter(|&(i, j)| {
+                    let k = g.index(i, j);
+                    let neg = [f[k], f[k + 1], f[k + g.nx], f[k + g.nx + 1]].map(|v| v < 0.0);
+                    neg.contains(&true) && neg.contains(&false)
+                })
+                .count();
+            assert!(mixed > 0);
+            assert_eq!(segments(&g, &f).len(), mixed, "fire at ({cx}, {cy})");
+        }
     }
 
     #[test]
