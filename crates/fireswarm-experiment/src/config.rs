@@ -29,10 +29,6 @@ pub struct TrainConfig {
     /// With `select = "validation"`: the fraction of `episodes` after which validation starts
     /// (earlier learners are not candidates). Default 0.5.
     pub validate_from: f64,
-    /// With `select = "validation"`: the reward whose return ranks the validations — the
-    /// scenario's `[reward]` or the one the learners train on (`[reward]` times
-    /// `reward_factors`). Default `scenario`.
-    pub validate_reward: ValidateReward,
 }
 
 impl Default for TrainConfig {
@@ -45,7 +41,6 @@ impl Default for TrainConfig {
             validate_every: 5,
             validate_episodes: 3,
             validate_from: 0.5,
-            validate_reward: ValidateReward::Scenario,
         }
     }
 }
@@ -62,16 +57,6 @@ pub enum Select {
     /// among validations without a near miss or a departure (if none is clean, the best
     /// overall). Written to `validation.csv` and `checkpoints/selected.safetensors`.
     Validation,
-}
-
-/// The reward that ranks validations (`train.validate_reward`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ValidateReward {
-    /// The scenario's `[reward]`, the one evaluation reports.
-    Scenario,
-    /// The training reward, `[reward]` times `train.reward_factors`.
-    Train,
 }
 
 /// Factors on the weights of paper eq. 10 for learning only (README "Tuning": trained on
@@ -327,15 +312,6 @@ mod tests {
         let s = Scenario::load("paper-3uav", &["train.reward_factors.g3=-1".to_string()]).unwrap();
         let e = LearnConfig::read(&s).unwrap_err().to_string();
         assert!(e.contains("train.reward_factors.g3") && e.contains(">= 0"), "{e}");
-    }
-
-    #[test]
-    fn the_validation_reward_is_read_and_a_bad_one_is_refused_with_its_key() {
-        let s = Scenario::load("paper-3uav", &["train.validate_reward=\"train\"".to_string()]).unwrap();
-        assert_eq!(LearnConfig::read(&s).unwrap().train.validate_reward, ValidateReward::Train);
-        let s = Scenario::load("paper-3uav", &["train.validate_reward=\"eval\"".to_string()]).unwrap();
-        let e = format!("{:#}", LearnConfig::read(&s).unwrap_err());
-        assert!(e.contains("train.validate_reward") && e.contains("unknown variant"), "{e}");
     }
 
     /// Mutation fuzz of the learner sections (issue 9): hostile values on every key load or

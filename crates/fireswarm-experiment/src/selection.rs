@@ -1,7 +1,6 @@
 //! Model selection during training (`train.select = "validation"`): the learners are flown
 //! noise-free on validation episodes of their own seed stream (`validate/k`, never the
-//! evaluation's `eval/k`) and on the scenario's `[reward]` (or the training reward,
-//! `train.validate_reward`), and the best of them are kept —
+//! evaluation's `eval/k`) and on the scenario's `[reward]`, and the best of them are kept —
 //! what SB3's evaluation callback does, without touching the evaluation episodes.
 //!
 //! Seed-to-seed spread of the last learners is what the learners' issue measured; a learner
@@ -46,7 +45,7 @@ pub struct Selection {
 }
 
 impl Selection {
-    /// Validations for `cfg` on the reward of `env` (the scenario's or the training one), or `None` for
+    /// Validations for `cfg` on the scenario's own reward (`env`), or `None` for
     /// `select = "last"`. `resumed` is the trainer's checkpoint on a resume: the kept learners
     /// come back from it and `validation.csv` keeps its rows up to it.
     pub fn new(

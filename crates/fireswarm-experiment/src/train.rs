@@ -12,7 +12,7 @@ use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
 
 use crate::{
     backend::{self, Learner},
-    config::{LearnConfig, Select, ValidateReward},
+    config::{LearnConfig, Select},
     files,
     fleet_env::FleetEnv,
     selection::Selection,
@@ -128,10 +128,7 @@ pub fn train(
         Select::Last => None,
         Select::Validation => Some(Selection::new(
             scenario,
-            match cfg.train.validate_reward {
-                ValidateReward::Scenario => FireSwarmEnv::new(scenario, fire),
-                ValidateReward::Train => FireSwarmEnv::with_reward(scenario, fire, reward),
-            },
+            FireSwarmEnv::new(scenario, fire),
             &cfg.train,
             seed,
             dir,
