@@ -19,7 +19,7 @@ use crate::{
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
     mlp,
     nets::{self, check_len, per_agent_mean, Squashes},
-    params::Group,
+    params::{Group, Networks},
     spec::ActionSpec,
 };
 
@@ -31,8 +31,7 @@ pub struct CandleDdpg {
     spec: ActionSpec,
     cfg: DdpgConfig,
     device: Device,
-    actor: Group,
-    critic: Group,
+    nets: Networks,
     /// The groups' parameters as candle tensors, rebuilt whenever they change.
     actor_t: Tensors,
     critic_t: Tensors,
@@ -103,11 +102,11 @@ impl CandleDdpg {
         cfg: DdpgConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
-        let (actor, critic) = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
+        let nets = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
         let device = Device::Cpu;
         let squash = SquashColumns::new(&spec, &device)?;
-        let (actor_t, critic_t) = (Tensors::of(&actor)?, Tensors::of(&critic)?);
-        Ok(Self { n, obs_dim, spec, cfg, device, actor, critic, actor_t, critic_t, squash })
+        let (actor_t, critic_t) = (Tensors::of(&nets.actor)?, Tensors::of(&nets.critic)?);
+        Ok(Self { n, obs_dim, spec, cfg, device, nets, actor_t, critic_t, squash })
     }
 
     fn actor_forward(&self, params: &[Tensor], obs: &Tensor) -> candle_core::Result<ActorPass> {
@@ -211,11 +210,7 @@ impl DdpgLearner for CandleDdpg {
 
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError> {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
-        check_len("batch observations", &batch.obs, n * b * o)?;
-        check_len("batch next observations", &batch.next_obs, n * b * o)?;
-        check_len("batch actions", &batch.actions, n * b * a)?;
-        check_len("batch rewards", &batch.rewards, n * b)?;
-        check_len("batch not_done", &batch.not_done, n * b)?;
+        nets::check_batch(batch, n, o, a)?;
         let dev = &self.device;
         let obs = Tensor::from_slice(&batch.obs, (n, b, o), dev)?;
         let act = Tensor::from_slice(&batch.actions, (n, b, a), dev)?;
@@ -225,66 +220,38 @@ impl DdpgLearner for CandleDdpg {
         let ones = Tensor::ones((n, 1, b), candle_core::DType::F32, dev)?;
 
         let (grads, error) = self.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones)?;
-        self.critic.adam_step(&host(&grads)?);
-        self.critic_t.online = Tensors::of(&self.critic)?.online;
+        self.nets.critic.adam_step(&host(&grads)?);
+        self.critic_t.online = Tensors::of(&self.nets.critic)?.online;
         let critic_loss = per_agent_mean(&error.flatten_all()?.to_vec1::<f32>()?, b, |e| e * e);
         // The actor learns through the critic just updated.
         let (grads, q) = self.actor_gradients(&obs, &ones)?;
-        self.actor.adam_step(&host(&grads)?);
+        self.nets.actor.adam_step(&host(&grads)?);
         let actor_loss = per_agent_mean(&q.flatten_all()?.to_vec1::<f32>()?, b, |q| -q);
 
         // Soft target updates.
-        self.actor.soft_update(self.cfg.tau);
-        self.critic.soft_update(self.cfg.tau);
-        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
+        self.nets.actor.soft_update(self.cfg.tau);
+        self.nets.critic.soft_update(self.cfg.tau);
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.nets.actor)?, Tensors::of(&self.nets.critic)?);
         Ok(Losses { critic: critic_loss, actor: actor_loss })
     }
 
     fn parameters(&self) -> Vec<NamedTensor> {
-        let mut out = Vec::new();
-        self.actor.parameters(&mut out);
-        self.critic.parameters(&mut out);
-        out
+        self.nets.parameters()
     }
 
     fn set_parameters(&mut self, params: &[NamedTensor]) -> Result<(), LearnError> {
-        // Check everything before changing anything.
-        let mut places = Vec::with_capacity(params.len());
-        for t in params {
-            let place = match (self.actor.check_parameter(t)?, self.critic.check_parameter(t)?) {
-                (Some(k), _) => (true, k),
-                (None, Some(k)) => (false, k),
-                (None, None) => {
-                    return Err(LearnError::BadTensor {
-                        name: t.name.clone(),
-                        reason: "no such parameter".into(),
-                    })
-                }
-            };
-            places.push(place);
-        }
-        for (t, (actor, k)) in params.iter().zip(places) {
-            let group = if actor { &mut self.actor } else { &mut self.critic };
-            group.set_parameter(k, &t.data);
-        }
-        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
+        self.nets.set_parameters(params)?;
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.nets.actor)?, Tensors::of(&self.nets.critic)?);
         Ok(())
     }
 
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
-        let mut out = Vec::new();
-        self.actor.state("actor", &mut out);
-        self.critic.state("critic", &mut out);
-        Ok(out)
+        Ok(self.nets.state())
     }
 
     fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
-        // Check everything before changing anything.
-        let actor = self.actor.staged("actor", state)?;
-        let critic = self.critic.staged("critic", state)?;
-        self.actor.apply(actor);
-        self.critic.apply(critic);
-        (self.actor_t, self.critic_t) = (Tensors::of(&self.actor)?, Tensors::of(&self.critic)?);
+        self.nets.load_state(state)?;
+        (self.actor_t, self.critic_t) = (Tensors::of(&self.nets.actor)?, Tensors::of(&self.nets.critic)?);
         Ok(())
     }
 }
@@ -337,8 +304,8 @@ mod tests {
         let (n, b, o) = (3, 16, 6);
         let cfg = DdpgConfig { mixer, preact_l2, ..DdpgConfig::default() };
         let mut ddpg = CandleDdpg::new(n, o, ActionSpec::example(), cfg, 3).unwrap();
-        ddpg.actor.target.iter_mut().flatten().for_each(|x| *x *= 0.5); // targets differ
-        ddpg.actor_t = Tensors::of(&ddpg.actor).unwrap();
+        ddpg.nets.actor.target.iter_mut().flatten().for_each(|x| *x *= 0.5); // targets differ
+        ddpg.actor_t = Tensors::of(&ddpg.nets.actor).unwrap();
         let a = ddpg.spec.dim();
         let (obs, act, next) = (tensor(&[n, b, o], 0.37), tensor(&[n, b, a], 0.71), tensor(&[n, b, o], 0.53));
         let rew = tensor(&[n, b, 1], 1.1);

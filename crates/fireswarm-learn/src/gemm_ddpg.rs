@@ -13,7 +13,7 @@ use crate::{
     host_mlp::{self, Scratch, Trace},
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
     nets::{self, check_len, per_agent_mean, Squashes},
-    params::Group,
+    params::Networks,
     spec::ActionSpec,
 };
 
@@ -24,8 +24,7 @@ pub struct GemmDdpg {
     obs_dim: usize,
     spec: ActionSpec,
     cfg: DdpgConfig,
-    actor: Group,
-    critic: Group,
+    nets: Networks,
     actor_dims: Vec<usize>,
     critic_dims: Vec<usize>,
     squash: Squashes,
@@ -79,21 +78,11 @@ impl GemmDdpg {
         cfg: DdpgConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
-        let (actor, critic) = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
-        let (actor_dims, critic_dims) = (host_mlp::dims(actor.shapes()), host_mlp::dims(critic.shapes()));
+        let nets = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
+        let (actor_dims, critic_dims) =
+            (host_mlp::dims(nets.actor.shapes()), host_mlp::dims(nets.critic.shapes()));
         let squash = Squashes::new(&spec);
-        Ok(Self {
-            n,
-            obs_dim,
-            spec,
-            cfg,
-            actor,
-            critic,
-            actor_dims,
-            critic_dims,
-            squash,
-            work: Work::default(),
-        })
+        Ok(Self { n, obs_dim, spec, cfg, nets, actor_dims, critic_dims, squash, work: Work::default() })
     }
 
     /// The actor (`params`, online or target) on `obs`, `b` rows per agent, into `pass`.
@@ -118,11 +107,11 @@ impl GemmDdpg {
     fn critic_gradients(&mut self, batch: &Batch, work: &mut Work) {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.target_actor);
-        self.actor_forward(&self.actor.target, &batch.next_obs, b, &mut pass);
+        self.actor_forward(&self.nets.actor.target, &batch.next_obs, b, &mut pass);
         cat_columns(&batch.next_obs, o, &pass.actions, a, &mut work.next_input);
         work.target_actor = pass;
         host_mlp::forward(
-            &self.critic.target,
+            &self.nets.critic.target,
             &self.critic_dims,
             n,
             b,
@@ -130,7 +119,7 @@ impl GemmDdpg {
             &mut work.target_critic,
         );
         cat_columns(&batch.obs, o, &batch.actions, a, &mut work.input);
-        host_mlp::forward(&self.critic.theta, &self.critic_dims, n, b, &work.input, &mut work.critic);
+        host_mlp::forward(&self.nets.critic.theta, &self.critic_dims, n, b, &work.input, &mut work.critic);
         let gamma = self.cfg.gamma as f32;
         let (q, q_next) = (&work.critic.out, &work.target_critic.out);
         work.error.clear();
@@ -154,7 +143,7 @@ impl GemmDdpg {
         work.d_q.clear();
         work.d_q.extend(work.error.iter().map(|&e| e * scale + 0.0));
         host_mlp::backward(
-            &self.critic.theta,
+            &self.nets.critic.theta,
             &self.critic_dims,
             n,
             b,
@@ -173,10 +162,10 @@ impl GemmDdpg {
     fn actor_gradients(&mut self, batch: &Batch, work: &mut Work) {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.actor);
-        self.actor_forward(&self.actor.theta, &batch.obs, b, &mut pass);
+        self.actor_forward(&self.nets.actor.theta, &batch.obs, b, &mut pass);
         cat_columns(&batch.obs, o, &pass.actions, a, &mut work.input);
         host_mlp::forward(
-            &self.critic.theta,
+            &self.nets.critic.theta,
             &self.critic_dims,
             n,
             b,
@@ -186,7 +175,7 @@ impl GemmDdpg {
         work.d_q.clear();
         work.d_q.resize(n * b, -1.0 / b as f32);
         host_mlp::backward(
-            &self.critic.theta,
+            &self.nets.critic.theta,
             &self.critic_dims,
             n,
             b,
@@ -213,7 +202,7 @@ impl GemmDdpg {
             }
         }
         host_mlp::backward(
-            &self.actor.theta,
+            &self.nets.actor.theta,
             &self.actor_dims,
             n,
             b,
@@ -238,7 +227,7 @@ impl DdpgLearner for GemmDdpg {
         check_len("observations", obs, self.n * self.obs_dim)?;
         check_len("action buffer", out, self.n * self.spec.dim())?;
         let mut pass = ActorPass::default();
-        self.actor_forward(&self.actor.theta, obs, 1, &mut pass);
+        self.actor_forward(&self.nets.actor.theta, obs, 1, &mut pass);
         out.copy_from_slice(&pass.actions);
         Ok(())
     }
@@ -251,78 +240,46 @@ impl DdpgLearner for GemmDdpg {
         let mut input = Vec::new();
         cat_columns(obs, o, actions, a, &mut input);
         let mut trace = Trace::default();
-        host_mlp::forward(&self.critic.theta, &self.critic_dims, self.n, 1, &input, &mut trace);
+        host_mlp::forward(&self.nets.critic.theta, &self.critic_dims, self.n, 1, &input, &mut trace);
         out.copy_from_slice(&trace.out);
         Ok(())
     }
 
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError> {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
-        check_len("batch observations", &batch.obs, n * b * o)?;
-        check_len("batch next observations", &batch.next_obs, n * b * o)?;
-        check_len("batch actions", &batch.actions, n * b * a)?;
-        check_len("batch rewards", &batch.rewards, n * b)?;
-        check_len("batch not_done", &batch.not_done, n * b)?;
+        nets::check_batch(batch, n, o, a)?;
         let mut work = std::mem::take(&mut self.work);
         work.ones.resize(b, 1.0);
 
         self.critic_gradients(batch, &mut work);
-        self.critic.adam_step(&work.critic_grads);
+        self.nets.critic.adam_step(&work.critic_grads);
         let critic_loss = per_agent_mean(&work.error, b, |e| e * e);
         // The actor learns through the critic just updated.
         self.actor_gradients(batch, &mut work);
-        self.actor.adam_step(&work.actor_grads);
+        self.nets.actor.adam_step(&work.actor_grads);
         let actor_loss = per_agent_mean(&work.critic_of_actor.out, b, |q| -q);
 
-        self.actor.soft_update(self.cfg.tau);
-        self.critic.soft_update(self.cfg.tau);
+        self.nets.actor.soft_update(self.cfg.tau);
+        self.nets.critic.soft_update(self.cfg.tau);
         self.work = work;
         Ok(Losses { critic: critic_loss, actor: actor_loss })
     }
 
     fn parameters(&self) -> Vec<NamedTensor> {
-        let mut out = Vec::new();
-        self.actor.parameters(&mut out);
-        self.critic.parameters(&mut out);
-        out
+        self.nets.parameters()
     }
 
     fn set_parameters(&mut self, params: &[NamedTensor]) -> Result<(), LearnError> {
-        // Check everything before changing anything.
-        let mut places = Vec::with_capacity(params.len());
-        for t in params {
-            let place = match (self.actor.check_parameter(t)?, self.critic.check_parameter(t)?) {
-                (Some(k), _) => (true, k),
-                (None, Some(k)) => (false, k),
-                (None, None) => {
-                    return Err(LearnError::BadTensor {
-                        name: t.name.clone(),
-                        reason: "no such parameter".into(),
-                    })
-                }
-            };
-            places.push(place);
-        }
-        for (t, (actor, k)) in params.iter().zip(places) {
-            let group = if actor { &mut self.actor } else { &mut self.critic };
-            group.set_parameter(k, &t.data);
-        }
+        self.nets.set_parameters(params)?;
         Ok(())
     }
 
     fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
-        let mut out = Vec::new();
-        self.actor.state("actor", &mut out);
-        self.critic.state("critic", &mut out);
-        Ok(out)
+        Ok(self.nets.state())
     }
 
     fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
-        // Check everything before changing anything.
-        let actor = self.actor.staged("actor", state)?;
-        let critic = self.critic.staged("critic", state)?;
-        self.actor.apply(actor);
-        self.critic.apply(critic);
+        self.nets.load_state(state)?;
         Ok(())
     }
 }

@@ -11,7 +11,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::{
     config::DdpgConfig,
     error::LearnError,
-    params::Group,
+    learner::Batch,
+    params::{Group, Networks},
     spec::{ActionSpec, Squash},
 };
 
@@ -40,7 +41,7 @@ pub(crate) fn init_groups(
     spec: &ActionSpec,
     cfg: &DdpgConfig,
     seed: u64,
-) -> Result<(Group, Group), LearnError> {
+) -> Result<Networks, LearnError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (actor_layers, critic_layers) = layers(obs_dim, spec, cfg.hidden);
     let mut init = |specs: &[LayerShape], lr: f64, heads_from: usize| -> Result<Group, LearnError> {
@@ -58,7 +59,7 @@ pub(crate) fn init_groups(
     };
     let actor = init(&actor_layers, cfg.actor_lr, ACTOR_TRUNK_PARAMS)?;
     let critic = init(&critic_layers, cfg.critic_lr, usize::MAX)?;
-    Ok((actor, critic))
+    Ok(Networks { actor, critic })
 }
 
 /// Every head's squash and scale as one per-column map on the fused head output `z`:
@@ -101,4 +102,15 @@ pub(crate) fn check_len(what: &'static str, v: &[f32], expected: usize) -> Resul
         return Err(LearnError::Length { what, expected, got: v.len() });
     }
     Ok(())
+}
+
+/// Refuses a minibatch whose buffers do not hold `n` agents' `batch.size` transitions of
+/// `obs_dim` observations and `act_dim` actions, naming the buffer.
+pub(crate) fn check_batch(batch: &Batch, n: usize, obs_dim: usize, act_dim: usize) -> Result<(), LearnError> {
+    let (b, o, a) = (batch.size, obs_dim, act_dim);
+    check_len("batch observations", &batch.obs, n * b * o)?;
+    check_len("batch next observations", &batch.next_obs, n * b * o)?;
+    check_len("batch actions", &batch.actions, n * b * a)?;
+    check_len("batch rewards", &batch.rewards, n * b)?;
+    check_len("batch not_done", &batch.not_done, n * b)
 }

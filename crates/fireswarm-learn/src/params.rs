@@ -284,6 +284,62 @@ impl Group {
     }
 }
 
+/// A learner's actor and critic: what both backends do alike with them (named parameters,
+/// federation writes, checkpoint state).
+#[derive(Debug)]
+pub(crate) struct Networks {
+    pub(crate) actor: Group,
+    pub(crate) critic: Group,
+}
+
+impl Networks {
+    pub(crate) fn parameters(&self) -> Vec<NamedTensor> {
+        let mut out = Vec::new();
+        self.actor.parameters(&mut out);
+        self.critic.parameters(&mut out);
+        out
+    }
+
+    /// Replaces the named online parameters; checks every one before changing anything.
+    pub(crate) fn set_parameters(&mut self, params: &[NamedTensor]) -> Result<(), LearnError> {
+        let mut places = Vec::with_capacity(params.len());
+        for t in params {
+            let place = match (self.actor.check_parameter(t)?, self.critic.check_parameter(t)?) {
+                (Some(k), _) => (true, k),
+                (None, Some(k)) => (false, k),
+                (None, None) => {
+                    return Err(LearnError::BadTensor {
+                        name: t.name.clone(),
+                        reason: "no such parameter".into(),
+                    })
+                }
+            };
+            places.push(place);
+        }
+        for (t, (actor, k)) in params.iter().zip(places) {
+            let group = if actor { &mut self.actor } else { &mut self.critic };
+            group.set_parameter(k, &t.data);
+        }
+        Ok(())
+    }
+
+    pub(crate) fn state(&self) -> Vec<NamedTensor> {
+        let mut out = Vec::new();
+        self.actor.state("actor", &mut out);
+        self.critic.state("critic", &mut out);
+        out
+    }
+
+    /// Restores a state; checks everything before changing anything.
+    pub(crate) fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
+        let actor = self.actor.staged("actor", state)?;
+        let critic = self.critic.staged("critic", state)?;
+        self.actor.apply(actor);
+        self.critic.apply(critic);
+        Ok(())
+    }
+}
+
 /// Which of a group's copies of its parameters.
 #[derive(Debug, Clone, Copy)]
 enum Part {
