@@ -104,7 +104,7 @@ impl GemmDdpg {
     /// The critic step: gradients of `sum over agents of mean((Q(s, a) - y)^2)` into
     /// `work.critic_grads` and the errors `Q - y` into `work.error` (see
     /// `CandleDdpg::critic_gradients`, whose operations these are, in its order).
-    fn critic_gradients(&mut self, batch: &Batch, work: &mut Work) {
+    fn critic_gradients(&self, batch: &Batch, work: &mut Work) {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.target_actor);
         self.actor_forward(&self.nets.actor.target, &batch.next_obs, b, &mut pass);
@@ -159,7 +159,7 @@ impl GemmDdpg {
 
     /// The actor step's gradients of `sum over agents of mean(-Q(s, mu(s)) + preact_l2 |z|^2)`
     /// into `work.actor_grads`, with `Q(s, mu(s))` in `work.critic_of_actor.out`.
-    fn actor_gradients(&mut self, batch: &Batch, work: &mut Work) {
+    fn actor_gradients(&self, batch: &Batch, work: &mut Work) {
         let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.actor);
         self.actor_forward(&self.nets.actor.theta, &batch.obs, b, &mut pass);
