@@ -11,9 +11,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-/// candle allocates a tensor per operation, tens of thousands per second in training; glibc's
-/// allocator hands such blocks back to the system and faults them in again, mimalloc keeps
-/// them (a small gain on a DDPG update, measured in README "Speed").
+/// mimalloc keeps small freed blocks where glibc's allocator hands them back to the system and
+/// faults them in again: that mattered when training allocated a candle tensor per operation
+/// (README "Speed"); `GemmDdpg` keeps its buffers, and the candle reference still allocates.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
