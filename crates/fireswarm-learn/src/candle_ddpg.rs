@@ -47,13 +47,15 @@ struct Tensors {
 
 impl Tensors {
     fn of(group: &Group) -> candle_core::Result<Self> {
-        let t = |data: &[Vec<f32>]| -> candle_core::Result<Vec<Tensor>> {
-            data.iter()
-                .zip(group.shapes())
-                .map(|(d, s)| Tensor::from_slice(d, s.as_slice(), &Device::Cpu))
-                .collect()
-        };
-        Ok(Self { online: t(&group.theta)?, target: t(&group.target)? })
+        Ok(Self { online: Self::tensors(group, &group.theta)?, target: Self::tensors(group, &group.target)? })
+    }
+
+    /// `data` (a group's online or target values) as tensors of the group's fused shapes.
+    fn tensors(group: &Group, data: &[Vec<f32>]) -> candle_core::Result<Vec<Tensor>> {
+        data.iter()
+            .zip(group.shapes())
+            .map(|(d, s)| Tensor::from_slice(d, s.as_slice(), &Device::Cpu))
+            .collect()
     }
 }
 
@@ -221,7 +223,7 @@ impl DdpgLearner for CandleDdpg {
 
         let (grads, error) = self.critic_gradients(&obs, &act, &rew, &next, &not_done, &ones)?;
         self.nets.critic.adam_step(&host(&grads)?);
-        self.critic_t.online = Tensors::of(&self.nets.critic)?.online;
+        self.critic_t.online = Tensors::tensors(&self.nets.critic, &self.nets.critic.theta)?;
         let critic_loss = per_agent_mean(&error.flatten_all()?.to_vec1::<f32>()?, b, |e| e * e);
         // The actor learns through the critic just updated.
         let (grads, q) = self.actor_gradients(&obs, &ones)?;
