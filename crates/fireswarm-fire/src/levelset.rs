@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{distance::redistance_within, grid::Grid, spread::SpreadShape};
+use crate::{distance::redistance_within, grid::Grid, rate::rate_of_change, spread::SpreadShape};
 
 /// Numerical settings of the level-set solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -57,37 +57,6 @@ pub struct LevelSet {
     time_s: f64,
     steps_since_reinit: usize,
     far_m: f64,
-}
-
-/// WENO5 approximation of a one-sided derivative from five consecutive differences
-/// (divided by the cell size), ordered away from the upwind side. The nonlinear weights
-/// `w_k ∝ d_k / (S_k + eps)²` are formed over a common denominator, so one division is enough.
-#[inline(always)]
-fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
-    let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
-    let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
-    let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
-    let s1 = 13.0 / 12.0 * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
-    let s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
-    let s3 = 13.0 / 12.0 * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
-    let max_sq = (v1 * v1).max(v2 * v2).max(v3 * v3).max(v4 * v4).max(v5 * v5);
-    // Osher & Fedkiw's eps, with a floor that keeps the products below clear of underflow.
-    let eps = 1e-6 * max_sq + 1e-20;
-    let (q1, q2, q3) = ((s1 + eps).powi(2), (s2 + eps).powi(2), (s3 + eps).powi(2));
-    let a1 = 0.1 * q2 * q3;
-    let a2 = 0.6 * q1 * q3;
-    let a3 = 0.3 * q1 * q2;
-    (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
-}
-
-/// Backward and forward WENO5 derivatives from the seven values `f[-3..=3]` around a node.
-#[inline(always)]
-fn weno_pair(f: [f64; 7], inv_h: f64) -> (f64, f64) {
-    let d: [f64; 6] = std::array::from_fn(|k| (f[k + 1] - f[k]) * inv_h);
-    // d[k] is the difference between f[k-3+1] and f[k-3]; d[2] is backward, d[3] forward.
-    let minus = weno5(d[0], d[1], d[2], d[3], d[4]);
-    let plus = weno5(d[5], d[4], d[3], d[2], d[1]);
-    (minus, plus)
 }
 
 impl LevelSet {
@@ -166,19 +135,19 @@ impl LevelSet {
     pub fn step(&mut self, dt: f64) {
         let [s1, s2] = &mut self.stage;
         // phi1 = phi + dt L(phi)
-        Self::rate_of_change(&self.grid, &self.shape, &self.band, &self.phi, &mut self.rate);
+        rate_of_change(&self.grid, &self.shape, &self.band, &self.phi, &mut self.rate);
         for &k in &self.band {
             let k = k as usize;
             s1[k] = self.phi[k] + dt * self.rate[k];
         }
         // phi2 = 3/4 phi + 1/4 (phi1 + dt L(phi1))
-        Self::rate_of_change(&self.grid, &self.shape, &self.band, s1, &mut self.rate);
+        rate_of_change(&self.grid, &self.shape, &self.band, s1, &mut self.rate);
         for &k in &self.band {
             let k = k as usize;
             s2[k] = 0.75 * self.phi[k] + 0.25 * (s1[k] + dt * self.rate[k]);
         }
         // phi = 1/3 phi + 2/3 (phi2 + dt L(phi2))
-        Self::rate_of_change(&self.grid, &self.shape, &self.band, s2, &mut self.rate);
+        rate_of_change(&self.grid, &self.shape, &self.band, s2, &mut self.rate);
         for &k in &self.band {
             let k = k as usize;
             self.phi[k] = self.phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * self.rate[k]);
@@ -189,86 +158,11 @@ impl LevelSet {
             self.reinitialise();
         }
     }
-
-    /// `-H_LF(grad Phi)` at every band node.
-    fn rate_of_change(grid: &Grid, shape: &SpreadShape, band: &[u32], phi: &[f64], out: &mut [f64]) {
-        let (nx, ny) = (grid.nx, grid.ny);
-        let inv_h = 1.0 / grid.cell_m;
-        let (ax, ay) = shape.characteristic_bounds();
-        for &k in band {
-            let k = k as usize;
-            let (i, j) = (k % nx, k / nx);
-            let (fx, fy): ([f64; 7], [f64; 7]) = if i >= 3 && i + 3 < nx && j >= 3 && j + 3 < ny {
-                (std::array::from_fn(|m| phi[k + m - 3]), std::array::from_fn(|m| phi[k + (m * nx) - 3 * nx]))
-            } else {
-                // Near the domain edge: constant extrapolation (zero normal derivative).
-                let clamp = |a: isize, n: usize| a.clamp(0, n as isize - 1) as usize;
-                (
-                    std::array::from_fn(|m| phi[j * nx + clamp(i as isize + m as isize - 3, nx)]),
-                    std::array::from_fn(|m| phi[clamp(j as isize + m as isize - 3, ny) * nx + i]),
-                )
-            };
-            let (pm, pp) = weno_pair(fx, inv_h);
-            let (qm, qp) = weno_pair(fy, inv_h);
-            out[k] = -roe_fix(shape, (ax, ay), pm, pp, qm, qp);
-        }
-    }
-}
-
-/// The Roe-fix numerical Hamiltonian from backward/forward derivatives `(pm, pp)` along x and
-/// `(qm, qp)` along y.
-#[inline(always)]
-fn roe_fix(shape: &SpreadShape, (ax, ay): (f64, f64), pm: f64, pp: f64, qm: f64, qp: f64) -> f64 {
-    // Along each axis: does dH/dp keep one sign (strictly) at all four corners?
-    let (mut x_pos, mut x_neg, mut y_pos, mut y_neg) = (true, true, true, true);
-    for (p, q) in [(pm, qm), (pm, qp), (pp, qm), (pp, qp)] {
-        match shape.hamiltonian_gradient_signs(p, q) {
-            Some((sx, sy)) => {
-                x_pos &= sx > 0;
-                x_neg &= sx < 0;
-                y_pos &= sy > 0;
-                y_neg &= sy < 0;
-            }
-            None => (x_pos, x_neg, y_pos, y_neg) = (false, false, false, false),
-        }
-    }
-    let (p, dissipation_x) = if x_pos {
-        (pm, 0.0)
-    } else if x_neg {
-        (pp, 0.0)
-    } else {
-        (0.5 * (pm + pp), 0.5 * ax * (pp - pm))
-    };
-    let (q, dissipation_y) = if y_pos {
-        (qm, 0.0)
-    } else if y_neg {
-        (qp, 0.0)
-    } else {
-        (0.5 * (qm + qp), 0.5 * ay * (qp - qm))
-    };
-    shape.hamiltonian(p, q) - dissipation_x - dissipation_y
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn weno_is_finite_on_flat_data() {
-        assert_eq!(weno_pair([2.0; 7], 1.0), (0.0, 0.0));
-    }
-
-    #[test]
-    fn weno_is_exact_on_quadratics() {
-        // f(x) = x², h = 1, at x = 0: both one-sided derivatives are exactly 0 for a parabola
-        // sampled symmetrically; for f = x² + 3x they are 3.
-        let f: [f64; 7] = std::array::from_fn(|m| {
-            let x = m as f64 - 3.0;
-            x * x + 3.0 * x
-        });
-        let (m, p) = weno_pair(f, 1.0);
-        assert!((m - 3.0).abs() < 1e-9 && (p - 3.0).abs() < 1e-9, "{m} {p}");
-    }
 
     #[test]
     fn a_plane_front_moves_at_the_normal_speed() {

@@ -39,6 +39,7 @@ pub mod geotiff;
 pub mod grid;
 pub mod history;
 pub mod levelset;
+mod rate;
 pub mod spread;
 
 pub use config::{FireConfig, FireModel, Ignition, Ignitions, SpreadConfig, TimeUnit};

@@ -58,7 +58,7 @@ impl SpreadShape {
     }
 
     /// Semi-axes and centre offset of the ellipse covered in one second: `(a, b, c)`.
-    fn axes(&self) -> (f64, f64, f64) {
+    pub(crate) fn axes(&self) -> (f64, f64, f64) {
         (0.5 * (self.head_mps + self.back_mps), self.flank_mps, 0.5 * (self.head_mps - self.back_mps))
     }
 
