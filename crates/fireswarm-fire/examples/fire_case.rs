@@ -9,6 +9,8 @@ use fireswarm_fire::{FireConfig, FireHistory};
 
 fn main() {
     let n: usize = std::env::args().nth(1).map(|a| a.parse().expect("NX: a number")).unwrap_or(400);
+    // Optional numerics to compare, as TOML: e.g. `fire_case 400 'cfl = 0.9, band_cells = 10'`.
+    let numerics = std::env::args().nth(2).map(|t| format!("numerics = {{ {t} }}")).unwrap_or_default();
     let half = n as f64 * 5.0;
     let cfg: FireConfig = toml::from_str(&format!(
         r#"
@@ -17,6 +19,7 @@ fn main() {
         cell_m = 10.0
         ignition = {{ x_m = {half}, y_m = {half}, radius_m = 50.0 }}
         spread = {{ model = "elliptical", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 45.0 }}
+        {numerics}
         "#
     ))
     .expect("the case parses");
