@@ -154,8 +154,31 @@ impl FireHistory {
 
     /// Front length at time `t`, metres, interpolated between snapshots.
     pub fn perimeter_at(&self, t_s: f64) -> f64 {
+        self.interpolate(&self.perimeter_m, t_s)
+    }
+
+    /// A per-snapshot quantity (one value per entry of [`Self::times_s`]) at time `t`, linear
+    /// between snapshots as every other quantity of the history.
+    pub fn interpolate(&self, per_snapshot: &[f64], t_s: f64) -> f64 {
+        assert_eq!(per_snapshot.len(), self.times_s.len(), "one value per snapshot");
         let (a, b, w) = self.bracket(t_s);
-        (1.0 - w) * self.perimeter_m[a] + w * self.perimeter_m[b]
+        (1.0 - w) * per_snapshot[a] + w * per_snapshot[b]
+    }
+
+    /// For every snapshot, the mean distance between consecutive points of `n` points spread
+    /// evenly by arc length along the front (its longest polyline, closed), averaged over
+    /// where the first point sits: the spacing `n` UAVs evenly spread on this front have.
+    /// On a circle it is `2 R sin(π/n)`; on an elongated front it is shorter. `None` for a
+    /// snapshot without a front.
+    pub fn equal_arc_chords_m(&self, n: usize) -> Vec<Option<f64>> {
+        (0..self.times_s.len())
+            .map(|k| {
+                let lines = self.front(k);
+                let longest =
+                    lines.iter().max_by(|a, b| polyline_length(a).total_cmp(&polyline_length(b)))?;
+                mean_equal_arc_chord(longest, n)
+            })
+            .collect()
     }
 
     /// `Phi`, `grad Phi` and `T` at `(x, y)` and time `t`: bilinear in space (the gradient from
@@ -240,6 +263,57 @@ impl FireHistory {
     }
 }
 
+/// Length of a polyline, closed: the last point is joined to the first.
+fn polyline_length(line: &[(f64, f64)]) -> f64 {
+    let n = line.len();
+    (0..n)
+        .map(|m| {
+            let (p, q) = (line[m], line[(m + 1) % n]);
+            (q.0 - p.0).hypot(q.1 - p.1)
+        })
+        .sum()
+}
+
+/// See [`FireHistory::equal_arc_chords_m`]; the first point's place is sampled at 64 evenly
+/// spaced offsets within one arc of `perimeter / n`.
+fn mean_equal_arc_chord(line: &[(f64, f64)], n: usize) -> Option<f64> {
+    const PHASES: usize = 64;
+    let m = line.len();
+    if n < 2 || m < 2 {
+        return None;
+    }
+    // Cumulative arc length at each vertex, closing segment last.
+    let mut arc = Vec::with_capacity(m + 1);
+    arc.push(0.0);
+    for k in 0..m {
+        let (p, q) = (line[k], line[(k + 1) % m]);
+        arc.push(arc[k] + (q.0 - p.0).hypot(q.1 - p.1));
+    }
+    let perimeter = arc[m];
+    if !(perimeter > 0.0) {
+        return None;
+    }
+    let at = |s: f64| {
+        let s = s.rem_euclid(perimeter);
+        let seg = (arc.partition_point(|&a| a <= s) - 1).min(m - 1);
+        let (p, q) = (line[seg], line[(seg + 1) % m]);
+        let len = arc[seg + 1] - arc[seg];
+        let w = if len > 0.0 { (s - arc[seg]) / len } else { 0.0 };
+        (p.0 + w * (q.0 - p.0), p.1 + w * (q.1 - p.1))
+    };
+    let step = perimeter / n as f64;
+    let mut total = 0.0;
+    for phase in 0..PHASES {
+        let start = phase as f64 / PHASES as f64 * step;
+        let points: Vec<(f64, f64)> = (0..n).map(|k| at(start + k as f64 * step)).collect();
+        for k in 0..n {
+            let (p, q) = (points[k], points[(k + 1) % n]);
+            total += (q.0 - p.0).hypot(q.1 - p.1);
+        }
+    }
+    Some(total / (PHASES * n) as f64)
+}
+
 /// `Phi` at t = 0: the distance to the union of the ignition disks.
 pub fn initial_phi(grid: &Grid, ignitions: &[crate::config::Ignition]) -> Vec<f64> {
     (0..grid.len())
@@ -278,4 +352,49 @@ fn ray_to_front(grid: &Grid, phi: &[f64], from: (f64, f64), dir: (f64, f64)) -> 
         }
     }
     Some(0.5 * (lo + hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ellipse(a: f64, b: f64, vertices: usize) -> Vec<(f64, f64)> {
+        (0..vertices)
+            .map(|k| {
+                let t = k as f64 / vertices as f64 * std::f64::consts::TAU;
+                (a * t.cos(), b * t.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn equal_arc_chords_on_a_circle_are_the_coverage_chord() {
+        let r = 400.0;
+        let circle = ellipse(r, r, 2000);
+        for n in [2, 3, 5, 20] {
+            let chord = mean_equal_arc_chord(&circle, n).unwrap();
+            let exact = 2.0 * r * (std::f64::consts::PI / n as f64).sin();
+            assert!((chord / exact - 1.0).abs() < 1e-4, "n = {n}: {chord} vs {exact}");
+        }
+        assert_eq!(mean_equal_arc_chord(&circle, 1), None);
+    }
+
+    #[test]
+    fn equal_arc_chords_on_an_elongated_front_are_shorter_than_the_coverage_chord() {
+        let flat = ellipse(900.0, 250.0, 4000);
+        let perimeter = polyline_length(&flat);
+        for n in [3, 5] {
+            let coverage = perimeter / std::f64::consts::PI * (std::f64::consts::PI / n as f64).sin();
+            let chord = mean_equal_arc_chord(&flat, n).unwrap();
+            // Each chord is shorter than its arc, perimeter / n, and here shorter than the
+            // circle's chord too: the ones across the ellipse's ends cut its corners.
+            assert!(chord < coverage && chord > 0.5 * coverage, "n = {n}: {chord} vs coverage {coverage}");
+        }
+        // Where the first point sits does not matter on a circle; a repeated closing vertex
+        // (closed polylines end where they start) changes nothing.
+        let mut closed = ellipse(300.0, 300.0, 500);
+        let plain = mean_equal_arc_chord(&closed, 4).unwrap();
+        closed.push(closed[0]);
+        assert!((mean_equal_arc_chord(&closed, 4).unwrap() - plain).abs() < 1e-9);
+    }
 }

@@ -67,6 +67,22 @@ pub const ACTION_HEADS: [ActionHead; 4] = [
 /// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
 pub type Action = [f64; ACTION_DIM];
 
+/// `coverage`'s `d_des` (SPEC §4): `2 R_eq sin(π/N)` with `R_eq = perimeter / 2π`, at least 1 m.
+fn coverage_spacing(perimeter_m: f64, n: usize) -> f64 {
+    let r_eq = perimeter_m / std::f64::consts::TAU;
+    (2.0 * r_eq * (std::f64::consts::PI / n as f64).sin()).max(1.0)
+}
+
+/// `chord`'s `d_des` at every snapshot of `fire` for `n` UAVs, at least 1 m; `coverage`'s
+/// where a snapshot has no front (or `n < 2`, where nothing is spaced).
+fn chord_spacings(fire: &FireHistory, n: usize) -> Vec<f64> {
+    fire.equal_arc_chords_m(n)
+        .into_iter()
+        .zip(fire.times_s())
+        .map(|(chord, &t)| chord.map_or_else(|| coverage_spacing(fire.perimeter_at(t), n), |c| c.max(1.0)))
+        .collect()
+}
+
 /// The neighbours `N_i = {i-1, i+1}` of UAV `i` in a fleet of `n` (cyclic by index, as a set
 /// without `i`): the reward's and the formation metrics' rule, for replays too.
 pub fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
@@ -242,6 +258,8 @@ pub struct FireSwarmEnv {
     min_separation_m: f64,
     step: usize,
     d_des_m: f64,
+    /// `d_des` at every snapshot under the `chord` rule (empty under the others).
+    chord_d_des_m: Arc<[f64]>,
     done: bool,
 }
 
@@ -257,6 +275,10 @@ impl FireSwarmEnv {
         let c = &scenario.config;
         let n = c.fleet.n_uavs;
         let obs_dim = observation_dim(&c.env, n);
+        let chord_d_des_m: Arc<[f64]> = match c.env.d_des {
+            DesiredSpacing::Rule(SpacingRule::Chord) => chord_spacings(&fire, n).into(),
+            _ => Arc::from(Vec::new()),
+        };
         Self {
             fire,
             env: c.env.clone(),
@@ -283,6 +305,7 @@ impl FireSwarmEnv {
             min_separation_m: f64::INFINITY,
             step: 0,
             d_des_m: 1.0,
+            chord_d_des_m,
             done: true,
         }
     }
@@ -558,10 +581,8 @@ impl FireSwarmEnv {
         }
         self.d_des_m = match self.env.d_des {
             DesiredSpacing::Fixed(d) => d,
-            DesiredSpacing::Rule(SpacingRule::Coverage) => {
-                let r_eq = self.fire.perimeter_at(t) / std::f64::consts::TAU;
-                (2.0 * r_eq * (std::f64::consts::PI / n as f64).sin()).max(1.0)
-            }
+            DesiredSpacing::Rule(SpacingRule::Coverage) => coverage_spacing(self.fire.perimeter_at(t), n),
+            DesiredSpacing::Rule(SpacingRule::Chord) => self.fire.interpolate(&self.chord_d_des_m, t),
         };
         self.write_observations();
     }

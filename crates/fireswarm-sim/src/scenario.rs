@@ -69,6 +69,11 @@ pub enum SpacingRule {
     /// The chord of an equal N-partition of the current front: `2 R_eq sin(π/N)`,
     /// `R_eq = perimeter / 2π` (SPEC §4).
     Coverage,
+    /// The spacing N points spread evenly by arc length along the current front actually
+    /// have: the mean distance between consecutive ones, averaged over where the first sits
+    /// ([`fireswarm_fire::FireHistory::equal_arc_chords_m`]). `coverage` on a circle; shorter
+    /// on an elongated front, whose chords cut across it. Not in the paper or SPEC: opt-in.
+    Chord,
 }
 
 /// Optional observation features (SPEC §4: off by default).
@@ -699,6 +704,8 @@ mod tests {
     fn coverage_spacing_parses_by_name() {
         let s = Scenario::from_toml("[env]\nd_des = \"coverage\"", "s", "s", Path::new(".")).unwrap();
         assert_eq!(s.config.env.d_des, DesiredSpacing::Rule(SpacingRule::Coverage));
+        let s = Scenario::from_toml("[env]\nd_des = \"chord\"", "s", "s", Path::new(".")).unwrap();
+        assert_eq!(s.config.env.d_des, DesiredSpacing::Rule(SpacingRule::Chord));
         assert!(Scenario::from_toml("[env]\nd_des = \"even\"", "s", "s", Path::new(".")).is_err());
     }
 }

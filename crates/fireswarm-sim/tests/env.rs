@@ -246,6 +246,30 @@ fn coverage_spacing_follows_the_growing_front() {
 }
 
 #[test]
+fn chord_spacing_is_coverage_on_a_circle_and_shorter_on_an_elongated_front() {
+    let (_, fire) = small("");
+    let text = SMALL.replace("d_des = 150.0", "d_des = \"chord\"");
+    let chord = Scenario::from_toml(&text, "c", "c", Path::new(".")).unwrap();
+    let mut env = FireSwarmEnv::new(&chord, fire);
+    env.reset(0);
+    let want = 2.0 * 200.0 * (std::f64::consts::PI / 3.0).sin();
+    assert!((env.d_des_m() / want - 1.0).abs() < 0.01, "{} vs {want}", env.d_des_m());
+    // A wind-driven ellipse: the chords of three UAVs spread by arc cut across it.
+    let windy = |rule: &str| {
+        let text = SMALL.replace("d_des = 150.0", &format!("d_des = \"{rule}\"")).replace("start_s = 100.0", "start_s = 300.0").replace(
+            "spread = { model = \"isotropic\", rate_mps = 1.0 }",
+            "spread = { model = \"elliptical\", head_mps = 1.5, midflame_wind_mps = 8.0, wind_deg = 30.0 }",
+        );
+        let s = Scenario::from_toml(&text, "w", "w", Path::new(".")).unwrap();
+        let mut env = FireSwarmEnv::new(&s, Arc::new(s.fire_history(&mut |_| {})));
+        env.reset(0);
+        env.d_des_m()
+    };
+    let (coverage, chord) = (windy("coverage"), windy("chord"));
+    assert!(chord < 0.97 * coverage && chord > 0.5 * coverage, "chord {chord} m, coverage {coverage} m");
+}
+
+#[test]
 fn geometric_controller_keeps_a_large_fleet_from_colliding() {
     let set = [
         "fleet.n_uavs=12".to_string(),

@@ -52,6 +52,7 @@ fn weird_value() -> impl Strategy<Value = String> {
         Just("1e-300".to_string()),
         Just("true".to_string()),
         Just("\"coverage\"".to_string()),
+        Just("\"chord\"".to_string()),
         Just("\"isotropic\"".to_string()),
         Just("[]".to_string()),
         Just("[\"phi\", \"phi\"]".to_string()),
