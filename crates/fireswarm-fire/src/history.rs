@@ -290,7 +290,7 @@ fn mean_equal_arc_chord(line: &[(f64, f64)], n: usize) -> Option<f64> {
         arc.push(arc[k] + (q.0 - p.0).hypot(q.1 - p.1));
     }
     let perimeter = arc[m];
-    if !(perimeter > 0.0) {
+    if perimeter <= 0.0 || perimeter.is_nan() {
         return None;
     }
     let at = |s: f64| {
