@@ -10,7 +10,7 @@ use std::{
 use fireswarm_fire::export::fronts_geojson;
 use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal};
 use fireswarm_sim::{
-    scenario::{CollisionRule, ShieldRule},
+    scenario::{CollisionRule, DesiredSpacing, ShieldRule, SpacingRule},
     FireSwarmEnv, Scenario,
 };
 
@@ -364,6 +364,15 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
             "safety shield: separation push within {} m added to every action{firm}",
             c.env.shield_m
         ));
+    }
+    if c.env.track_prior_m > 0.0 {
+        out.push(format!(
+            "tracking prior: the geometric controller's pull onto the front (scale {} m) added to every heading correction",
+            c.env.track_prior_m
+        ));
+    }
+    if c.env.d_des == DesiredSpacing::Rule(SpacingRule::Chord) {
+        out.push("d_des = chord: the spacing of N points spread evenly by arc length on the front".into());
     }
     if c.env.avoid_horizon_s > 0.0 {
         out.push(format!(

@@ -165,6 +165,20 @@ pub fn world_correction(frame: ActionFrame, a: (f64, f64), t: (f64, f64), push: 
     }
 }
 
+/// The geometric controller's heading correction onto the front, world axes:
+/// `-clamp(Phi / scale_m, -1, 1) n` with `n = grad Phi / |grad Phi|` (zero where the
+/// gradient vanishes). The controller's own pull, and the tracking prior (`env.track_prior_m`).
+#[inline]
+pub fn tracking_pull(sample: &FireSample, scale_m: f64) -> (f64, f64) {
+    let norm = sample.grad.0.hypot(sample.grad.1);
+    if norm <= 1e-9 {
+        return (0.0, 0.0);
+    }
+    let n = (sample.grad.0 / norm, sample.grad.1 / norm);
+    let pull = -(sample.phi_m / scale_m).clamp(-1.0, 1.0);
+    (pull * n.0, pull * n.1)
+}
+
 /// Why an episode was terminated.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
@@ -366,6 +380,11 @@ impl FireSwarmEnv {
         self.env.action_frame
     }
 
+    /// The tracking prior's scale, metres (`env.track_prior_m`; 0: none).
+    pub fn track_prior_m(&self) -> f64 {
+        self.env.track_prior_m
+    }
+
     /// UAV limits.
     pub fn uav_config(&self) -> &UavConfig {
         &self.uav
@@ -451,7 +470,12 @@ impl FireSwarmEnv {
                 self.env.shield_rule,
                 |j| self.distances[i * self.n + j],
             );
-            let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, push.da);
+            let mut da = push.da;
+            if self.env.track_prior_m > 0.0 {
+                let pull = tracking_pull(&self.samples[i], self.env.track_prior_m);
+                da = (da.0 + pull.0, da.1 + pull.1);
+            }
+            let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, da);
             let v = (a[2].clamp(-1.0, 1.0) + push.dv).clamp(-1.0, 1.0);
             let gain = |action: f64| u.gain(if push.max_gains { 1.0 } else { action });
             self.commands[i] = Command {

@@ -2,7 +2,7 @@
 //! non-learning geometric controller, the first policy and a lasting baseline.
 
 use crate::{
-    env::{Action, FireSwarmEnv},
+    env::{tracking_pull, Action, FireSwarmEnv},
     scenario::{ActionFrame, GeometricConfig},
     shield::separation_push,
 };
@@ -48,9 +48,13 @@ impl Policy for Geometric {
         let d_des = env.d_des_m();
         for (i, action) in actions.iter_mut().enumerate() {
             let s = env.samples()[i];
-            let norm = s.grad.0.hypot(s.grad.1);
-            let (nx, ny) = if norm > 1e-9 { (s.grad.0 / norm, s.grad.1 / norm) } else { (0.0, 0.0) };
-            let pull = -(s.phi_m / self.cfg.track_scale_m).clamp(-1.0, 1.0);
+            let mut pull = tracking_pull(&s, self.cfg.track_scale_m);
+            // Where the environment adds its tracking prior, the controller leaves that much
+            // of the pull to it.
+            if env.track_prior_m() > 0.0 {
+                let prior = tracking_pull(&s, env.track_prior_m());
+                pull = (pull.0 - prior.0, pull.1 - prior.1);
+            }
             let (tx, ty) = s.tangent;
             let away = |j: usize| {
                 let d = env.distance(i, j).max(1e-6);
@@ -65,8 +69,8 @@ impl Policy for Geometric {
                 separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.distance(i, j));
             // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
             let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
-            let a0 = (pull * nx + rx).clamp(-1.0, 1.0);
-            let a1 = (pull * ny + ry).clamp(-1.0, 1.0);
+            let a0 = (pull.0 + rx).clamp(-1.0, 1.0);
+            let a1 = (pull.1 + ry).clamp(-1.0, 1.0);
             *action = match env.action_frame() {
                 ActionFrame::World => [a0, a1, v, 1.0, 1.0],
                 // The same world correction, along the tangent and the normal (T, n ⊥).

@@ -163,6 +163,11 @@ pub struct EnvConfig {
     pub shield_m: f64,
     /// How hard the shield acts: `"push"` (default) or `"firm"` (`ShieldRule`).
     pub shield_rule: ShieldRule,
+    /// Tracking prior, metres: when > 0, the geometric controller's pull onto the front,
+    /// `-clamp(Phi / track_prior_m, -1, 1) n` (`env::tracking_pull`), is added to every
+    /// heading correction, so that a policy that outputs nothing tracks like the controller
+    /// and a learner learns a residual on it. Not in the paper; 0 turns it off. Default 0.
+    pub track_prior_m: f64,
     /// Collision avoidance look-ahead, seconds: before each step every UAV's commands are
     /// flown this far ahead, and a pair predicted to come closer than `avoid_floor_m` gets
     /// evasive commands (`avoid::Avoidance`), whatever the policy. Not in the paper; 0 turns it
@@ -187,6 +192,7 @@ impl Default for EnvConfig {
             action_frame: ActionFrame::World,
             shield_m: 0.0,
             shield_rule: ShieldRule::Push,
+            track_prior_m: 0.0,
             avoid_horizon_s: 0.0,
             avoid_floor_m: 15.0,
             extra_obs: Vec::new(),
@@ -537,6 +543,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
     non_negative("env.shield_m", e.shield_m)?;
+    non_negative("env.track_prior_m", e.track_prior_m)?;
     non_negative("env.avoid_floor_m", e.avoid_floor_m)?;
     if !(e.avoid_horizon_s.is_finite() && (0.0..=MAX_AVOID_HORIZON_S).contains(&e.avoid_horizon_s)) {
         return Err((

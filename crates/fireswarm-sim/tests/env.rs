@@ -359,3 +359,18 @@ fn collision_avoidance_keeps_a_converging_fleet_above_its_floor() {
         assert_eq!(with, 0, "{with} near misses with the avoidance ({avoided} agent-steps avoided)");
     }
 }
+
+#[test]
+fn with_the_tracking_prior_a_policy_that_outputs_nothing_tracks_the_front() {
+    let tracking = |prior: &str| {
+        let set = [format!("env.track_prior_m={prior}")];
+        let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+        let mut env = FireSwarmEnv::new(&s, Arc::new(s.fire_history(&mut |_| {})));
+        let m = play_episode(&mut env, &mut Tangent, 0, s.config.eval, 0, &mut |_| {}).unwrap();
+        m.tracking_error_m
+    };
+    // The fleet starts 300 m outside the front: flying the tangent alone keeps it off the
+    // front, the prior's pull brings it there.
+    let (without, with) = (tracking("0"), tracking("50"));
+    assert!(with < 5.0 && without > 50.0, "tracking error {with} m with the prior, {without} m without");
+}
