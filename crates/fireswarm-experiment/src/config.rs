@@ -36,7 +36,7 @@ impl Default for TrainConfig {
         Self {
             episodes: 200,
             checkpoint_every: 25,
-            reward_factors: RewardFactors { g3: 0.5, ..RewardFactors::default() },
+            reward_factors: RewardFactors { g3: 0.35, ..RewardFactors::default() },
             select: Select::Validation,
             validate_every: 5,
             validate_episodes: 3,
@@ -61,8 +61,9 @@ pub enum Select {
 
 /// Factors on the weights of paper eq. 10 for learning only (README "Tuning": trained on
 /// the paper's γ3 the learners settle 35–50 m off the front; on half of it they track to about
-/// 10 m and, in 5 of 7 tuning probes, also score better on the paper's own reward). Default
-/// 1 each; the binary's `[train]` default halves `g3`.
+/// 10 m and, in 5 of 7 tuning probes, also score better on the paper's own reward; rows v–z:
+/// 0.35 of it met the tracking and CV bar on the most tuning seed-runs). Default 1 each; the
+/// binary's `[train]` default is `g3 = 0.35`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardFactors {
