@@ -32,9 +32,11 @@ pub struct NumericsConfig {
     pub cfl: f64,
     /// Steps between two re-distancing passes. Default 10.
     pub reinit_every: usize,
-    /// Half-width of the band of advanced nodes, in cells. Default 12. It must hold the
+    /// Half-width of the band of advanced nodes, in cells. Default 16. It must hold the
     /// front's travel between two rebuilds (at most `cfl * reinit_every` cells) plus the
-    /// 3-cell stencil and a margin: `band_cells >= ceil(cfl * reinit_every) + 4`.
+    /// 3-cell stencil and a margin: `band_cells >= ceil(cfl * reinit_every) + 4` (checked);
+    /// the accuracy tests need 12 at the default `cfl` and `reinit_every` (`|grad Phi|`
+    /// drifts beyond 0.05 near the front with 11).
     pub band_cells: usize,
 }
 
