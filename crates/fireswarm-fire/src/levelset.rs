@@ -20,6 +20,9 @@
 //! m, because the head is moved by values upwind of it, inside the burned area, and the
 //! contour's chords are off there by `h² κ / 8` at every pass.
 
+use std::sync::Arc;
+
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::{distance::redistance_within, grid::Grid, rate::rate_of_change, spread::SpreadShape};
@@ -38,13 +41,22 @@ pub struct NumericsConfig {
     /// the accuracy tests need 12 at the default `cfl` and `reinit_every` (`|grad Phi|`
     /// drifts beyond 0.05 near the front with 11).
     pub band_cells: usize,
+    /// Threads that evaluate the band's rate: 1 (the default: a run of `fireswarm compare`
+    /// already keeps every core busy), or 0 for one per core. Each node's rate depends on
+    /// the previous stage alone, so the fire is the same to the bit on any number; more than
+    /// one only pays on large grids (README, Speed).
+    pub threads: usize,
 }
 
 impl Default for NumericsConfig {
     fn default() -> Self {
-        Self { cfl: 0.5, reinit_every: 10, band_cells: 16 }
+        Self { cfl: 0.5, reinit_every: 10, band_cells: 16, threads: 1 }
     }
 }
+
+/// Band nodes per piece of work when the rate runs on several threads: large enough that a
+/// piece costs far more than handing it to a thread (about 30 µs of work).
+const NODES_PER_TASK: usize = 1024;
 
 /// A level-set function on a grid, advanced in time.
 #[derive(Debug, Clone)]
@@ -56,6 +68,8 @@ pub struct LevelSet {
     stage: [Vec<f64>; 2],
     rate: Vec<f64>,
     band: Vec<u32>,
+    /// `None`: the band's rate runs on the calling thread.
+    pool: Option<Arc<rayon::ThreadPool>>,
     time_s: f64,
     steps_since_reinit: usize,
     far_m: f64,
@@ -67,14 +81,21 @@ impl LevelSet {
     pub fn new(grid: Grid, shape: SpreadShape, numerics: NumericsConfig, phi0: Vec<f64>) -> Self {
         assert_eq!(phi0.len(), grid.len(), "phi0 must have one value per node");
         let far_m = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
+        // A pool that cannot be built (the OS refuses threads) leaves the work on this
+        // thread: the same fire, only slower.
+        let pool = (numerics.threads != 1)
+            .then(|| rayon::ThreadPoolBuilder::new().num_threads(numerics.threads).build().ok())
+            .flatten()
+            .map(Arc::new);
         let mut ls = Self {
             grid,
             shape,
             numerics,
             stage: [phi0.clone(), phi0.clone()],
-            rate: vec![0.0; grid.len()],
+            rate: Vec::new(),
             phi: phi0,
             band: Vec::new(),
+            pool,
             time_s: 0.0,
             steps_since_reinit: 0,
             far_m,
@@ -118,6 +139,7 @@ impl LevelSet {
         redistance_within(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m));
         self.band.clear();
         self.band.extend(self.phi.iter().enumerate().filter(|(_, p)| p.abs() < width).map(|(k, _)| k as u32));
+        self.rate.resize(self.band.len(), 0.0);
         for s in &mut self.stage {
             s.copy_from_slice(&self.phi);
         }
@@ -133,26 +155,47 @@ impl LevelSet {
         }
     }
 
+    /// The band's rate of change of `phi` into `self.rate` (`rate[i]` for node `band[i]`).
+    fn band_rate(
+        grid: &Grid,
+        shape: &SpreadShape,
+        band: &[u32],
+        pool: Option<&rayon::ThreadPool>,
+        phi: &[f64],
+        rate: &mut [f64],
+    ) {
+        match pool {
+            Some(pool) if band.len() > NODES_PER_TASK => pool.install(|| {
+                band.par_chunks(NODES_PER_TASK)
+                    .zip(rate.par_chunks_mut(NODES_PER_TASK))
+                    .for_each(|(band, rate)| rate_of_change(grid, shape, band, phi, rate))
+            }),
+            _ => rate_of_change(grid, shape, band, phi, rate),
+        }
+    }
+
     /// One TVD Runge–Kutta step of `dt` seconds.
     pub fn step(&mut self, dt: f64) {
         let [s1, s2] = &mut self.stage;
+        let (grid, shape, band, pool) = (&self.grid, &self.shape, &self.band, self.pool.as_deref());
+        let rate = &mut self.rate;
         // phi1 = phi + dt L(phi)
-        rate_of_change(&self.grid, &self.shape, &self.band, &self.phi, &mut self.rate);
-        for &k in &self.band {
+        Self::band_rate(grid, shape, band, pool, &self.phi, rate);
+        for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
-            s1[k] = self.phi[k] + dt * self.rate[k];
+            s1[k] = self.phi[k] + dt * r;
         }
         // phi2 = 3/4 phi + 1/4 (phi1 + dt L(phi1))
-        rate_of_change(&self.grid, &self.shape, &self.band, s1, &mut self.rate);
-        for &k in &self.band {
+        Self::band_rate(grid, shape, band, pool, s1, rate);
+        for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
-            s2[k] = 0.75 * self.phi[k] + 0.25 * (s1[k] + dt * self.rate[k]);
+            s2[k] = 0.75 * self.phi[k] + 0.25 * (s1[k] + dt * r);
         }
         // phi = 1/3 phi + 2/3 (phi2 + dt L(phi2))
-        rate_of_change(&self.grid, &self.shape, &self.band, s2, &mut self.rate);
-        for &k in &self.band {
+        Self::band_rate(grid, shape, band, pool, s2, rate);
+        for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
-            self.phi[k] = self.phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * self.rate[k]);
+            self.phi[k] = self.phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * r);
         }
         self.time_s += dt;
         self.steps_since_reinit += 1;
@@ -177,5 +220,26 @@ mod tests {
         let phi = ls.phi();
         let k = grid.index(30, 20);
         assert!((phi[k] - (150.0 - 170.0)).abs() < 0.01, "{}", phi[k]);
+    }
+
+    #[test]
+    fn the_fire_is_the_same_to_the_bit_on_two_threads() {
+        let grid = Grid { nx: 160, ny: 140, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
+        let shape = SpreadShape::elliptical(1.33, 6.0, 30.0);
+        let phi0: Vec<f64> = (0..grid.len())
+            .map(|k| {
+                let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+                (x - 300.0).hypot(y - 330.0) - 90.0
+            })
+            .collect();
+        let run = |threads| {
+            let mut ls =
+                LevelSet::new(grid, shape, NumericsConfig { threads, ..Default::default() }, phi0.clone());
+            assert!(ls.band.len() > 2 * NODES_PER_TASK, "the band is cut into pieces: {}", ls.band.len());
+            ls.advance_to(120.0);
+            ls.phi
+        };
+        let (one, two) = (run(1), run(2));
+        assert!(one.iter().zip(&two).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }

@@ -198,8 +198,11 @@ fn roe_fix(shape: &SpreadShape, (ax, ay): (f64, f64), pm: f64, pp: f64, qm: f64,
     shape.hamiltonian(p, q) - dissipation_x - dissipation_y
 }
 
-/// `-H(grad Phi)` at every band node, into `out` at the same indices.
+/// `-H(grad Phi)` at every band node: `out[i]` for node `band[i]`. Every node's rate depends
+/// on `phi` alone, so the band may be cut into pieces evaluated apart (on several threads)
+/// with the same result to the bit.
 pub(crate) fn rate_of_change(grid: &Grid, shape: &SpreadShape, band: &[u32], phi: &[f64], out: &mut [f64]) {
+    assert_eq!(band.len(), out.len(), "one rate per band node");
     Arch::new().dispatch(BandRate { grid, shape, band, phi, out });
 }
 
@@ -207,8 +210,8 @@ pub(crate) fn rate_of_change(grid: &Grid, shape: &SpreadShape, band: &[u32], phi
 #[cfg(test)]
 fn rate_of_change_scalar(grid: &Grid, shape: &SpreadShape, band: &[u32], phi: &[f64], out: &mut [f64]) {
     let bounds = shape.characteristic_bounds();
-    for &k in band {
-        out[k as usize] = node_rate(grid, shape, bounds, phi, k as usize);
+    for (o, &k) in out.iter_mut().zip(band) {
+        *o = node_rate(grid, shape, bounds, phi, k as usize);
     }
 }
 
@@ -229,14 +232,15 @@ impl WithSimd for BandRate<'_> {
         let bounds = shape.characteristic_bounds();
         let lanes = S::F64_LANES;
         if lanes == 1 || lanes > MAX_LANES {
-            for &k in band {
-                out[k as usize] = node_rate(grid, shape, bounds, phi, k as usize);
+            for (o, &k) in out.iter_mut().zip(band) {
+                *o = node_rate(grid, shape, bounds, phi, k as usize);
             }
             return;
         }
         let chunks = band.chunks_exact(lanes);
         let rest = chunks.remainder();
-        for chunk in chunks {
+        let (out_chunks, out_rest) = out.split_at_mut(band.len() - rest.len());
+        for (chunk, out) in chunks.zip(out_chunks.chunks_exact_mut(lanes)) {
             let mut fx = [[0.0; MAX_LANES]; 7];
             let mut fy = [[0.0; MAX_LANES]; 7];
             for (lane, &k) in chunk.iter().enumerate() {
@@ -250,13 +254,15 @@ impl WithSimd for BandRate<'_> {
             let mut close_call = [0.0; MAX_LANES];
             lanes_rate(simd, grid, shape, bounds, &fx, &fy, &mut rate, &mut close_call);
             for (lane, &k) in chunk.iter().enumerate() {
-                let k = k as usize;
-                out[k] =
-                    if close_call[lane] != 0.0 { node_rate(grid, shape, bounds, phi, k) } else { rate[lane] };
+                out[lane] = if close_call[lane] != 0.0 {
+                    node_rate(grid, shape, bounds, phi, k as usize)
+                } else {
+                    rate[lane]
+                };
             }
         }
-        for &k in rest {
-            out[k as usize] = node_rate(grid, shape, bounds, phi, k as usize);
+        for (o, &k) in out_rest.iter_mut().zip(rest) {
+            *o = node_rate(grid, shape, bounds, phi, k as usize);
         }
     }
 }
@@ -356,18 +362,22 @@ mod tests {
 
     fn assert_same_bits(grid: &Grid, shape: &SpreadShape, phi: &[f64]) {
         // Every node, so the edges (clamped stencils) and a remainder after the last register
-        // are covered too.
-        let band: Vec<u32> = (0..grid.len() as u32).collect();
+        // are covered too, in a shuffled order: the rates follow the band's order.
+        let mut band: Vec<u32> = (0..grid.len() as u32).collect();
+        let mut state = 11;
+        for i in (1..band.len()).rev() {
+            band.swap(i, (uniform(&mut state) * (i + 1) as f64) as usize);
+        }
         let (mut fast, mut reference) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
         rate_of_change(grid, shape, &band, phi, &mut fast);
         rate_of_change_scalar(grid, shape, &band, phi, &mut reference);
-        for k in 0..grid.len() {
+        for (i, &k) in band.iter().enumerate() {
             assert_eq!(
-                fast[k].to_bits(),
-                reference[k].to_bits(),
+                fast[i].to_bits(),
+                reference[i].to_bits(),
                 "node {k}: {} vs {}",
-                fast[k],
-                reference[k]
+                fast[i],
+                reference[i]
             );
         }
     }
