@@ -50,7 +50,13 @@ pub(crate) fn init_groups(
             let bound = 1.0 / (*fan_in as f32).sqrt();
             for (suffix, shape) in [("weight", vec![n, *fan_in, *fan_out]), ("bias", vec![n, 1, *fan_out])] {
                 let count: usize = shape.iter().product();
-                theta.push((0..count).map(|_| rng.random_range(-bound..bound)).collect());
+                let values: Vec<f32> = if cfg.shared_init {
+                    let one: Vec<f32> = (0..count / n).map(|_| rng.random_range(-bound..bound)).collect();
+                    one.repeat(n)
+                } else {
+                    (0..count).map(|_| rng.random_range(-bound..bound)).collect()
+                };
+                theta.push(values);
                 names.push(format!("{name}.{suffix}"));
                 shapes.push(shape);
             }

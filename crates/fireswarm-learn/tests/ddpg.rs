@@ -3,7 +3,7 @@
 
 use fireswarm_learn::{
     candle_ddpg::agent_slice, pendulum::Pendulum, ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner,
-    NamedTensor, NoiseConfig, OnTerminal, Trainer,
+    GemmDdpg, NamedTensor, NoiseConfig, OnTerminal, Trainer,
 };
 use rand::{RngExt, SeedableRng};
 
@@ -261,7 +261,7 @@ fn a_crash_is_stored_with_its_learning_only_penalties_and_reported_unchanged() {
 /// differs), through a parameter write (federation) and a state round trip (checkpoints).
 #[test]
 fn the_gemm_backend_equals_the_candle_backend_to_the_bit() {
-    use fireswarm_learn::{GemmDdpg, Mixer};
+    use fireswarm_learn::Mixer;
     let cases = [
         (1, Mixer::None, 0.0, cfg()),
         (3, Mixer::None, 0.0, cfg()),
@@ -305,4 +305,21 @@ fn the_gemm_backend_equals_the_candle_backend_to_the_bit() {
         gemm.q_values(&probe.obs, &act_ref, &mut q_gemm).unwrap();
         assert_eq!(q_ref, q_gemm);
     }
+}
+
+#[test]
+fn shared_init_starts_every_agent_from_one_draw() {
+    let n = 3;
+    let agents = |shared_init| {
+        let l = GemmDdpg::new(n, OBS, ActionSpec::example(), DdpgConfig { shared_init, ..cfg() }, 9).unwrap();
+        l.parameters()
+    };
+    let alike = |params: &[NamedTensor]| {
+        params.iter().all(|t| {
+            let per = t.data.len() / n;
+            (1..n).all(|i| t.data[i * per..(i + 1) * per] == t.data[..per])
+        })
+    };
+    assert!(alike(&agents(true)), "shared: every agent has agent 0's parameters");
+    assert!(!agents(false).iter().any(|t| alike(std::slice::from_ref(t))), "apart: no tensor is shared");
 }
