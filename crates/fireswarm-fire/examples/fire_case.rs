@@ -1,8 +1,8 @@
 //! The fire benchmark's case once, for profilers (callgrind counts its instructions):
 //! `cargo build --release -p fireswarm-fire --example fire_case`, then
-//! `valgrind --tool=callgrind target/release/examples/fire_case [NX]`. NX (default 400) sets
-//! the grid's side; the domain is 10 m cells, the fire the elliptical 900 s one of the
-//! accuracy tests.
+//! `valgrind --tool=callgrind target/release/examples/fire_case [NX] [NUMERICS] [SECONDS]`.
+//! NX (default 400) sets the grid's side; the domain is 10 m cells, the fire the elliptical
+//! one of the accuracy tests, grown for SECONDS (default 900).
 #![allow(missing_docs)]
 
 use fireswarm_fire::{FireConfig, FireHistory};
@@ -11,6 +11,8 @@ fn main() {
     let n: usize = std::env::args().nth(1).map(|a| a.parse().expect("NX: a number")).unwrap_or(400);
     // Optional numerics to compare, as TOML: e.g. `fire_case 400 'cfl = 0.9, band_cells = 10'`.
     let numerics = std::env::args().nth(2).map(|t| format!("numerics = {{ {t} }}")).unwrap_or_default();
+    let seconds: f64 =
+        std::env::args().nth(3).map(|a| a.parse().expect("SECONDS: a number")).unwrap_or(900.0);
     let half = n as f64 * 5.0;
     let cfg: FireConfig = toml::from_str(&format!(
         r#"
@@ -25,7 +27,7 @@ fn main() {
     .expect("the case parses");
     let model = cfg.validate(std::path::Path::new(".")).expect("the case is valid");
     let started = std::time::Instant::now();
-    let history = FireHistory::compute(&model, &[900.0], &mut |_| {});
+    let history = FireHistory::compute(&model, &[seconds], &mut |_| {});
     let secs = started.elapsed().as_secs_f64();
     let s = history.stats(history.times_s().len() - 1);
     // A hash of every bit of the last snapshot: a change that should leave the solution as it
@@ -35,7 +37,7 @@ fn main() {
         .iter()
         .fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3));
     println!(
-        "{n}x{n}, 900 s: {secs:.3} s; head {:.2} m, burned {:.0} m², snapshot hash {hash:016x}",
+        "{n}x{n}, {seconds} s: {secs:.3} s; head {:.2} m, burned {:.0} m², snapshot hash {hash:016x}",
         s.head_m.unwrap_or(f64::NAN),
         s.burned_area_m2
     );

@@ -149,9 +149,19 @@ impl LevelSet {
     /// Advances to time `t_s` in CFL-bounded sub-steps (the last one shortened to land on it).
     pub fn advance_to(&mut self, t_s: f64) {
         let dt_max = self.max_dt_s();
-        while self.time_s < t_s - 1e-9 {
-            let dt = dt_max.min(t_s - self.time_s);
-            self.step(dt);
+        let mut run = |ls: &mut Self| {
+            while ls.time_s < t_s - 1e-9 {
+                let dt = dt_max.min(t_s - ls.time_s);
+                ls.step(dt);
+            }
+        };
+        // The whole loop runs on one of the pool's threads, so that every band evaluation
+        // starts from a worker (cheap) rather than handing a job in from outside the pool and
+        // sleeping until it is done (two thread wake-ups per call, as long as the call itself
+        // on the 400 x 400 case).
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| run(self)),
+            None => run(self),
         }
     }
 
