@@ -149,7 +149,7 @@ impl LevelSet {
     /// Advances to time `t_s` in CFL-bounded sub-steps (the last one shortened to land on it).
     pub fn advance_to(&mut self, t_s: f64) {
         let dt_max = self.max_dt_s();
-        let mut run = |ls: &mut Self| {
+        let run = |ls: &mut Self| {
             while ls.time_s < t_s - 1e-9 {
                 let dt = dt_max.min(t_s - ls.time_s);
                 ls.step(dt);
