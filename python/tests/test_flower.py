@@ -71,7 +71,10 @@ def test_a_node_whose_key_is_not_registered_is_refused(tmp_path):
 def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_checkpoint(small, tmp_path):
     episodes = 5
     out = tmp_path / "flower"
-    s = settings(small, "weighted", out, episodes, round_timeout_s=25.0)
+    # Round 2's budget holds the world's wait for the killed UAV to join its episode
+    # (join_timeout_s) and one missed step (step_timeout_s) before the others' episode itself:
+    # 25 s left the others under 7 s for it, which a loaded 2-core CI machine once missed.
+    s = settings(small, "weighted", out, episodes, round_timeout_s=45.0)
     log = out.parent / f"{out.name}.federation.jsonl"
     checkpoint = tmp_path / "work" / "nodes" / "uav_2" / "uav_2.safetensors"
     seen = {"after_round_1": None, "killed": False}
@@ -95,7 +98,7 @@ def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_check
     assert len(rounds) == episodes
     # Round 2 went on without UAV 2; the others were never lost.
     assert 2 in rounds[1]["missing"], rounds[1]
-    assert rounds[1]["included"] == [0, 1]
+    assert rounds[1]["included"] == [0, 1], rounds
     assert all({0, 1} <= set(r["included"]) for r in rounds), rounds
     # Restarted from its checkpoint, it is back in the last round.
     assert rounds[-1]["included"] == [0, 1, 2], rounds[-1]
