@@ -263,6 +263,12 @@ impl FireConfig {
                 ),
             ));
         }
+        if n.threads > 256 {
+            return Err(FireError::config(
+                "fire.numerics.threads",
+                format!("must be at most 256, got {}", n.threads),
+            ));
+        }
         if let Some(path) = &self.arrival {
             for (key, given) in [
                 ("fire.nx", self.nx.is_some()),
@@ -396,6 +402,8 @@ mod tests {
         assert!(e.contains("fire.cell_m") && e.contains("> 0"), "{e}");
         let e = parse("[numerics]\nreinit_every = 40").unwrap().validate(Path::new(".")).unwrap_err();
         assert!(e.to_string().contains("fire.numerics.band_cells"), "{e}");
+        let e = parse("[numerics]\nthreads = 1000").unwrap().validate(Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("fire.numerics.threads"), "{e}");
         let e = parse("ignition = { x_m = 9000.0, y_m = 10.0 }")
             .unwrap()
             .validate(Path::new("."))

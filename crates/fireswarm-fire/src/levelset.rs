@@ -42,9 +42,9 @@ pub struct NumericsConfig {
     /// drifts beyond 0.05 near the front with 11).
     pub band_cells: usize,
     /// Threads that evaluate the band's rate: 1 (the default: a run of `fireswarm compare`
-    /// already keeps every core busy), or 0 for one per core. Each node's rate depends on
-    /// the previous stage alone, so the fire is the same to the bit on any number; more than
-    /// one only pays on large grids (README, Speed).
+    /// already keeps every core busy), 0 for one per core, at most 256. Each node's rate
+    /// depends on the previous stage alone, so the fire is the same to the bit on any number.
+    /// Two gave 1.1–1.2x (README, Speed): re-distancing stays on one thread.
     pub threads: usize,
 }
 
@@ -55,7 +55,7 @@ impl Default for NumericsConfig {
 }
 
 /// Band nodes per piece of work when the rate runs on several threads: large enough that a
-/// piece costs far more than handing it to a thread (about 30 µs of work).
+/// piece costs well more than handing it to a thread.
 const NODES_PER_TASK: usize = 1024;
 
 /// A level-set function on a grid, advanced in time.

@@ -105,9 +105,9 @@ pub struct DdpgConfig {
     /// How critics combine: `none` or `vdn`. Default `none` (`--method vdn` sets `vdn`).
     pub mixer: Mixer,
     /// Every agent starts from the same parameters (one agent's draw, copied), as federated
-    /// averaging assumes: McMahan et al. (2017) start every client from the global model and
-    /// found that averaging models initialised apart loses what each learned, since their
-    /// hidden units do not correspond. Default `false`: each agent draws its own (the paper
+    /// averaging assumes: McMahan et al. (2017) start every client from the global model, and
+    /// found that averaging two models initialised apart gives a worse model than either.
+    /// Default `false`: each agent draws its own (the paper
     /// does not say; issue 8's tables were run so).
     pub shared_init: bool,
 }
