@@ -36,41 +36,69 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
 /// node's nearest segment from its neighbours, and for such a node those lie between it and
 /// the front, inside the box).
 pub fn redistance_within(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64, reach_m: Option<f64>) {
-    let segs = contour::segments(grid, phi);
-    let n = grid.len();
-    let mut nearest = vec![u32::MAX; n];
-    let mut dist_sq = vec![f64::INFINITY; n];
-    let nx = grid.nx;
-    // The swept box, in node indices [i0, i1) x [j0, j1).
-    let (mut i0, mut i1, mut j0, mut j1) = (0isize, grid.nx as isize, 0isize, grid.ny as isize);
-    if let Some(reach) = reach_m.filter(|_| !segs.is_empty()) {
-        let pad = (reach / grid.cell_m).ceil() as isize + 1;
-        let (mut lo_i, mut hi_i, mut lo_j, mut hi_j) = (isize::MAX, isize::MIN, isize::MAX, isize::MIN);
-        for (cell, _) in &segs {
-            let (i, j) = ((cell % nx) as isize, (cell / nx) as isize);
-            (lo_i, hi_i, lo_j, hi_j) = (lo_i.min(i), hi_i.max(i + 1), lo_j.min(j), hi_j.max(j + 1));
-        }
-        i0 = (lo_i - pad).max(0);
-        i1 = (hi_i + pad + 1).min(grid.nx as isize);
-        j0 = (lo_j - pad).max(0);
-        j1 = (hi_j + pad + 1).min(grid.ny as isize);
-    }
+    Redistancer::default().run(grid, phi, far_m, keep_m, reach_m)
+}
 
-    let offer = |k: usize, s: u32, nearest: &mut [u32], dist_sq: &mut [f64]| {
-        let (x, y) = grid.node_xy(k % nx, k / nx);
-        let d = point_segment_distance_sq(x, y, &segs[s as usize].1);
-        if d < dist_sq[k] {
-            dist_sq[k] = d;
-            nearest[k] = s;
-        }
-    };
-    for (s, (cell, _)) in segs.iter().enumerate() {
-        for k in [*cell, cell + 1, cell + nx, cell + nx + 1] {
-            offer(k, s as u32, &mut nearest, &mut dist_sq);
-        }
-    }
+/// [`redistance_within`] with its two grid-sized scratch arrays kept between calls: the
+/// solver re-distances every few steps, and fresh arrays cost a fill of the whole grid (and
+/// its page faults) each time, however small the fire. Only the box a call swept is reset
+/// after it, so a call costs what its box costs.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Redistancer {
+    nearest: Vec<u32>,
+    dist_sq: Vec<f64>,
+}
 
-    if !segs.is_empty() {
+impl Redistancer {
+    /// What [`redistance_within`] does, to the bit.
+    pub(crate) fn run(
+        &mut self,
+        grid: &Grid,
+        phi: &mut [f64],
+        far_m: f64,
+        keep_m: f64,
+        reach_m: Option<f64>,
+    ) {
+        let segs = contour::segments(grid, phi);
+        let n = grid.len();
+        if self.nearest.len() != n {
+            self.nearest = vec![u32::MAX; n];
+            self.dist_sq = vec![f64::INFINITY; n];
+        }
+        let (nearest, dist_sq) = (&mut self.nearest[..], &mut self.dist_sq[..]);
+        let nx = grid.nx;
+        // The swept box, in node indices [i0, i1) x [j0, j1); without a front, no box.
+        let (mut i0, mut i1, mut j0, mut j1) = (0isize, grid.nx as isize, 0isize, grid.ny as isize);
+        if segs.is_empty() {
+            (i1, j1) = (0, 0);
+        } else if let Some(reach) = reach_m {
+            let pad = (reach / grid.cell_m).ceil() as isize + 1;
+            let (mut lo_i, mut hi_i, mut lo_j, mut hi_j) = (isize::MAX, isize::MIN, isize::MAX, isize::MIN);
+            for (cell, _) in &segs {
+                let (i, j) = ((cell % nx) as isize, (cell / nx) as isize);
+                (lo_i, hi_i, lo_j, hi_j) = (lo_i.min(i), hi_i.max(i + 1), lo_j.min(j), hi_j.max(j + 1));
+            }
+            i0 = (lo_i - pad).max(0);
+            i1 = (hi_i + pad + 1).min(grid.nx as isize);
+            j0 = (lo_j - pad).max(0);
+            j1 = (hi_j + pad + 1).min(grid.ny as isize);
+        }
+
+        let offer = |k: usize, s: u32, nearest: &mut [u32], dist_sq: &mut [f64]| {
+            let (x, y) = grid.node_xy(k % nx, k / nx);
+            let d = point_segment_distance_sq(x, y, &segs[s as usize].1);
+            if d < dist_sq[k] {
+                dist_sq[k] = d;
+                nearest[k] = s;
+            }
+        };
+        // Every seeded node lies in the box: the box holds every segment's cell and more.
+        for (s, (cell, _)) in segs.iter().enumerate() {
+            for k in [*cell, cell + 1, cell + nx, cell + nx + 1] {
+                offer(k, s as u32, nearest, dist_sq);
+            }
+        }
+
         let nxi = grid.nx as isize;
         let visit = |i: isize, j: isize, from: &[(isize, isize)], nearest: &mut [u32], d: &mut [f64]| {
             let k = (j * nxi + i) as usize;
@@ -89,28 +117,45 @@ pub fn redistance_within(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64, 
         const UP: [(isize, isize); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
         for j in j0..j1 {
             for i in i0..i1 {
-                visit(i, j, &DOWN, &mut nearest, &mut dist_sq);
+                visit(i, j, &DOWN, nearest, dist_sq);
             }
             for i in (i0..i1).rev() {
-                visit(i, j, &[(1, 0)], &mut nearest, &mut dist_sq);
+                visit(i, j, &[(1, 0)], nearest, dist_sq);
             }
         }
         for j in (j0..j1).rev() {
             for i in (i0..i1).rev() {
-                visit(i, j, &UP, &mut nearest, &mut dist_sq);
+                visit(i, j, &UP, nearest, dist_sq);
             }
             for i in i0..i1 {
-                visit(i, j, &[(-1, 0)], &mut nearest, &mut dist_sq);
+                visit(i, j, &[(-1, 0)], nearest, dist_sq);
             }
         }
-    }
 
-    for (p, d) in phi.iter_mut().zip(&dist_sq) {
-        if p.abs() < keep_m {
-            continue;
+        let set = |p: &mut f64, magnitude: f64| {
+            if p.abs() < keep_m {
+                return;
+            }
+            *p = if *p < 0.0 { -magnitude } else { magnitude };
+        };
+        let (i0, i1, j0, j1) = (i0 as usize, i1 as usize, j0 as usize, j1 as usize);
+        for (j, row) in phi.chunks_exact_mut(nx).enumerate() {
+            if !(j0..j1).contains(&j) {
+                row.iter_mut().for_each(|p| set(p, far_m));
+                continue;
+            }
+            row[..i0].iter_mut().for_each(|p| set(p, far_m));
+            row[i1..].iter_mut().for_each(|p| set(p, far_m));
+            let k0 = j * nx;
+            for (i, p) in row.iter_mut().enumerate().take(i1).skip(i0) {
+                let k = k0 + i;
+                let d = dist_sq[k];
+                set(p, if d.is_finite() { d.sqrt().min(far_m) } else { far_m });
+                // Leave the scratch arrays as new for the next call.
+                dist_sq[k] = f64::INFINITY;
+                nearest[k] = u32::MAX;
+            }
         }
-        let magnitude = if d.is_finite() { d.sqrt().min(far_m) } else { far_m };
-        *p = if *p < 0.0 { -magnitude } else { magnitude };
     }
 }
 

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{distance::redistance_within, grid::Grid, rate::rate_of_change, spread::SpreadShape};
+use crate::{distance::Redistancer, grid::Grid, rate::rate_of_change, spread::SpreadShape};
 
 /// Numerical settings of the level-set solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -73,6 +73,7 @@ pub struct LevelSet {
     time_s: f64,
     steps_since_reinit: usize,
     far_m: f64,
+    redistancer: Redistancer,
 }
 
 impl LevelSet {
@@ -99,6 +100,7 @@ impl LevelSet {
             time_s: 0.0,
             steps_since_reinit: 0,
             far_m,
+            redistancer: Redistancer::default(),
         };
         ls.reinitialise();
         ls
@@ -136,7 +138,7 @@ impl LevelSet {
         // the front's box widened by the band and a margin: a small fire on a large grid
         // costs what it would on a small one.
         let reach_m = width + 8.0 * self.grid.cell_m;
-        redistance_within(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m));
+        self.redistancer.run(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m));
         self.band.clear();
         self.band.extend(self.phi.iter().enumerate().filter(|(_, p)| p.abs() < width).map(|(k, _)| k as u32));
         self.rate.resize(self.band.len(), 0.0);

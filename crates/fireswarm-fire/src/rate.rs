@@ -2,9 +2,9 @@
 //! one-sided derivatives and the Roe scheme with Lax–Friedrichs entropy fix (see
 //! [`crate::levelset`] for the numerics and their sources).
 //!
-//! It is 85 % of a fire's instructions, so the band is evaluated several nodes at a time in
-//! the widest SIMD registers the CPU has (`pulp` picks them at run time: four `f64` lanes with
-//! AVX2, one on a CPU without). Every lane does the scalar code's operations in the scalar
+//! It is most of a fire's time, so the band is evaluated several nodes at a time in the
+//! widest SIMD registers the CPU has (`pulp` picks them at run time: eight `f64` lanes with
+//! AVX-512, four with AVX2, one on a CPU with neither). Every lane does the scalar code's operations in the scalar
 //! code's order — no fused multiply-add, no reciprocal in place of a division — so the result
 //! is the scalar one to the bit (tests below compare them on random fields and close calls).
 //! The WENO formula is written once, generic over [`Lanes`], for both. Where the upwind
@@ -111,9 +111,11 @@ impl<S: Simd> Reg<S> {
 fn weno5<T: Lanes>(v1: T, v2: T, v3: T, v4: T, v5: T) -> T {
     let k = |value: f64| v1.splat(value);
     let sq = |x: T| x * x;
-    let p1 = v1 / k(3.0) - k(7.0) * v2 / k(6.0) + k(11.0) * v3 / k(6.0);
-    let p2 = -v2 / k(6.0) + k(5.0) * v3 / k(6.0) + v4 / k(3.0);
-    let p3 = v3 / k(3.0) + k(5.0) * v4 / k(6.0) - v5 / k(6.0);
+    // Products with the coefficients rather than nine divisions by 3 and 6 (a division's
+    // throughput is many times a product's): the 400 x 400 bench case 0.235 -> 0.195 s.
+    let p1 = k(1.0 / 3.0) * v1 - k(7.0 / 6.0) * v2 + k(11.0 / 6.0) * v3;
+    let p2 = k(5.0 / 6.0) * v3 - k(1.0 / 6.0) * v2 + k(1.0 / 3.0) * v4;
+    let p3 = k(1.0 / 3.0) * v3 + k(5.0 / 6.0) * v4 - k(1.0 / 6.0) * v5;
     let s1 = k(13.0 / 12.0) * sq(v1 - k(2.0) * v2 + v3) + k(0.25) * sq(v1 - k(4.0) * v2 + k(3.0) * v3);
     let s2 = k(13.0 / 12.0) * sq(v2 - k(2.0) * v3 + v4) + k(0.25) * sq(v2 - v4);
     let s3 = k(13.0 / 12.0) * sq(v3 - k(2.0) * v4 + v5) + k(0.25) * sq(k(3.0) * v3 - k(4.0) * v4 + v5);
@@ -240,19 +242,39 @@ impl WithSimd for BandRate<'_> {
         let chunks = band.chunks_exact(lanes);
         let rest = chunks.remainder();
         let (out_chunks, out_rest) = out.split_at_mut(band.len() - rest.len());
+        let load = |values: &[f64]| Reg(simd, S::as_simd_f64s(&values[..lanes]).0[0]);
+        let (nx, ny) = (grid.nx, grid.ny);
         for (chunk, out) in chunks.zip(out_chunks.chunks_exact_mut(lanes)) {
-            let mut fx = [[0.0; MAX_LANES]; 7];
-            let mut fy = [[0.0; MAX_LANES]; 7];
-            for (lane, &k) in chunk.iter().enumerate() {
-                let (x, y) = stencils(grid, phi, k as usize);
-                for m in 0..7 {
-                    fx[m][lane] = x[m];
-                    fy[m][lane] = y[m];
+            let k0 = chunk[0] as usize;
+            let (i0, j0) = (k0 % nx, k0 / nx);
+            // The band lists nodes in index order, so most registers hold a run of
+            // neighbours along a row; away from the edges their stencils are then seven
+            // contiguous loads along x and seven along y, with no gathering.
+            let row_run = chunk[lanes - 1] as usize == k0 + lanes - 1
+                && i0 >= 3
+                && i0 + lanes + 2 < nx
+                && j0 >= 3
+                && j0 + 3 < ny;
+            let (fx, fy): ([Reg<S>; 7], [Reg<S>; 7]) = if row_run {
+                (
+                    std::array::from_fn(|m| load(&phi[k0 + m - 3..])),
+                    std::array::from_fn(|m| load(&phi[k0 + m * nx - 3 * nx..])),
+                )
+            } else {
+                let mut fx = [[0.0; MAX_LANES]; 7];
+                let mut fy = [[0.0; MAX_LANES]; 7];
+                for (lane, &k) in chunk.iter().enumerate() {
+                    let (x, y) = stencils(grid, phi, k as usize);
+                    for m in 0..7 {
+                        fx[m][lane] = x[m];
+                        fy[m][lane] = y[m];
+                    }
                 }
-            }
+                (std::array::from_fn(|m| load(&fx[m])), std::array::from_fn(|m| load(&fy[m])))
+            };
             let mut rate = [0.0; MAX_LANES];
             let mut close_call = [0.0; MAX_LANES];
-            lanes_rate(simd, grid, shape, bounds, &fx, &fy, &mut rate, &mut close_call);
+            lanes_rate(simd, grid, shape, bounds, fx, fy, &mut rate, &mut close_call);
             for (lane, &k) in chunk.iter().enumerate() {
                 out[lane] = if close_call[lane] != 0.0 {
                     node_rate(grid, shape, bounds, phi, k as usize)
@@ -276,17 +298,16 @@ fn lanes_rate<S: Simd>(
     grid: &Grid,
     shape: &SpreadShape,
     (ax, ay): (f64, f64),
-    fx: &[[f64; MAX_LANES]; 7],
-    fy: &[[f64; MAX_LANES]; 7],
+    fx: [Reg<S>; 7],
+    fy: [Reg<S>; 7],
     rate: &mut [f64; MAX_LANES],
     close_call: &mut [f64; MAX_LANES],
 ) {
     let lanes = S::F64_LANES;
-    let load = |row: &[f64; MAX_LANES]| Reg(simd, S::as_simd_f64s(&row[..lanes]).0[0]);
     let k = |value: f64| Reg(simd, simd.splat_f64s(value));
     let inv_h = k(1.0 / grid.cell_m);
-    let (pm, pp) = weno_pair(std::array::from_fn(|m| load(&fx[m])), inv_h);
-    let (qm, qp) = weno_pair(std::array::from_fn(|m| load(&fy[m])), inv_h);
+    let (pm, pp) = weno_pair(fx, inv_h);
+    let (qm, qp) = weno_pair(fy, inv_h);
 
     // SpreadShape::hamiltonian_gradient_signs at the four corners, with the same operations.
     let (a, b, c) = shape.axes();
@@ -362,15 +383,22 @@ mod tests {
 
     fn assert_same_bits(grid: &Grid, shape: &SpreadShape, phi: &[f64]) {
         // Every node, so the edges (clamped stencils) and a remainder after the last register
-        // are covered too, in a shuffled order: the rates follow the band's order.
-        let mut band: Vec<u32> = (0..grid.len() as u32).collect();
+        // are covered too; in index order (the solver's: registers of row neighbours, loaded
+        // whole) and shuffled (gathered node by node; the rates follow the band's order).
+        let ordered: Vec<u32> = (0..grid.len() as u32).collect();
+        let mut shuffled = ordered.clone();
         let mut state = 11;
-        for i in (1..band.len()).rev() {
-            band.swap(i, (uniform(&mut state) * (i + 1) as f64) as usize);
+        for i in (1..shuffled.len()).rev() {
+            shuffled.swap(i, (uniform(&mut state) * (i + 1) as f64) as usize);
         }
+        assert_same_bits_over(grid, shape, phi, &ordered);
+        assert_same_bits_over(grid, shape, phi, &shuffled);
+    }
+
+    fn assert_same_bits_over(grid: &Grid, shape: &SpreadShape, phi: &[f64], band: &[u32]) {
         let (mut fast, mut reference) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
-        rate_of_change(grid, shape, &band, phi, &mut fast);
-        rate_of_change_scalar(grid, shape, &band, phi, &mut reference);
+        rate_of_change(grid, shape, band, phi, &mut fast);
+        rate_of_change_scalar(grid, shape, band, phi, &mut reference);
         for (i, &k) in band.iter().enumerate() {
             assert_eq!(
                 fast[i].to_bits(),
