@@ -24,32 +24,39 @@ struct EdgeId {
 /// one cell of the box of the negative nodes, as `(i0..i1, j0..j1)` of cell corners; `None`
 /// if no node is negative. Scanning only these visits the same crossing cells in the same
 /// order as the whole grid: a small fire on a large grid costs what it would on a small one.
-fn cells_near_negatives(grid: &Grid, f: &[f64]) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+/// `within`: look for negative nodes in this box of nodes only (see [`segments_within`]).
+fn cells_near_negatives(
+    grid: &Grid,
+    f: &[f64],
+    within: Option<NodeBox>,
+) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
     let nx = grid.nx;
     if nx < 2 || grid.ny < 2 {
         return None;
     }
-    let rows: Vec<usize> = f
-        .chunks_exact(nx)
-        .enumerate()
-        .filter(|(_, row)| row.iter().any(|&x| x < 0.0))
-        .map(|(j, _)| j)
+    let (cols, rows) = within.unwrap_or((0..nx, 0..grid.ny));
+    let row = |j: usize| &f[j * nx + cols.start..j * nx + cols.end];
+    // In blocks of 16 with no early exit inside one, so that the scan vectorises.
+    let negative_rows: Vec<usize> = rows
+        .filter(|&j| row(j).chunks(16).any(|block| block.iter().fold(false, |neg, &x| neg | (x < 0.0))))
         .collect();
-    let (&first, &last) = (rows.first()?, rows.last()?);
+    let (&first, &last) = (negative_rows.first()?, negative_rows.last()?);
     let (mut lo, mut hi) = (nx, 0);
-    for &j in &rows {
-        let row = &f[j * nx..(j + 1) * nx];
-        lo = lo.min(row.iter().position(|&x| x < 0.0).unwrap_or(nx));
-        hi = hi.max(row.iter().rposition(|&x| x < 0.0).unwrap_or(0));
+    for &j in &negative_rows {
+        lo = lo.min(row(j).iter().position(|&x| x < 0.0).map_or(nx, |i| cols.start + i));
+        hi = hi.max(row(j).iter().rposition(|&x| x < 0.0).map_or(0, |i| cols.start + i));
     }
     // A cell (i, j) has corners i..=i+1, j..=j+1.
     Some((lo.saturating_sub(1)..hi.min(nx - 2) + 1, first.saturating_sub(1)..last.min(grid.ny - 2) + 1))
 }
 
+/// A box of nodes, `(columns, rows)`.
+pub(crate) type NodeBox = (std::ops::Range<usize>, std::ops::Range<usize>);
+
 /// Calls `emit(cell_index, segment, edges)` for every piece of the zero contour of `f`.
-fn march(grid: &Grid, f: &[f64], mut emit: impl FnMut(usize, Segment, [EdgeId; 2])) {
+fn march(grid: &Grid, f: &[f64], within: Option<NodeBox>, mut emit: impl FnMut(usize, Segment, [EdgeId; 2])) {
     let (nx, h) = (grid.nx, grid.cell_m);
-    let Some((cols, rows)) = cells_near_negatives(grid, f) else { return };
+    let Some((cols, rows)) = cells_near_negatives(grid, f, within) else { return };
     for j in rows {
         for i in cols.clone() {
             let k = grid.index(i, j);
@@ -109,14 +116,24 @@ fn march(grid: &Grid, f: &[f64], mut emit: impl FnMut(usize, Segment, [EdgeId; 2
 /// that holds it.
 pub fn segments(grid: &Grid, f: &[f64]) -> Vec<(usize, Segment)> {
     let mut out = Vec::new();
-    march(grid, f, |k, s, _| out.push((k, s)));
+    march(grid, f, None, |k, s, _| out.push((k, s)));
+    out
+}
+
+/// [`segments`], looking only inside `within`, a box of nodes that holds every crossing cell
+/// with its four corners: the same segments in the same order, without a pass over the
+/// whole grid. The solver knows such a box: its front stays well inside the last
+/// re-distancing's box between two passes.
+pub(crate) fn segments_within(grid: &Grid, f: &[f64], within: NodeBox) -> Vec<(usize, Segment)> {
+    let mut out = Vec::new();
+    march(grid, f, Some(within), |k, s, _| out.push((k, s)));
     out
 }
 
 /// Length of the zero contour of `f`, metres.
 pub fn contour_length(grid: &Grid, f: &[f64]) -> f64 {
     let mut total = 0.0;
-    march(grid, f, |_, s, _| total += (s[2] - s[0]).hypot(s[3] - s[1]));
+    march(grid, f, None, |_, s, _| total += (s[2] - s[0]).hypot(s[3] - s[1]));
     total
 }
 
@@ -167,7 +184,7 @@ pub fn negative_area(grid: &Grid, f: &[f64]) -> f64 {
 /// The zero contour of `f` as polylines (closed ones end where they start), for export.
 pub fn polylines(grid: &Grid, f: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut segs: Vec<(Segment, [EdgeId; 2])> = Vec::new();
-    march(grid, f, |_, s, e| segs.push((s, e)));
+    march(grid, f, None, |_, s, e| segs.push((s, e)));
     // Each crossing point is shared by at most two segments (the cells on either side).
     let mut at: HashMap<EdgeId, Vec<usize>> = HashMap::with_capacity(segs.len() * 2);
     for (n, (_, ids)) in segs.iter().enumerate() {

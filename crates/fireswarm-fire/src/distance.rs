@@ -9,7 +9,10 @@
 //! holds; that segment is the nearest one except in rare, far-from-front configurations,
 //! where the error is a fraction of a cell.
 
-use crate::{contour, grid::Grid};
+use crate::{
+    contour::{self, NodeBox},
+    grid::Grid,
+};
 
 #[inline]
 fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
@@ -36,7 +39,7 @@ pub fn redistance(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64) {
 /// node's nearest segment from its neighbours, and for such a node those lie between it and
 /// the front, inside the box).
 pub fn redistance_within(grid: &Grid, phi: &mut [f64], far_m: f64, keep_m: f64, reach_m: Option<f64>) {
-    Redistancer::default().run(grid, phi, far_m, keep_m, reach_m)
+    Redistancer::default().run(grid, phi, far_m, keep_m, reach_m, None);
 }
 
 /// [`redistance_within`] with its two grid-sized scratch arrays kept between calls: the
@@ -50,7 +53,14 @@ pub(crate) struct Redistancer {
 }
 
 impl Redistancer {
-    /// What [`redistance_within`] does, to the bit.
+    /// What [`redistance_within`] does, to the bit. Returns the swept box of nodes, `(columns,
+    /// rows)`, or `None` where there was no front (and nothing was swept): every node outside
+    /// the box is now `±far_m` or was kept.
+    ///
+    /// `since`: the box the previous call returned, when `phi` has changed only inside it
+    /// since (the solver's band). Then neither the front's search nor the pass that sets the
+    /// far nodes covers the whole grid, only that box and the new one: every crossing still
+    /// lies in the old box, and everything outside both is `±far_m` already.
     pub(crate) fn run(
         &mut self,
         grid: &Grid,
@@ -58,8 +68,12 @@ impl Redistancer {
         far_m: f64,
         keep_m: f64,
         reach_m: Option<f64>,
-    ) {
-        let segs = contour::segments(grid, phi);
+        since: Option<NodeBox>,
+    ) -> Option<NodeBox> {
+        let segs = match &since {
+            Some(old) => contour::segments_within(grid, phi, old.clone()),
+            None => contour::segments(grid, phi),
+        };
         let n = grid.len();
         if self.nearest.len() != n {
             self.nearest = vec![u32::MAX; n];
@@ -132,20 +146,29 @@ impl Redistancer {
             }
         }
 
+        // Written as selects, not an early return, so that the passes over whole rows
+        // outside the box (most of a large grid) vectorise.
         let set = |p: &mut f64, magnitude: f64| {
-            if p.abs() < keep_m {
-                return;
-            }
-            *p = if *p < 0.0 { -magnitude } else { magnitude };
+            let signed = if *p < 0.0 { -magnitude } else { magnitude };
+            *p = if p.abs() < keep_m { *p } else { signed };
         };
         let (i0, i1, j0, j1) = (i0 as usize, i1 as usize, j0 as usize, j1 as usize);
-        for (j, row) in phi.chunks_exact_mut(nx).enumerate() {
+        // The nodes that may need `±far_m`: the whole grid, or both boxes' union.
+        let (cols, rows) = match since {
+            Some((c, r)) if i0 < i1 && j0 < j1 => {
+                (c.start.min(i0)..c.end.max(i1), r.start.min(j0)..r.end.max(j1))
+            }
+            Some(old) => old,
+            None => (0..nx, 0..grid.ny),
+        };
+        for j in rows {
+            let row = &mut phi[j * nx..(j + 1) * nx];
             if !(j0..j1).contains(&j) {
-                row.iter_mut().for_each(|p| set(p, far_m));
+                row[cols.clone()].iter_mut().for_each(|p| set(p, far_m));
                 continue;
             }
-            row[..i0].iter_mut().for_each(|p| set(p, far_m));
-            row[i1..].iter_mut().for_each(|p| set(p, far_m));
+            row[cols.start..i0.max(cols.start)].iter_mut().for_each(|p| set(p, far_m));
+            row[i1.min(cols.end)..cols.end].iter_mut().for_each(|p| set(p, far_m));
             let k0 = j * nx;
             for (i, p) in row.iter_mut().enumerate().take(i1).skip(i0) {
                 let k = k0 + i;
@@ -156,6 +179,7 @@ impl Redistancer {
                 nearest[k] = u32::MAX;
             }
         }
+        (!segs.is_empty()).then_some((i0..i1, j0..j1))
     }
 }
 
@@ -220,6 +244,45 @@ mod tests {
         let mut whole = phi0.clone();
         redistance_within(&g, &mut whole, far, 0.0, None);
         assert!(whole.iter().zip(&full).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+
+    #[test]
+    fn a_pass_that_knows_the_last_box_equals_a_fresh_one_over_the_whole_grid() {
+        let g = Grid { nx: 220, ny: 180, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
+        let circle = |r: f64| -> Vec<f64> {
+            (0..g.len())
+                .map(|k| {
+                    let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+                    ((x - 400.0) / 1.4).hypot(y - 420.0) - r
+                })
+                .collect()
+        };
+        let (far, keep, reach) = (1e4, 40.0, 80.0);
+        let mut phi = circle(70.0);
+        let mut kept = Redistancer::default();
+        let first = kept.run(&g, &mut phi, far, 0.0, Some(reach), None).expect("a front");
+        // What the solver does between two passes: the band (inside the box) moves outward.
+        let (cols, rows) = first.clone();
+        let grown = circle(85.0);
+        for j in rows {
+            for i in cols.clone() {
+                let k = j * g.nx + i;
+                if phi[k].abs() < keep {
+                    phi[k] = grown[k];
+                }
+            }
+        }
+        let mut fresh = phi.clone();
+        let fresh_box = Redistancer::default().run(&g, &mut fresh, far, keep, Some(reach), None);
+        let second = kept.run(&g, &mut phi, far, keep, Some(reach), Some(first));
+        assert_eq!(second, fresh_box);
+        assert!(phi.iter().zip(&fresh).all(|(a, b)| a.to_bits() == b.to_bits()));
+        // And the scratch arrays were left as new: a third pass from scratch agrees too.
+        let mut again = fresh.clone();
+        kept.run(&g, &mut again, far, keep, Some(reach), None);
+        let mut reference = fresh.clone();
+        Redistancer::default().run(&g, &mut reference, far, keep, Some(reach), None);
+        assert!(again.iter().zip(&reference).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 
     #[test]

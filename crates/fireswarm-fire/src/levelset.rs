@@ -25,7 +25,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{distance::Redistancer, grid::Grid, rate::rate_of_change, spread::SpreadShape};
+use crate::{contour::NodeBox, distance::Redistancer, grid::Grid, rate::rate_of_change, spread::SpreadShape};
 
 /// Numerical settings of the level-set solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -74,6 +74,8 @@ pub struct LevelSet {
     steps_since_reinit: usize,
     far_m: f64,
     redistancer: Redistancer,
+    /// The box the last re-distancing swept (`None`: the whole grid next time).
+    swept: Option<NodeBox>,
 }
 
 impl LevelSet {
@@ -101,6 +103,7 @@ impl LevelSet {
             steps_since_reinit: 0,
             far_m,
             redistancer: Redistancer::default(),
+            swept: None,
         };
         ls.reinitialise();
         ls
@@ -138,12 +141,28 @@ impl LevelSet {
         // the front's box widened by the band and a margin: a small fire on a large grid
         // costs what it would on a small one.
         let reach_m = width + 8.0 * self.grid.cell_m;
-        self.redistancer.run(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m));
+        // Between two passes only the band changed, and it lies inside the last swept box.
+        let since = self.swept.take();
+        let swept = self.redistancer.run(&self.grid, &mut self.phi, self.far_m, keep_m, Some(reach_m), since);
+        self.swept = swept.clone();
+        // Outside the swept box every node is `±far_m`, beyond the band (`far_m` exceeds any
+        // distance on the grid), and nothing reads it: the band and its 3-cell stencils lie
+        // inside, `reach_m` from the front. So only the box is scanned for the band and copied
+        // into the stages, which on a large grid were most of the time.
+        let nx = self.grid.nx;
+        let (cols, rows) = swept.unwrap_or((0..nx, 0..self.grid.ny));
         self.band.clear();
-        self.band.extend(self.phi.iter().enumerate().filter(|(_, p)| p.abs() < width).map(|(k, _)| k as u32));
+        for j in rows.clone() {
+            let row = j * nx;
+            self.band
+                .extend(cols.clone().filter(|&i| self.phi[row + i].abs() < width).map(|i| (row + i) as u32));
+        }
         self.rate.resize(self.band.len(), 0.0);
         for s in &mut self.stage {
-            s.copy_from_slice(&self.phi);
+            for j in rows.clone() {
+                let (a, b) = (j * nx + cols.start, j * nx + cols.end);
+                s[a..b].copy_from_slice(&self.phi[a..b]);
+            }
         }
         self.steps_since_reinit = 0;
     }
