@@ -250,7 +250,7 @@ impl WithSimd for BandRate<'_> {
             // The band lists nodes in index order, so most registers hold a run of
             // neighbours along a row; away from the edges their stencils are then seven
             // contiguous loads along x and seven along y, with no gathering.
-            let row_run = chunk[lanes - 1] as usize == k0 + lanes - 1
+            let row_run = chunk.iter().enumerate().all(|(m, &k)| k as usize == k0 + m)
                 && i0 >= 3
                 && i0 + lanes + 2 < nx
                 && j0 >= 3
@@ -384,15 +384,23 @@ mod tests {
     fn assert_same_bits(grid: &Grid, shape: &SpreadShape, phi: &[f64]) {
         // Every node, so the edges (clamped stencils) and a remainder after the last register
         // are covered too; in index order (the solver's: registers of row neighbours, loaded
-        // whole) and shuffled (gathered node by node; the rates follow the band's order).
+        // whole), shuffled (gathered node by node; the rates follow the band's order), and
+        // nearly in order.
         let ordered: Vec<u32> = (0..grid.len() as u32).collect();
         let mut shuffled = ordered.clone();
         let mut state = 11;
         for i in (1..shuffled.len()).rev() {
             shuffled.swap(i, (uniform(&mut state) * (i + 1) as f64) as usize);
         }
-        assert_same_bits_over(grid, shape, phi, &ordered);
-        assert_same_bits_over(grid, shape, phi, &shuffled);
+        // In order but for two inner neighbours swapped in every group of four: a register's
+        // first and last node then look like a run, and its stencils must still be gathered.
+        let mut swapped = ordered.clone();
+        for i in (1..swapped.len() - 1).step_by(4) {
+            swapped.swap(i, i + 1);
+        }
+        for band in [&ordered, &shuffled, &swapped] {
+            assert_same_bits_over(grid, shape, phi, band);
+        }
     }
 
     fn assert_same_bits_over(grid: &Grid, shape: &SpreadShape, phi: &[f64], band: &[u32]) {
