@@ -44,7 +44,8 @@ pub struct NumericsConfig {
     /// Threads that evaluate the band's rate: 1 (the default: a run of `fireswarm compare`
     /// already keeps every core busy), 0 for one per core, at most 256. Each node's rate
     /// depends on the previous stage alone, so the fire is the same to the bit on any number.
-    /// Two gave 1.1–1.2x (README, Speed): re-distancing stays on one thread.
+    /// Two gave 1.06x on the accuracy case, 1.4x on a 3 600 s fire on 2000 x 2000 (README,
+    /// Speed): re-distancing stays on one thread.
     pub threads: usize,
 }
 
