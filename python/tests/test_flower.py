@@ -71,38 +71,41 @@ def test_a_node_whose_key_is_not_registered_is_refused(tmp_path):
 def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_checkpoint(small, tmp_path):
     episodes = 5
     out = tmp_path / "flower"
-    # Round 2's budget holds the world's wait for the killed UAV to join its episode
-    # (join_timeout_s) and one missed step (step_timeout_s) before the others' episode itself:
-    # 25 s left the others under 7 s for it, which a loaded 2-core CI machine once missed.
+    # A round without UAV 2 holds the world's wait for it to join its episode (join_timeout_s)
+    # before the others' episode itself: 25 s left the others under 7 s, which a loaded 2-core
+    # CI machine once missed.
     s = settings(small, "weighted", out, episodes, round_timeout_s=45.0)
     log = out.parent / f"{out.name}.federation.jsonl"
-    checkpoint = tmp_path / "work" / "nodes" / "uav_2" / "uav_2.safetensors"
-    seen = {"after_round_1": None, "killed": False}
+    world_log = tmp_path / "work" / "world.jsonl"
+    seen = {"killed": False, "restarted": False}
 
     def watch(fed):
-        # Once round 1 is logged, UAV 2's node checkpoints again when round 2 reaches it
-        # (it blends toward round 1's global): it is killed right then, and restarted.
-        if seen["killed"] or not log.exists() or not log.read_text().strip():
-            return
-        mtime = checkpoint.stat().st_mtime_ns
-        if seen["after_round_1"] is None:
-            seen["after_round_1"] = mtime
-        elif mtime != seen["after_round_1"]:
-            fed.kill("uav_2")
-            fed.restart_node(2)
-            seen["killed"] = True
+        # UAV 2's node is killed once round 1 is logged, wherever round 2 finds it (waiting for
+        # its message, or flying, or already done with the episode), and restarted only once
+        # the world has flown an episode without it: what the world and the rounds say then
+        # does not hang on when the kill landed.
+        if not seen["killed"]:
+            if log.exists() and log.read_text().strip():
+                fed.kill("uav_2")
+                seen["killed"] = True
+        elif not seen["restarted"] and world_log.exists():
+            said = [e for r in lines(world_log) for e in r["events"] if e["uav"] == 2]
+            if any("last set-points" in e["event"] for e in said):
+                fed.restart_node(2)
+                seen["restarted"] = True
 
     launch(s, N, episodes, tmp_path / "work", step_timeout_s=3.0, join_timeout_s=15.0, watch=watch)
-    assert seen["killed"]
+    assert seen["killed"] and seen["restarted"], seen
     rounds = lines(out / "federation.jsonl")
     assert len(rounds) == episodes
-    # Round 2 went on without UAV 2; the others were never lost.
-    assert 2 in rounds[1]["missing"], rounds[1]
-    assert rounds[1]["included"] == [0, 1], rounds
+    # A round after the first went on without UAV 2; the others were never lost.
+    without = [r for r in rounds if 2 in r["missing"]]
+    assert without and without[0]["round"] >= 1, rounds
+    assert without[0]["included"] == [0, 1], rounds
     assert all({0, 1} <= set(r["included"]) for r in rounds), rounds
     # Restarted from its checkpoint, it is back in the last round.
     assert rounds[-1]["included"] == [0, 1, 2], rounds[-1]
-    world = lines(tmp_path / "work" / "world.jsonl")
+    world = lines(world_log)
     said = [e for r in world for e in r["events"] if e["uav"] == 2]
     assert any("last set-points" in e["event"] for e in said), world
     assert any(e["event"] == "joined again" for e in said), world

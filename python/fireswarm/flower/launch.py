@@ -224,8 +224,9 @@ class Federation:
         return self.spawn(f"uav_{agent}", argv)
 
     def kill(self, name: str) -> None:
-        """Kills process ``name`` and its children at once (SIGKILL), as a crash would."""
-        p = self.procs[name]
+        """Kills process ``name`` and its children at once (SIGKILL), as a crash would. It is
+        no longer one of :func:`launch`'s processes: it stays down until :meth:`restart_node`."""
+        p = self.procs.pop(name)
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
         p.wait()
