@@ -83,7 +83,7 @@ def test_a_killed_node_leaves_its_round_to_the_others_and_rejoins_from_its_check
         # UAV 2's node is killed once round 1 is logged, wherever round 2 finds it (waiting for
         # its message, or flying, or already done with the episode), and restarted only once
         # the world has flown an episode without it: what the world and the rounds say then
-        # does not hang on when the kill landed.
+        # does not depend on when the kill landed.
         if not seen["killed"]:
             if log.exists() and log.read_text().strip():
                 fed.kill("uav_2")
