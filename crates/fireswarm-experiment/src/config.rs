@@ -3,17 +3,20 @@
 
 use fireswarm_learn::{DdpgConfig, FederationConfig, Mixer, OnTerminal, Rule};
 use fireswarm_sim::{scenario::RewardConfig, Scenario};
+use schemars::JsonSchema;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 use crate::{input::bad, Method};
 
 /// The training budget, and the reward the learners are trained on.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
     /// Training episodes (`--episodes` overrides). Default 200 (README "Tuning").
+    #[schemars(range(min = 1))]
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
+    #[schemars(range(min = 1))]
     pub checkpoint_every: usize,
     /// Factors on the scenario's `[reward]` weights while learning; evaluation (and every
     /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
@@ -22,12 +25,15 @@ pub struct TrainConfig {
     /// training, or the last ones. Default `validation` (README "Tuning", rows s).
     pub select: Select,
     /// With `select = "validation"`: episodes between two validations. Default 5.
+    #[schemars(range(min = 1))]
     pub validate_every: usize,
     /// With `select = "validation"`: episodes per validation, each started from the seed
     /// stream `validate/k` (never the evaluation's `eval/k`). Default 3.
+    #[schemars(range(min = 1))]
     pub validate_episodes: usize,
     /// With `select = "validation"`: the fraction of `episodes` after which validation starts
     /// (earlier learners are not candidates). Default 0.5.
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 1))]
     pub validate_from: f64,
 }
 
@@ -46,7 +52,7 @@ impl Default for TrainConfig {
 }
 
 /// The learners a run keeps for its evaluation (`train.select`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Select {
     /// The learners as training left them.
@@ -64,16 +70,20 @@ pub enum Select {
 /// 10 m and, in 5 of 7 tuning probes, also score better on the paper's own reward; rows v–z:
 /// 0.35 of it met the tracking and CV bar on the most tuning seed-runs). Default 1 each; the
 /// binary's `[train]` default is `g3 = 0.35`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardFactors {
     /// Factor on `reward.g1`.
+    #[schemars(range(min = 0))]
     pub g1: f64,
     /// Factor on `reward.g2`.
+    #[schemars(range(min = 0))]
     pub g2: f64,
     /// Factor on `reward.g3`.
+    #[schemars(range(min = 0))]
     pub g3: f64,
     /// Factor on `reward.c_burned`.
+    #[schemars(range(min = 0))]
     pub c_burned: f64,
 }
 
@@ -131,7 +141,7 @@ pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
 }
 
 /// Reads section `name` as `T`, keys given in the scenario over `base`.
-fn section<T: DeserializeOwned + Serialize>(
+fn section<T: DeserializeOwned + Serialize + schemars::JsonSchema>(
     scenario: &Scenario,
     name: &str,
     base: T,
@@ -143,7 +153,9 @@ fn section<T: DeserializeOwned + Serialize>(
     serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
         let path = e.path().to_string();
         let key = if path == "." { name.to_string() } else { format!("{name}.{path}") };
-        bad(format!("{}: key `{key}`: {}", scenario.origin, e.into_inner().message().trim()))
+        let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or_default();
+        let message = fireswarm_sim::expected::explain(&schema, &path, e.into_inner().message().trim());
+        bad(format!("{}: key `{key}`: {message}", scenario.origin))
     })
 }
 

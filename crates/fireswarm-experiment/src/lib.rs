@@ -34,6 +34,7 @@ pub mod files;
 pub mod fleet_env;
 pub mod frame;
 pub mod input;
+pub mod keys;
 pub mod method;
 pub mod plots;
 pub mod policy;

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -10,7 +11,7 @@ use crate::{
 };
 
 /// One circular ignition.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Ignition {
     /// Centre x, metres from the domain's lower-left corner.
@@ -27,8 +28,8 @@ fn default_radius() -> f64 {
 }
 
 /// One ignition or several (their fronts merge as they grow).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged, expecting = "expected an ignition table { x_m, y_m, radius_m } or an array of such tables")]
 pub enum Ignitions {
     /// `ignition = { x_m = .., y_m = .. }`
     One(Ignition),
@@ -47,7 +48,7 @@ impl Ignitions {
 }
 
 /// How fast the front spreads (SPEC §2).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "model", rename_all = "lowercase", deny_unknown_fields)]
 pub enum SpreadConfig {
     /// The same rate in every direction (paper eq. 3).
@@ -91,7 +92,7 @@ impl Default for SpreadConfig {
 }
 
 /// Unit of the values of an arrival-time raster.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum TimeUnit {
     /// Seconds.
@@ -115,14 +116,17 @@ impl TimeUnit {
 
 /// The `[fire]` section. Either a simulated fire (`nx`, `ny`, `cell_m`, `ignition`, `spread`,
 /// all with defaults) or an imported one (`arrival`, which then sets the grid).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FireConfig {
     /// Grid nodes along x. Default 400.
+    #[schemars(range(min = MIN_NODES, max = MAX_NODES))]
     pub nx: Option<usize>,
     /// Grid nodes along y. Default 400.
+    #[schemars(range(min = MIN_NODES, max = MAX_NODES))]
     pub ny: Option<usize>,
     /// Grid spacing, metres. Default 10.
+    #[schemars(range(min = MIN_CELL_M, max = MAX_CELL_M))]
     pub cell_m: Option<f64>,
     /// Ignition(s). Default: one of radius 50 m at the centre of the domain.
     pub ignition: Option<Ignitions>,
@@ -136,6 +140,7 @@ pub struct FireConfig {
     pub arrival_unit: TimeUnit,
     /// Interval between stored snapshots of `Phi`, seconds. Default 10.
     #[serde(default = "default_snapshot")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub snapshot_s: f64,
     /// Solver settings.
     #[serde(default)]
@@ -195,6 +200,13 @@ impl FireModel {
         }
     }
 }
+
+/// Fewest grid nodes along an axis.
+pub const MIN_NODES: usize = 8;
+/// Most grid nodes along an axis.
+pub const MAX_NODES: usize = 20_000;
+/// Most threads for the band's rate (`fire.numerics.threads`).
+pub const MAX_THREADS: usize = crate::levelset::MAX_THREADS;
 
 /// Smallest grid cell, metres.
 pub const MIN_CELL_M: f64 = 0.01;
@@ -263,10 +275,10 @@ impl FireConfig {
                 ),
             ));
         }
-        if n.threads > 256 {
+        if n.threads > MAX_THREADS {
             return Err(FireError::config(
                 "fire.numerics.threads",
-                format!("must be at most 256, got {}", n.threads),
+                format!("must be at most {MAX_THREADS}, got {}", n.threads),
             ));
         }
         if let Some(path) = &self.arrival {
@@ -311,8 +323,11 @@ impl FireConfig {
         let nx = self.nx.unwrap_or(400);
         let ny = self.ny.unwrap_or(400);
         for (key, v) in [("fire.nx", nx), ("fire.ny", ny)] {
-            if !(8..=20_000).contains(&v) {
-                return Err(FireError::config(key, format!("must be between 8 and 20000, got {v}")));
+            if !(MIN_NODES..=MAX_NODES).contains(&v) {
+                return Err(FireError::config(
+                    key,
+                    format!("must be between {MIN_NODES} and {MAX_NODES}, got {v}"),
+                ));
             }
         }
         let cell_m = finite_positive("fire.cell_m", self.cell_m.unwrap_or(10.0))?;

@@ -23,17 +23,20 @@
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{contour::NodeBox, distance::Redistancer, grid::Grid, rate::rate_of_change, spread::SpreadShape};
 
 /// Numerical settings of the level-set solver.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct NumericsConfig {
     /// Courant number of the sub-step, in (0, 1]. Default 0.5.
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 1))]
     pub cfl: f64,
     /// Steps between two re-distancing passes. Default 10.
+    #[schemars(range(min = 1))]
     pub reinit_every: usize,
     /// Half-width of the band of advanced nodes, in cells. Default 16. It must hold the
     /// front's travel between two rebuilds (at most `cfl * reinit_every` cells) plus the
@@ -44,10 +47,13 @@ pub struct NumericsConfig {
     /// Threads that evaluate the band's rate: 1 (the default: a run of `fireswarm compare`
     /// already keeps every core busy), 0 for one per core, at most 256. Each node's rate
     /// depends on the previous stage alone, so the fire is the same to the bit on any number.
-    /// Two gave 1.06x on the accuracy case, 1.4x on a 3 600 s fire on 2000 x 2000 (README,
-    /// Speed): re-distancing stays on one thread.
+    /// Two gave 1.06x on the accuracy case, 1.4x on a 3 600 s fire on 2000 x 2000 (the performance page): re-distancing stays on one thread.
+    #[schemars(range(max = MAX_THREADS))]
     pub threads: usize,
 }
+
+/// Most threads `NumericsConfig::threads` may ask for.
+pub const MAX_THREADS: usize = 256;
 
 impl Default for NumericsConfig {
     fn default() -> Self {

@@ -1,16 +1,20 @@
 //! Hyper-parameters of DDPG (SPEC §5), every one with its default.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Ornstein–Uhlenbeck exploration noise whose scale decays linearly.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseConfig {
     /// Mean reversion rate per step. Default 0.15.
+    #[schemars(range(min = 0, max = 1))]
     pub theta: f64,
     /// Initial scale, as a fraction of each component's half-range. Default 0.3.
+    #[schemars(range(min = 0))]
     pub sigma_start: f64,
     /// Final scale, same units. Default 0.05.
+    #[schemars(range(min = 0))]
     pub sigma_end: f64,
     /// Environment steps over which the scale goes from start to end. Default 50 000.
     pub decay_steps: usize,
@@ -35,7 +39,7 @@ impl NoiseConfig {
 /// Where every reward is negative, the textbook `zero` makes ending an episode the best thing
 /// an agent can do, and learners learn to leave the domain (issue 8). `absorb` and
 /// `bootstrap` take that way out away in two ways.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum OnTerminal {
     /// No bootstrap after a terminal step (Lillicrap et al. 2016).
@@ -49,7 +53,7 @@ pub enum OnTerminal {
 }
 
 /// How the agents' critics combine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Mixer {
     /// Independent learners: each critic `Q_i(o_i, a_i)` learns its own agent's reward.
@@ -63,29 +67,38 @@ pub enum Mixer {
 
 /// DDPG hyper-parameters. Paper values (§4): gamma 0.99, tau 0.01, learning rates 3e-4,
 /// replay 1e5, batch 64; the rest are ours (README "DDPG").
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgConfig {
     /// Width of the actor's and critic's two hidden layers. Default 64.
+    #[schemars(range(min = 1))]
     pub hidden: usize,
     /// Discount. Default 0.99.
+    #[schemars(range(min = 0, max = 1))]
     pub gamma: f64,
     /// Soft-update rate of the target networks. Default 0.01.
+    #[schemars(range(min = 0, max = 1))]
     pub tau: f64,
     /// Actor learning rate (Adam). Default 3e-4.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub actor_lr: f64,
     /// Critic learning rate (Adam). Default 3e-4.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub critic_lr: f64,
     /// Replay capacity, transitions per agent. Default 100 000.
+    #[schemars(range(min = 1))]
     pub buffer: usize,
     /// Minibatch size per agent. Default 64.
+    #[schemars(range(min = 1))]
     pub batch: usize,
     /// Environment steps of uniformly random actions before learning starts. Default 1000.
     pub warmup_steps: usize,
     /// Gradient updates per environment step once learning has started. Default 1.
+    #[schemars(range(min = 1))]
     pub updates_per_step: usize,
     /// Rewards are multiplied by this before they are stored (learning only; reported rewards
     /// are never scaled). Default 1.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub reward_scale: f64,
     /// Reward added to every agent's reward of a step that terminates the episode (a crash),
     /// for learning only, before scaling. Default 0.
@@ -99,6 +112,7 @@ pub struct DdpgConfig {
     /// 80–90 % of its half-range, and UAVs weaved ±50–100 m across the front). The penalty
     /// keeps the heads in their smooth range unless the critic pays for more; the same idea
     /// as the `action_l2` term of Andrychowicz et al. (2017). Default 0 (the paper's DDPG).
+    #[schemars(range(min = 0))]
     pub preact_l2: f64,
     /// Exploration noise.
     pub noise: NoiseConfig,

@@ -13,12 +13,13 @@
 //! Each client then moves part of the way to the global parameters: `theta <- (1 - tau_g) theta
 //! + tau_g theta_global` ([`blend`]).
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{learner::NamedTensor, spec::ActionSpec};
 
 /// How clients are weighted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Rule {
     /// Proportional to each client's number of samples.
@@ -28,7 +29,7 @@ pub enum Rule {
 }
 
 /// Which parameters are federated, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Scope {
     /// The paper's choice (§3): the actor heads that govern speed, `v_d` and `k_v`.
@@ -77,7 +78,7 @@ impl Scope {
 }
 
 /// What a round period counts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum RoundUnit {
     /// Environment steps.
@@ -87,7 +88,7 @@ pub enum RoundUnit {
 }
 
 /// Federation settings; `--method fedavg|weighted` picks the rule.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FederationConfig {
     /// Weighting rule. Default `weighted`.
@@ -95,12 +96,15 @@ pub struct FederationConfig {
     /// Federated parameters. Default `paper`.
     pub scope: Scope,
     /// A round every this many `round_unit`s. Default 1.
+    #[schemars(range(min = 1))]
     pub round_every: usize,
     /// Unit of `round_every`. Default `episodes`.
     pub round_unit: RoundUnit,
     /// Blend towards the global parameters. Default 0.075 (the paper's).
+    #[schemars(range(min = 0, max = 1))]
     pub tau_g: f64,
     /// Temperature of the `weighted` rule. Default 0.5 (SPEC §6).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub sigma: f64,
 }
 

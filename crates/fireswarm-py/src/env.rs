@@ -8,16 +8,20 @@ use fireswarm_sim::{
 };
 use numpy::{
     ndarray::{Array2, Array3},
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyUntypedArrayMethods,
 };
 use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
 
 use fireswarm_experiment::{LearnConfig, Method};
 
 use crate::{
+    arrays::real_array,
     errors::{from_anyhow, from_sim},
     world::{action_bounds, World},
 };
+
+/// Widest picture `render` draws, pixels.
+pub const MAX_RENDER_WIDTH: usize = 20_000;
 
 /// A scenario and its overrides: what an [`Env`] is made from.
 type Spec = (String, Vec<String>, Option<String>);
@@ -148,15 +152,17 @@ impl Env {
         observations(py, obs, self.env.n_agents(), self.env.obs_dim())
     }
 
-    /// One step with `actions`, `(n_agents, 5)` float64. Returns `(observations, rewards,
+    /// One step with `actions`, `(n_agents, 5)`: any real-valued array (float32, integers,
+    /// strided views), taken as float64; non-finite values are refused. Returns `(observations, rewards,
     /// terminated, truncated, info)`; `info` holds per-agent arrays and the step's `event`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyReadonlyArray2<'py, f64>,
+        actions: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, bool, bool, Bound<'py, PyDict>)>
     {
+        let actions = real_array(actions, "actions")?;
         let n = self.env.n_agents();
         let shape = actions.shape();
         if shape != [n, ACTION_DIM] {
@@ -165,10 +171,9 @@ impl Env {
             )));
         }
         let a = actions.as_array();
-        for (i, row) in a.outer_iter().enumerate() {
-            for (k, v) in row.iter().enumerate() {
-                self.actions[i][k] = *v;
-            }
+        // Logical (row-major) order, whatever the view's strides.
+        for (v, x) in self.actions.iter_mut().flatten().zip(a.iter()) {
+            *v = *x;
         }
         let d = self.env.obs_dim();
         self.env.step(&self.actions).map_err(from_sim)?;
@@ -225,10 +230,24 @@ impl Env {
     }
 
     /// The domain now as an RGB image `(height, width, 3)` uint8: burned area, front, UAVs.
+    /// `width` is 8 to [`MAX_RENDER_WIDTH`] pixels, and the image must fit the memory budget.
     #[pyo3(signature = (width = 400))]
-    fn render<'py>(&self, py: Python<'py>, width: usize) -> Bound<'py, PyArray3<u8>> {
+    fn render<'py>(&self, py: Python<'py>, width: usize) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        if !(8..=MAX_RENDER_WIDTH).contains(&width) {
+            return Err(PyValueError::new_err(format!(
+                "width: must be between 8 and {MAX_RENDER_WIDTH} pixels, got {width}"
+            )));
+        }
+        let g = self.env.fire().grid();
+        let height = (width as f64 * g.height_m() / g.width_m()).ceil().max(1.0);
+        // The picture, and about as much again while it is drawn.
+        fireswarm_sim::budget::check(
+            &format!("a {width}-pixel-wide frame"),
+            2.0 * 3.0 * width as f64 * height,
+        )
+        .map_err(|e| PyValueError::new_err(format!("width: {e}")))?;
         let f = draw_frame(self.env.fire(), self.env.time_s(), self.env.uavs(), width);
-        Array3::from_shape_vec((f.height, f.width, 3), f.rgb).expect("shape").into_pyarray(py)
+        Ok(Array3::from_shape_vec((f.height, f.width, 3), f.rgb).expect("shape").into_pyarray(py))
     }
 
     /// `(x0, y0, width, height)` of the domain, metres.

@@ -9,6 +9,7 @@
 
 use pyo3::prelude::*;
 
+mod arrays;
 mod env;
 mod errors;
 mod federation;

@@ -8,11 +8,11 @@ use std::sync::Arc;
 use fireswarm_sim::{seeds, Action, FireSwarmEnv, ACTION_DIM};
 use numpy::{
     ndarray::{Array2, Array3},
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray3, PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyUntypedArrayMethods,
 };
 use pyo3::{exceptions::PyValueError, prelude::*};
 
-use crate::{errors::from_sim, world::World};
+use crate::{arrays::real_array, errors::from_sim, world::World};
 
 /// `num_envs` copies of one scenario (one fire history shared by all).
 #[pyclass(module = "fireswarm._fireswarm")]
@@ -44,6 +44,18 @@ impl VectorEnv {
     }
 }
 
+/// Bytes one copy plans to hold: the environment (its own state and per-agent buffers, about
+/// `ENV_BYTES_PER_AGENT` per UAV beside its observations), the copy's share of the vector's
+/// buffers, and of one step's output arrays (in Rust and again in NumPy).
+fn copy_bytes(n_agents: usize, obs_dim: usize) -> f64 {
+    const ENV_BYTES_PER_AGENT: f64 = 1024.0;
+    let (n, d) = (n_agents as f64, obs_dim as f64);
+    let env = std::mem::size_of::<FireSwarmEnv>() as f64 + n * (ENV_BYTES_PER_AGENT + 3.0 * 4.0 * d);
+    let vector = n * (4.0 * d + 8.0 * ACTION_DIM as f64) + 6.0 * 8.0;
+    let step = 2.0 * (n * (4.0 * d + 8.0) + 2.0);
+    env + vector + step
+}
+
 #[pymethods]
 impl VectorEnv {
     /// `num_envs` copies of `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
@@ -56,6 +68,11 @@ impl VectorEnv {
         let world = World::load(py, scenario, &overrides)?;
         let env = FireSwarmEnv::new(&world.scenario, Arc::clone(&world.fire));
         let (n, obs_dim) = (env.n_agents(), env.obs_dim());
+        fireswarm_sim::budget::check(
+            &format!("{num_envs} environment copies of {n} UAVs"),
+            num_envs as f64 * copy_bytes(n, obs_dim),
+        )
+        .map_err(|e| PyValueError::new_err(format!("num_envs: {e}")))?;
         Ok(Self {
             envs: vec![env; num_envs],
             n,
@@ -107,7 +124,9 @@ impl VectorEnv {
         Array3::from_shape_vec((self.envs.len(), self.n, self.obs_dim), obs).expect("shape").into_pyarray(py)
     }
 
-    /// Steps every copy with `actions`, `(num_envs, n_agents, 5)` float64. Returns
+    /// Steps every copy with `actions`, `(num_envs, n_agents, 5)`: any real-valued array
+    /// (float32 from a PyTorch policy, integers, strided views), taken as float64; non-finite
+    /// values are refused. Returns
     /// `(observations, rewards, terminated, truncated)`: `(num_envs, n_agents, obs_dim)`
     /// float32, `(num_envs, n_agents)` float64 and two `(num_envs,)` bool arrays. Copies that
     /// ended are reset before returning (see `final_observations`).
@@ -115,13 +134,14 @@ impl VectorEnv {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyReadonlyArray3<'py, f64>,
+        actions: &Bound<'py, PyAny>,
     ) -> PyResult<(
         Bound<'py, PyArray3<f32>>,
         Bound<'py, PyArray2<f64>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
     )> {
+        let actions = real_array(actions, "actions")?;
         let (m, n, d) = (self.envs.len(), self.n, self.obs_dim);
         if !self.started {
             return Err(PyValueError::new_err("step before reset: call reset(seed) first"));
@@ -132,7 +152,13 @@ impl VectorEnv {
                 actions.shape()
             )));
         }
-        let a = actions.as_slice().map_err(|e| PyValueError::new_err(format!("actions: {e}")))?;
+        // Logical (row-major) order, whatever the view's strides: a contiguous array is read
+        // in place, any other is copied once.
+        let view = actions.as_array();
+        let a: std::borrow::Cow<'_, [f64]> = match view.as_slice() {
+            Some(a) => a.into(),
+            None => view.iter().copied().collect::<Vec<f64>>().into(),
+        };
         let mut obs = vec![0.0f32; m * n * d];
         let mut rewards = vec![0.0f64; m * n];
         let mut terminated = vec![false; m];

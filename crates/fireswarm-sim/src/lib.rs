@@ -27,6 +27,7 @@ pub mod avoid;
 pub mod budget;
 pub mod env;
 pub mod error;
+pub mod expected;
 pub mod metrics;
 pub mod policy;
 pub mod rollout;

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use fireswarm_fire::{FireConfig, FireHistory, FireModel};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{error::SimError, uav::UavConfig};
@@ -18,10 +19,11 @@ pub const BUILTINS: &[(&str, &str)] = &[
 ];
 
 /// Where the fleet starts at `reset`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FleetConfig {
     /// Number of UAVs. Default 3.
+    #[schemars(range(min = 1, max = MAX_UAVS))]
     pub n_uavs: usize,
     /// Centre of the starting line, x, metres. Default 1400.
     pub start_x_m: f64,
@@ -32,9 +34,11 @@ pub struct FleetConfig {
     /// Initial speed, m/s. Default 18.
     pub speed_mps: f64,
     /// Spacing along the starting line (perpendicular to the heading), metres. Default 60.
+    #[schemars(range(min = 0, max = MAX_DISTANCE_M))]
     pub spacing_m: f64,
     /// Uniform random offset of each start position in x and y, metres, drawn at `reset`
     /// from the episode seed. Default 20.
+    #[schemars(range(min = 0, max = MAX_DISTANCE_M))]
     pub jitter_m: f64,
 }
 
@@ -53,8 +57,8 @@ impl Default for FleetConfig {
 }
 
 /// The desired neighbour spacing `d_des`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged, expecting = "expected a spacing in metres (a number), \"coverage\" or \"chord\"")]
 pub enum DesiredSpacing {
     /// A fixed distance, metres.
     Fixed(f64),
@@ -63,7 +67,7 @@ pub enum DesiredSpacing {
 }
 
 /// Named spacing rules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum SpacingRule {
     /// The chord of an equal N-partition of the current front: `2 R_eq sin(π/N)`,
@@ -77,7 +81,7 @@ pub enum SpacingRule {
 }
 
 /// Optional observation features (SPEC §4: off by default).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ObsFeature {
     /// `Phi` at the UAV as `sign(Phi) ln(1 + |Phi| / 25 m)` (see `env::PHI_OBS_SCALE_M`).
@@ -98,7 +102,7 @@ pub enum ObsFeature {
 }
 
 /// The frame of the heading correction `(a0, a1)` of the action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ActionFrame {
     /// World axes, as in paper eq. 9: `phi_d = atan2(U T_y + a1, U T_x + a0)`.
@@ -112,7 +116,7 @@ pub enum ActionFrame {
 
 /// What a pair of UAVs closer than `d_collision_m` does (SPEC §4: the paper has no collision
 /// rule).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum CollisionRule {
     /// A near miss: counted and reported, the episode goes on.
@@ -122,7 +126,7 @@ pub enum CollisionRule {
 }
 
 /// How hard the safety shield (`env.shield_m`) acts (`shield::shield_push`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ShieldRule {
     /// The push grows linearly from 0 at the radius to its full strength at contact; the
@@ -136,21 +140,26 @@ pub enum ShieldRule {
 }
 
 /// The environment (SPEC §4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
     /// Length of one environment step (one action), seconds. Default 1.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub dt_s: f64,
     /// Integration sub-steps per environment step (the controller runs at each). Default 2.
+    #[schemars(range(min = 1, max = MAX_SUBSTEPS))]
     pub substeps: usize,
     /// Fire time at which episodes start, seconds after ignition. Default 300.
+    #[schemars(range(min = 0))]
     pub start_s: f64,
     /// Episode length, seconds (then truncated). Default 600.
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = MAX_DURATION_S))]
     pub duration_s: f64,
     /// Desired neighbour spacing: metres, or `"coverage"`. Default 100.
     pub d_des: DesiredSpacing,
     /// Two UAVs closer than this are a near miss (counted in every episode's metrics), metres.
     /// Default 5.
+    #[schemars(range(min = 0))]
     pub d_collision_m: f64,
     /// What a near miss does: `"count"` (default) or `"terminate"` the episode.
     pub on_collision: CollisionRule,
@@ -160,6 +169,7 @@ pub struct EnvConfig {
     /// pushes a UAV's speed set-point away from it along the front and, when one overtakes
     /// another, the one behind outward (`shield::shield_push`), whatever the policy. Not in the
     /// paper; 0 turns it off. Default 0.
+    #[schemars(range(min = 0))]
     pub shield_m: f64,
     /// How hard the shield acts: `"push"` (default) or `"firm"` (`ShieldRule`).
     pub shield_rule: ShieldRule,
@@ -167,13 +177,16 @@ pub struct EnvConfig {
     /// `-clamp(Phi / track_prior_m, -1, 1) n` (`env::tracking_pull`), is added to every
     /// heading correction, so that a policy that outputs nothing tracks like the controller
     /// and a learner learns a residual on it. Not in the paper; 0 turns it off. Default 0.
+    #[schemars(range(min = 0))]
     pub track_prior_m: f64,
     /// Collision avoidance look-ahead, seconds: before each step every UAV's commands are
     /// flown this far ahead, and a pair predicted to come closer than `avoid_floor_m` gets
     /// evasive commands (`avoid::Avoidance`), whatever the policy. Not in the paper; 0 turns it
     /// off. Default 0.
+    #[schemars(range(min = 0, max = MAX_AVOID_HORIZON_S))]
     pub avoid_horizon_s: f64,
     /// Predicted separation the avoidance keeps, metres. Default 15.
+    #[schemars(range(min = 0))]
     pub avoid_floor_m: f64,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
@@ -213,16 +226,20 @@ impl EnvConfig {
 }
 
 /// Reward weights of paper eq. 10 (SPEC §4), in the paper's units: distances in metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
     /// Weight of `|Phi|`, per metre. Default 20.
+    #[schemars(range(min = 0))]
     pub g1: f64,
     /// Weight of the heading and speed tracking error. Default 20.
+    #[schemars(range(min = 0))]
     pub g2: f64,
     /// Weight of the spacing error `sum_{j in N_i} |d_ij - d_des|`, per metre. Default 20.
+    #[schemars(range(min = 0))]
     pub g3: f64,
     /// Penalty for a step over burned ground. Default 100.
+    #[schemars(range(min = 0))]
     pub c_burned: f64,
 }
 
@@ -233,15 +250,18 @@ impl Default for RewardConfig {
 }
 
 /// Evaluation episodes and their metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvalConfig {
     /// Evaluation episodes per run. Default 5.
+    #[schemars(range(min = 1))]
     pub episodes: usize,
     /// Fraction of the episode, at its end, over which spacing and tracking are averaged.
     /// Default 0.1 (SPEC §4).
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 1))]
     pub window_fraction: f64,
     /// A front point counts as covered when a UAV is this close, metres. Default 100.
+    #[schemars(range(min = 0))]
     pub coverage_radius_m: f64,
 }
 
@@ -252,17 +272,20 @@ impl Default for EvalConfig {
 }
 
 /// Gains of the non-learning geometric controller.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GeometricConfig {
     /// Distance from the front at which the steering correction saturates, metres.
     /// Default 50.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub track_scale_m: f64,
     /// Speed change per unit of spacing error, as a fraction of the speed range. Default 1.
+    #[schemars(range(min = 0))]
     pub spacing_gain: f64,
     /// Any other UAV closer than this repels (heading and speed), whether a neighbour or not:
     /// the spacing term alone only keeps index neighbours apart, and a large fleet arriving at
     /// one point of the front would collide. Metres. Default 40.
+    #[schemars(range(min = 0))]
     pub separation_m: f64,
 }
 
@@ -273,7 +296,7 @@ impl Default for GeometricConfig {
 }
 
 /// A scenario file: every section optional.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioConfig {
     /// Name used in run folders and reports. Default: the file stem.
@@ -303,12 +326,15 @@ pub struct ScenarioConfig {
     /// Learner sections (`[ddpg]`, `[train]`, ...), kept as written: this crate does not
     /// learn, the programs that do read and validate them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(skip)]
     pub ddpg: Option<toml::Table>,
     /// See `ddpg`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(skip)]
     pub train: Option<toml::Table>,
     /// See `ddpg`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(skip)]
     pub federation: Option<toml::Table>,
 }
 
@@ -387,10 +413,9 @@ impl Scenario {
         let mut config: ScenarioConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let key = e.path().to_string();
-                bad(
-                    if key == "." { "(top level)" } else { &key },
-                    e.into_inner().message().trim().to_string(),
-                )
+                let schema = serde_json::to_value(schemars::schema_for!(ScenarioConfig)).unwrap_or_default();
+                let message = crate::expected::explain(&schema, &key, e.into_inner().message().trim());
+                bad(if key == "." { "(top level)" } else { &key }, message)
             })?;
         let fire = config.fire.validate(base_dir).map_err(|e| match e {
             fireswarm_fire::FireError::Config { key, reason } => bad(&key, reason),
@@ -486,8 +511,8 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
         return Err(("uav.gain_min", format!("must be in [0, 1), got {}", u.gain_min)));
     }
     let f = &c.fleet;
-    if !(1..=10_000).contains(&f.n_uavs) {
-        return Err(("fleet.n_uavs", format!("must be between 1 and 10000, got {}", f.n_uavs)));
+    if !(1..=MAX_UAVS).contains(&f.n_uavs) {
+        return Err(("fleet.n_uavs", format!("must be between 1 and {MAX_UAVS}, got {}", f.n_uavs)));
     }
     let grid = fire.grid();
     if !f.start_x_m.is_finite() || !f.start_y_m.is_finite() || !grid.contains(f.start_x_m, f.start_y_m) {
@@ -539,6 +564,11 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     if let DesiredSpacing::Fixed(d) = e.d_des {
         if !(d.is_finite() && (1.0..=MAX_DISTANCE_M).contains(&d)) {
             return Err(("env.d_des", format!("must be between 1 and {MAX_DISTANCE_M:e} m, got {d}")));
+        }
+    }
+    for (k, feature) in e.extra_obs.iter().enumerate() {
+        if e.extra_obs[..k].contains(feature) {
+            return Err(("env.extra_obs", format!("lists {} twice", toml_name(feature))));
         }
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
@@ -612,6 +642,13 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     Ok(())
 }
 
+/// A value as a scenario file writes it (`"front_heading"` for `ObsFeature::FrontHeading`).
+fn toml_name<T: Serialize>(value: &T) -> String {
+    toml::Value::try_from(value).map_or_else(|_| "?".into(), |v| v.to_string())
+}
+
+/// Largest fleet.
+pub const MAX_UAVS: usize = 10_000;
 /// Largest distance setting (`env.d_des`, fleet spacing and jitter), metres.
 pub const MAX_DISTANCE_M: f64 = 1e6;
 /// Longest episode, seconds.

@@ -1,28 +1,35 @@
 //! Fixed-wing UAVs as saturated unicycles (paper eq. 1) with the proportional low-level
 //! controller of paper eq. 6 (SPEC §3).
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Limits and planner constants shared by every UAV of a fleet.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct UavConfig {
     /// Slowest airspeed, m/s (> 0: a fixed wing stalls). Default 12.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub v_min_mps: f64,
     /// Fastest airspeed, m/s. Default 25.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub v_max_mps: f64,
     /// Largest |acceleration|, m/s². Default 2.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub a_max_mps2: f64,
     /// Largest |turn rate|, rad/s. Default 0.5 (a 36 m turn radius at 18 m/s).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub omega_max_radps: f64,
     /// `U` of paper eq. 9, `phi_d = atan2(U T_y + a1, U T_x + a0)`: the weight of the front
     /// tangent against the heading corrections in [-1, 1]. The paper uses the spread rate of
     /// its Table 1. Default 1.33.
+    #[schemars(range(min = 0))]
     pub tangent_weight: f64,
     /// Smallest controller gain, 1/s: the action's `K_phi` and `K_v` in [0, 1] are mapped
     /// onto `[gain_min, 1]` (SPEC §4 allows a documented lower bound). A gain of 0 leaves a UAV
     /// unable to turn or change speed; learned `K_phi` collapsing toward 0 was seen before
     /// collisions (issue 8). Default 0.2: a 90° heading error still turns at 0.31 rad/s.
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 1))]
     pub gain_min: f64,
 }
 

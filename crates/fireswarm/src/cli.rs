@@ -23,6 +23,9 @@ pub enum Command {
     Fire(FireArgs),
     /// Validate a scenario file (every command does this first).
     Check(CheckArgs),
+    /// Print (or write) the reference of every scenario key: type, unit, default, range,
+    /// meaning, generated from the config types.
+    Keys(KeysArgs),
     /// Redraw the plots of a run folder from its files.
     Plot(PlotArgs),
     /// Re-evaluate a saved run (its scenario and the learners it evaluated); writes DIR/eval.json.
@@ -214,6 +217,14 @@ pub struct ReplayArgs {
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `fireswarm keys`.
+#[derive(Debug, Args)]
+pub struct KeysArgs {
+    /// Write the page here (through a temporary file and a rename) instead of printing it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `fireswarm plot`.

@@ -4,6 +4,7 @@ mod check;
 pub mod compare;
 mod eval;
 mod fire;
+mod keys;
 mod plot;
 mod replay;
 mod run;
@@ -18,6 +19,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(a) => run::run(a),
         Command::Fire(a) => fire::run(a),
         Command::Check(a) => check::run(a),
+        Command::Keys(a) => keys::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Compare(a) => compare::run(a),
