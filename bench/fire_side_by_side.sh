@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The fire solver's accuracy case and pyretechnics' same-size case, one after the other on
-# the same core, in one go (README, Speed): `bash bench/fire_side_by_side.sh`.
+# the same core, in one go (docs/performance.md): `bash bench/fire_side_by_side.sh`.
 # pyretechnics goes into target/pyre (pinned) unless PYRE_PYTHON names a Python that has it.
 set -euo pipefail
 cd "$(dirname "$0")/.."

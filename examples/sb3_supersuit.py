@@ -1,7 +1,7 @@
 """Train one shared SB3 policy for every UAV (parameter sharing) through SuperSuit, then fly it
 once without noise and compare it with the geometric controller on the same seed.
 
-    target/py/bin/python examples/sb3_supersuit.py --timesteps 200000   # README "Python"
+    target/py/bin/python examples/sb3_supersuit.py --timesteps 200000   # docs/python.md
 
 SuperSuit turns the PettingZoo ``ParallelEnv`` into a vector env whose "environments" are the
 UAVs; SB3's PPO trains on it like on a single-agent task. Any SB3 algorithm for Box actions

@@ -2,7 +2,7 @@
 parameters, a centralised critic) on fireswarm's PettingZoo environment, through TorchRL's
 ``PettingZooWrapper``.
 
-    target/py/bin/python examples/torchrl_mappo.py --frames 200000   # README "Python"
+    target/py/bin/python examples/torchrl_mappo.py --frames 200000   # docs/python.md
 
 The wrapper groups the UAVs as ``"uav"``: observations ``(batch, n_agents, obs_dim)``, actions
 ``(batch, n_agents, 5)``. Rewards are scaled by ``--reward-scale`` for the value head (the

@@ -2,7 +2,7 @@
 
 For every tensor (agent axis first), the mean distance between two agents' copies divided by
 the mean norm of a copy: 0 when every UAV holds the same values, about 1.41 (the square root
-of 2) for independent draws. README "Federation ablations" reads it for the federated heads
+of 2) for independent draws. docs/results.md, "Federation ablations", reads it for the federated heads
 (`v_d`, `k_v`), the others, and the hidden layers. Standard library only.
 
     python3 scripts/checkpoint_spread.py RUN_OR_COMPARISON [...]

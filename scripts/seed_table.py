@@ -1,4 +1,4 @@
-"""Per-seed figures of a `fireswarm compare` folder: what README's "Per seed" lines and the
+"""Per-seed figures of a `fireswarm compare` folder: what the "Per seed" lines of docs/results.md and the
 ablation table's weight columns read.
 
 One line per run (`<variant>-<method>-seed<k>`): tracking error, spacing CV, average episode

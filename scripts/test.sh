@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every test of the project (README "Quick start"; CI runs this after fmt and clippy):
+# Every test of the project (README.md "Quick start"; CI runs this after fmt and clippy):
 # 1. the Rust workspace's tests;
 # 2. the Python package built from this checkout into the virtual environment target/py
 #    (pinned versions, python/requirements.txt) and its tests, the federated run on Flower

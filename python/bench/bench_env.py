@@ -1,4 +1,4 @@
-"""Agent-steps per second from Python, random actions (README "Speed"):
+"""Agent-steps per second from Python, random actions (docs/performance.md):
 
     target/py/bin/python python/bench/bench_env.py [--seconds 5]
 
@@ -6,7 +6,7 @@
 - ``parallel_env``: PettingZoo dicts, one step of one environment per call.
 
 Both for paper-5uav as built in (shield and collision avoidance on) and as the paper's
-environment (``--set``s that README "Tuning" lists). Actions are uniform in each component's
+environment (``--set``s that docs/tuning-log.md lists). Actions are uniform in each component's
 range, drawn ahead in a pool of 64 batches so that numpy's generator is not what is timed.
 One thread: the environment runs on one core.
 """

@@ -1,4 +1,4 @@
-"""What flying across processes costs (README "Federation across processes"):
+"""What flying across processes costs (docs/flower.md):
 
     target/py/bin/python python/bench/bench_federated.py [--episodes 6]
 

@@ -144,7 +144,7 @@ class ParallelEnv(_PettingZooParallelEnv):
         return observations, reward, terms, truncs, infos
 
     def episode_metrics(self) -> dict[str, Any]:
-        """The episode's metrics so far, computed as evaluation computes them (README
+        """The episode's metrics so far, computed as evaluation computes them (docs/environment.md,
         "Metrics"): ``tracking_error_m`` and ``spacing_cv`` over the episode's last
         ``eval.window_fraction``, ``near_misses``, ``min_separation_m``, ``coverage``, ..."""
         return json.loads(self._env.episode_metrics_json())

@@ -8,7 +8,7 @@ another node (``max_retries``); a run is written only once its task has returned
 attempt leaves nothing behind and no run is counted twice. A run that fails with an error
 (bad input, say) is not retried: the comparison reports it.
 
-Cluster (README "Sweeps on Ray"): ``ray start --head`` on one host, ``ray start --address
+Cluster (docs/python.md, "Sweeps on Ray"): ``ray start --head`` on one host, ``ray start --address
 HEAD:6379`` on the others, the package installed on every host, then
 ``fireswarm.compare(..., engine="ray", address="auto")`` on the head (or ``python -m
 fireswarm compare ... --engine ray``).

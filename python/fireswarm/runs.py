@@ -1,6 +1,6 @@
 """Runs and comparisons from Python, made by the same Rust code as ``fireswarm run`` and
 ``fireswarm compare``, and run folders read back: the summary as a dict, ``metrics.csv`` and
-``trajectories.csv`` as numpy columns (README "Run folders")."""
+``trajectories.csv`` as numpy columns (docs/getting-started.md, "The run folder")."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ use fireswarm_learn::{ActionSpec, DdpgConfig, GemmDdpg};
 use fireswarm_sim::ACTION_HEADS;
 
 /// The DDPG implementation every run trains: host buffers and direct gemm calls, equal to the
-/// bit to the candle reference backend (`fireswarm_learn::CandleDdpg`) and faster (README "Speed").
+/// bit to the candle reference backend (`fireswarm_learn::CandleDdpg`) and faster (docs/performance.md).
 pub type Learner = GemmDdpg;
 
 /// Fresh learners for `n_agents` UAVs observing `obs_dim` numbers each, networks initialised

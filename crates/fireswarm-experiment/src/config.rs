@@ -12,7 +12,7 @@ use crate::{input::bad, Method};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainConfig {
-    /// Training episodes (`--episodes` overrides). Default 200 (README "Tuning").
+    /// Training episodes (`--episodes` overrides). Default 200 (docs/tuning-log.md).
     #[schemars(range(min = 1))]
     pub episodes: usize,
     /// Episodes between two checkpoints (one is always written at the end). Default 25.
@@ -22,7 +22,7 @@ pub struct TrainConfig {
     /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
     pub reward_factors: RewardFactors,
     /// Which learners the run evaluates: those that did best on validation episodes during
-    /// training, or the last ones. Default `validation` (README "Tuning", rows s).
+    /// training, or the last ones. Default `validation` (docs/tuning-log.md, rows s).
     pub select: Select,
     /// With `select = "validation"`: episodes between two validations. Default 5.
     #[schemars(range(min = 1))]
@@ -65,7 +65,7 @@ pub enum Select {
     Validation,
 }
 
-/// Factors on the weights of paper eq. 10 for learning only (README "Tuning": trained on
+/// Factors on the weights of paper eq. 10 for learning only (docs/tuning-log.md: trained on
 /// the paper's γ3 the learners settle 35–50 m off the front; on half of it they track to about
 /// 10 m and, in 5 of 7 tuning probes, also score better on the paper's own reward; rows v–z:
 /// 0.35 of it met the tracking and CV bar on the most tuning seed-runs). Default 1 each; the
@@ -126,7 +126,7 @@ pub struct LearnConfig {
 }
 
 /// The `[ddpg]` defaults for fireswarm: those of `DdpgConfig` (the paper's), except the
-/// learning-only settings the tuning chose (README "Tuning"). The paper's rewards, in metres,
+/// learning-only settings the tuning chose (docs/tuning-log.md). The paper's rewards, in metres,
 /// are thousands per step while the fleet spreads out: scaled they stay near the unit range
 /// the networks start in. Reported rewards are never changed.
 pub fn fireswarm_ddpg_defaults() -> DdpgConfig {

@@ -20,7 +20,7 @@ pub fn fire_history(scenario: &Scenario, quiet: bool) -> Arc<FireHistory> {
     Arc::new(fire)
 }
 
-/// Means over evaluation episodes (SPEC §4 metrics; see README "Metrics").
+/// Means over evaluation episodes (SPEC §4 metrics; see docs/environment.md, "Metrics").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalSummary {
     /// Mean neighbour spacing, metres.

@@ -1,6 +1,6 @@
 //! One run, from its request to its folder: the scenario with its overrides, the method's
 //! learner sections checked and resolved, training, evaluation, and every file of the run
-//! folder written atomically (README "Run folders"). `fireswarm run` is a thin front end.
+//! folder written atomically (docs/getting-started.md, "The run folder"). `fireswarm run` is a thin front end.
 
 use std::{
     path::{Path, PathBuf},

@@ -1,4 +1,4 @@
-//! The names of the files in run and comparison folders, in one place (README "Run folders").
+//! The names of the files in run and comparison folders, in one place (docs/getting-started.md, "The run folder").
 
 /// The resolved scenario, every default written out (written first).
 pub const CONFIG: &str = "config.toml";

@@ -112,14 +112,8 @@ pub fn reference_markdown() -> anyhow::Result<String> {
         md.push_str(&format!("\n## {title}\n\n{}\n\n", section.about));
         md.push_str("| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n");
         for k in section.keys {
-            let cell = |s: &str| if s.is_empty() { "—".to_string() } else { s.replace('|', "\\|") };
-            let code = |s: &str| {
-                if s.is_empty() {
-                    "—".to_string()
-                } else {
-                    format!("`{}`", s.replace('|', "\\|"))
-                }
-            };
+            let cell = |s: &str| if s.is_empty() { "—".to_string() } else { table_cell(s) };
+            let code = |s: &str| if s.is_empty() { "—".to_string() } else { table_cell(&format!("`{s}`")) };
             let with = if k.variant.is_empty() { String::new() } else { format!(" (with `{}`)", k.variant) };
             md.push_str(&format!(
                 "| `{}`{with} | {} | {} | {} | {} | {} |\n",
@@ -133,6 +127,25 @@ pub fn reference_markdown() -> anyhow::Result<String> {
         }
     }
     Ok(md)
+}
+
+/// `text` made safe for a Markdown table cell: a code span holding a `|` (which would split the
+/// cell, and which GitHub and MkDocs unescape differently inside code) becomes an HTML `<code>`
+/// element with the bar as an entity; a bare `|` is escaped.
+fn table_cell(text: &str) -> String {
+    let mut out = String::new();
+    for (i, piece) in text.split('`').enumerate() {
+        if i % 2 == 1 && piece.contains('|') {
+            let html =
+                piece.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('|', "&#124;");
+            out.push_str(&format!("<code>{html}</code>"));
+        } else if i % 2 == 1 {
+            out.push_str(&format!("`{piece}`"));
+        } else {
+            out.push_str(&piece.replace('|', "\\|"));
+        }
+    }
+    out
 }
 
 /// Writes the page to `path` through a temporary file and a rename.
@@ -414,6 +427,15 @@ mod tests {
         assert_eq!(strip_defaults("Discount. Default 0.99."), "Discount.");
         assert_eq!(strip_defaults("Rate (e.g. 1.5 m/s). Default 1. More."), "Rate (e.g. 1.5 m/s). More.");
         assert_eq!(strip_defaults("Uses `a.b`. Default `zero`."), "Uses `a.b`.");
+    }
+
+    #[test]
+    fn bars_in_table_cells_neither_split_them_nor_show_a_backslash() {
+        assert_eq!(
+            table_cell("Weight of `|Phi|`, per metre."),
+            "Weight of <code>&#124;Phi&#124;</code>, per metre."
+        );
+        assert_eq!(table_cell("Largest |a|, `x`."), "Largest \\|a\\|, `x`.");
     }
 
     #[test]

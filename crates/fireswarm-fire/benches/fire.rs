@@ -2,7 +2,7 @@
 //! and the same fire on a 2000 x 2000 grid (20 km at 10 m), on one core and on two
 //! (`fire.numerics.threads = 2`: the same fire to the bit).
 //! `cargo bench -p fireswarm-fire --bench fire` (peak memory: the `fire_case` example under
-//! `/usr/bin/time`, README "Speed").
+//! `/usr/bin/time`, docs/performance.md).
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};

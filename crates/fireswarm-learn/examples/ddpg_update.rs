@@ -1,4 +1,4 @@
-//! DDPG updates for profilers (callgrind counts their instructions; README "Speed"):
+//! DDPG updates for profilers (callgrind counts their instructions; docs/performance.md):
 //! `cargo build --release -p fireswarm-learn --example ddpg_update &&
 //! valgrind --tool=callgrind target/release/examples/ddpg_update gemm 5 110`
 //! runs 110 updates of 5 stacked agents on the `gemm` (or `candle`) backend at the bench's

@@ -66,7 +66,7 @@ pub enum Mixer {
 }
 
 /// DDPG hyper-parameters. Paper values (§4): gamma 0.99, tau 0.01, learning rates 3e-4,
-/// replay 1e5, batch 64; the rest are ours (README "DDPG").
+/// replay 1e5, batch 64; the rest are ours (docs/training.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgConfig {

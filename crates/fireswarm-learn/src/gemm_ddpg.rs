@@ -5,7 +5,7 @@
 //!
 //! Why: on networks this small, candle's cost per operation (a tensor allocated, shapes and
 //! layouts checked, the heads fused and split again around every Adam step) was about a third
-//! of an update (README "Speed").
+//! of an update (docs/performance.md).
 
 use crate::{
     config::{DdpgConfig, Mixer},

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{builder::PossibleValue, Args, Parser, Subcommand, ValueEnum};
 use fireswarm_experiment::Method;
 
-/// Multi-UAV wildfire-front tracking (FL-DDPG system; see README.md).
+/// Multi-UAV wildfire-front tracking (FL-DDPG system; see README.md and docs/).
 #[derive(Debug, Parser)]
 #[command(name = "fireswarm", version, about)]
 pub struct Cli {

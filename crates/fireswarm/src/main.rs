@@ -13,7 +13,7 @@ use clap::Parser;
 
 /// mimalloc keeps small freed blocks where glibc's allocator hands them back to the system and
 /// faults them in again: that mattered when training allocated a candle tensor per operation
-/// (README "Speed"); `GemmDdpg` keeps its buffers, and the candle reference still allocates.
+/// (docs/performance.md); `GemmDdpg` keeps its buffers, and the candle reference still allocates.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

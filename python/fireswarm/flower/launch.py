@@ -5,7 +5,7 @@ UAV, then ``flwr run``; everything is stopped at the end, or on the first failur
 
 Everything lives in the work folder (default ``OUT.flower/`` beside the run folder):
 ``certs/``, ``keys/``, ``flwr-home/`` (the Flower CLI's config), ``nodes/uav_K/`` (each
-node's checkpoint) and ``logs/`` (one log per process). Several hosts: README.md.
+node's checkpoint) and ``logs/`` (one log per process). Several hosts: docs/flower.md.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 //! `fireswarm run`: fly evaluation episodes with a method and write a run folder
-//! (`fireswarm_experiment::Experiment`; README "Run folders").
+//! (`fireswarm_experiment::Experiment`; docs/getting-started.md, "The run folder").
 
 use fireswarm_experiment::{Experiment, RunRequest};
 
