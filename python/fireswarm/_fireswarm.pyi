@@ -1,19 +1,28 @@
 """Type stubs of the Rust extension module (crates/fireswarm-py)."""
 
 import os
-from typing import Any, Callable
+from typing import Any, Callable, final
+
+from typing_extensions import Self
+
+__all__ = [
+    "__version__", "Env", "VectorEnv", "UavLearner", "WorldServer", "WorldLink", "read_checkpoint",
+    "evaluate_learners", "run", "compare", "replay", "builtin_scenarios", "derive_seed", "aggregate",
+    "blend", "log_weights", "scope_includes",
+]
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
+@final
 class Env:
     """One environment, one episode at a time, arrays per agent."""
 
-    def __init__(
-        self, scenario: str = "paper-5uav", overrides: list[str] = ..., training_for: str | None = None
-    ) -> None: ...
+    def __new__(
+        cls, scenario: str = "paper-5uav", overrides: list[str] = ..., training_for: str | None = None
+    ) -> Self: ...
     @property
     def name(self) -> str: ...
     @property
@@ -42,10 +51,12 @@ class Env:
     def render(self, width: int = 400) -> npt.NDArray[np.uint8]: ...
     def domain(self) -> tuple[float, float, float, float]: ...
 
+@final
 class VectorEnv:
     """`num_envs` copies of one scenario stepped as one array, with auto-reset."""
 
-    def __init__(self, scenario: str = "paper-5uav", num_envs: int = 16, overrides: list[str] = ...) -> None: ...
+    def __new__(
+        cls, scenario: str = "paper-5uav", num_envs: int = 16, overrides: list[str] = ...) -> Self: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -97,12 +108,14 @@ def aggregate(
 ) -> tuple[dict[str, npt.NDArray[np.float32]] | None, dict[str, Any]]: ...
 def blend(local: npt.NDArray[np.float32], global_: npt.NDArray[np.float32], tau_g: float) -> npt.NDArray[np.float32]: ...
 
+@final
 class UavLearner:
     """One UAV's DDPG learner of a `fireswarm run` team, trained on its own. It keeps its last
     parameters: `train.select` is `"last"` unless the overrides name it (`"validation"` is
     refused: learners trained apart never fly as a team before the end)."""
 
-    def __init__(self, scenario: str, method: str, seed: int, agent: int, overrides: list[str] = ...) -> None: ...
+    def __new__(
+        cls, scenario: str, method: str, seed: int, agent: int, overrides: list[str] = ...) -> Self: ...
     @property
     def env_steps(self) -> int: ...
     @property
@@ -127,12 +140,13 @@ class UavLearner:
     def save(self, path: str | os.PathLike[str]) -> None: ...
     def load(self, path: str | os.PathLike[str]) -> None: ...
 
+@final
 class WorldServer:
     """The world of a federated run across processes: the fleet stepped in lock-step, served
     to UAV nodes over gRPC."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scenario: str,
         method: str,
         seed: int,
@@ -142,7 +156,7 @@ class WorldServer:
         step_timeout_s: float = 5.0,
         join_timeout_s: float = 60.0,
         log: str | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def address(self) -> str: ...
     def describe_json(self) -> str: ...
@@ -150,10 +164,12 @@ class WorldServer:
     def wait(self, timeout_s: float | None = None) -> bool: ...
     def stop(self) -> None: ...
 
+@final
 class WorldLink:
     """One UAV node's link to a world."""
 
-    def __init__(self, address: str, agent: int, connect_timeout_s: float = 30.0) -> None: ...
+    def __new__(
+        cls, address: str, agent: int, connect_timeout_s: float = 30.0) -> Self: ...
     @property
     def n_agents(self) -> int: ...
     @property

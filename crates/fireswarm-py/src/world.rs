@@ -34,6 +34,9 @@ impl World {
     /// computed without the GIL, or taken from a live environment of the same fire.
     pub fn load(py: Python<'_>, scenario: &str, overrides: &[String]) -> PyResult<Self> {
         let scenario = fireswarm_experiment::input::scenario(scenario, overrides).map_err(from_anyhow)?;
+        // The learner sections too, as every command of the CLI checks them whatever the method:
+        // a bad `[ddpg]` key given to an environment is refused here, not when a learner reads it.
+        fireswarm_experiment::LearnConfig::read(&scenario).map_err(from_anyhow)?;
         // The fire depends on its section and the snapshot times alone.
         let key = format!(
             "{}\n{:?}",
