@@ -1,10 +1,10 @@
 //! # fireswarm-py
 //!
 //! The `fireswarm._fireswarm` extension module behind the `fireswarm` Python package
-//! (`python/fireswarm`): the environment of one episode at a time ([`env::Env`], which the
+//! (`python/fireswarm`): the environment of one episode at a time (`env::Env`, which the
 //! PettingZoo `ParallelEnv` wraps), many environments stepped as one array
-//! ([`vector::VectorEnv`]), whole runs and comparisons ([`runs`]), and the federation
-//! server's maths ([`federation`]). Every number comes
+//! (`vector::VectorEnv`), whole runs and comparisons (`runs`), and the federation
+//! server's maths (`federation`). Every number comes
 //! from the same Rust code as the command line; nothing is re-implemented here.
 
 use pyo3::prelude::*;

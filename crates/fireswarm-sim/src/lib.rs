@@ -2,7 +2,7 @@
 //!
 //! Fixed-wing UAVs tracking a wildfire front (SPEC §3–4): saturated unicycles with the
 //! paper's two-layer controller ([`uav`]), scenario files ([`scenario`]), the multi-agent
-//! environment with a PettingZoo-style parallel API ([`env`]), policies including the
+//! environment with a PettingZoo-style parallel API ([`mod@env`]), policies including the
 //! geometric controller ([`policy`]), episode metrics ([`metrics`]) and rollouts
 //! ([`rollout`]).
 //!

@@ -96,7 +96,7 @@ pub struct RunArgs {
     /// configuration must be the same).
     #[arg(long)]
     pub resume: bool,
-    /// Run folder. Default: runs/<scenario>-<method>-seed<seed>. An existing run folder is
+    /// Run folder. Default: `runs/<scenario>-<method>-seed<seed>`. An existing run folder is
     /// replaced; any other existing, non-empty folder is refused.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -129,7 +129,7 @@ pub struct CompareArgs {
     /// g99:ddpg.gamma=0.99`. `NAME:` alone is the scenario as it is.
     #[arg(long = "variant", value_name = "NAME:KEY=VALUE;...")]
     pub variants: Vec<String>,
-    /// Output folder (results.json, results.md, plots, runs/). Default: runs/compare-<scenario>.
+    /// Output folder (results.json, results.md, plots, runs/). Default: `runs/compare-<scenario>`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Continue a killed comparison of the same folder (same scenario, overrides, methods and
