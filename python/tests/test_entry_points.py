@@ -87,8 +87,13 @@ FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthChe
 
 
 @FUZZ
-@given(overrides=st.dictionaries(st.sampled_from(KEYS), VALUES, max_size=3), num_envs=st.integers(0, 10**15))
-def test_fuzz_constructors_refuse_or_build(small, overrides, num_envs):
+@given(
+    overrides=st.dictionaries(st.sampled_from(KEYS), VALUES, max_size=3),
+    num_envs=st.one_of(st.integers(0, 4), st.integers(10**6, 10**15)),
+)
+def test_fuzz_constructors_refuse_or_build(small, overrides, num_envs, monkeypatch):
+    # A small budget keeps what is accepted small: the fuzz is about what is refused.
+    monkeypatch.setenv("FIRESWARM_MEMORY_GB", "1")
     for make in (
         lambda: fireswarm.Env(small, fireswarm.as_overrides(overrides)),
         lambda: fireswarm.VectorEnv(small, num_envs, fireswarm.as_overrides(overrides)),
