@@ -169,18 +169,7 @@ struct Walker<'a> {
 impl Walker<'_> {
     /// `schema` with a `$ref` followed and an `Option`'s null branch dropped.
     fn resolve<'s>(&'s self, schema: &'s Value) -> &'s Value {
-        if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
-            let name = r.rsplit('/').next().expect("a $ref has a name");
-            return self.resolve(&self.root["$defs"][name]);
-        }
-        if let Some(branches) = schema.get("anyOf").and_then(Value::as_array) {
-            let real: Vec<&Value> =
-                branches.iter().filter(|b| b.get("type") != Some(&"null".into())).collect();
-            if real.len() == 1 && branches.len() == 2 {
-                return self.resolve(real[0]);
-            }
-        }
-        schema
+        fireswarm_sim::expected::resolve(self.root, schema)
     }
 
     /// The branch of `schema` that is a table with keys, if it may be one (a table or an

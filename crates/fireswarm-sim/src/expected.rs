@@ -40,7 +40,9 @@ fn accepted(root: &Value, path: &str) -> Option<Vec<String>> {
     (!values.is_empty()).then_some(values)
 }
 
-fn resolve<'a>(root: &'a Value, schema: &'a Value) -> &'a Value {
+/// `schema` with a `$ref` into `root`'s `$defs` followed, and an `Option`'s null branch
+/// dropped (`anyOf: [T, null]` is `T`).
+pub fn resolve<'a>(root: &'a Value, schema: &'a Value) -> &'a Value {
     if let Some(name) = schema.get("$ref").and_then(Value::as_str).and_then(|r| r.rsplit('/').next()) {
         return resolve(root, &root["$defs"][name]);
     }
