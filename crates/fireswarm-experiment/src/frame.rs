@@ -22,13 +22,20 @@ pub struct Frame {
     pub rgb: Vec<u8>,
 }
 
+/// `(width, height)` in pixels of a frame of `grid` asked `width` pixels across: at least 8
+/// each way, the height keeping the domain's aspect.
+pub fn frame_size(grid: &fireswarm_fire::Grid, width: usize) -> (usize, usize) {
+    let width = width.max(8);
+    let m_per_px = grid.width_m() / width as f64;
+    (width, ((grid.height_m() / m_per_px).round() as usize).max(8))
+}
+
 /// The domain of `fire` at time `t_s`, `width` pixels across (the height keeps the
 /// domain's aspect), with `uavs` drawn as discs.
 pub fn draw_frame(fire: &FireHistory, t_s: f64, uavs: &[UavState], width: usize) -> Frame {
     let g = *fire.grid();
-    let width = width.max(8);
+    let (width, height) = frame_size(&g, width);
     let m_per_px = g.width_m() / width as f64;
-    let height = ((g.height_m() / m_per_px).round() as usize).max(8);
     let mut rgb = vec![0u8; width * height * 3];
     for row in 0..height {
         // Row 0 is the top (largest y).

@@ -27,10 +27,22 @@ pub struct KeyDoc {
     pub unit: &'static str,
     /// Default as TOML, or empty where there is none.
     pub default: String,
-    /// Accepted range, or empty.
+    /// Accepted range as the page shows it, or empty.
     pub range: String,
+    /// The numeric limits behind `range` (a test holds the validation to them).
+    pub bounds: Bounds,
     /// The doc comment, without its "Default …" sentences (the column says it, from the code).
     pub meaning: String,
+}
+
+/// The numeric limits the schema states for a key: each end's value and whether it is
+/// included.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Bounds {
+    /// Lowest value, and whether it is accepted itself.
+    pub low: Option<(f64, bool)>,
+    /// Highest value, and whether it is accepted itself.
+    pub high: Option<(f64, bool)>,
 }
 
 /// A section of the reference: `[fire]`, `[ddpg]`, …
@@ -247,6 +259,7 @@ impl Walker<'_> {
             kind: format!("one of {}", names.join(", ")),
             key,
             range: String::new(),
+            bounds: Bounds::default(),
             meaning: about.join(" "),
         });
         for v in variants {
@@ -259,13 +272,16 @@ impl Walker<'_> {
 
     fn leaf(&self, key: &str, prop: &Value, out: &mut Vec<KeyDoc>, variant: &str) {
         let resolved = self.resolve(prop);
+        let bounds =
+            Some(bounds_of(resolved)).filter(|b| *b != Bounds::default()).unwrap_or_else(|| bounds_of(prop));
         out.push(KeyDoc {
             key: key.to_string(),
             variant: variant.to_string(),
             kind: self.kind(prop),
             unit: unit_of(key),
             default: if variant.is_empty() { self.default_at(key) } else { schema_default(prop) },
-            range: range(resolved).or_else(|| range(prop)).unwrap_or_default(),
+            range: bounds.describe().unwrap_or_default(),
+            bounds,
             meaning: strip_defaults(&description(prop)),
         });
     }
@@ -356,20 +372,30 @@ fn join(a: &str, b: &str) -> String {
     }
 }
 
-/// The range the schema states, e.g. `[1, 10000]`, `> 0`, `(0, 1]`.
-fn range(schema: &Value) -> Option<String> {
+/// The limits the schema states (`minimum`, `exclusiveMinimum`, `maximum`, `exclusiveMaximum`).
+fn bounds_of(schema: &Value) -> Bounds {
     let num = |k: &str| schema.get(k).and_then(Value::as_f64);
-    let show = |v: f64| if v.fract() == 0.0 && v.abs() < 1e7 { format!("{v}") } else { format!("{v:e}") };
-    let low = num("minimum").map(|v| ('[', v)).or_else(|| num("exclusiveMinimum").map(|v| ('(', v)));
-    let high = num("maximum").map(|v| (']', v)).or_else(|| num("exclusiveMaximum").map(|v| (')', v)));
-    Some(match (low, high) {
-        (Some((l, a)), Some((h, b))) => format!("{l}{}, {}{h}", show(a), show(b)),
-        (Some(('[', a)), None) => format!("≥ {}", show(a)),
-        (Some((_, a)), None) => format!("> {}", show(a)),
-        (None, Some((']', b))) => format!("≤ {}", show(b)),
-        (None, Some((_, b))) => format!("< {}", show(b)),
-        (None, None) => return None,
-    })
+    Bounds {
+        low: num("minimum").map(|v| (v, true)).or_else(|| num("exclusiveMinimum").map(|v| (v, false))),
+        high: num("maximum").map(|v| (v, true)).or_else(|| num("exclusiveMaximum").map(|v| (v, false))),
+    }
+}
+
+impl Bounds {
+    /// The range in words, e.g. `[1, 10000]`, `> 0`, `(0, 1]`.
+    fn describe(&self) -> Option<String> {
+        let show = |v: f64| if v.fract() == 0.0 && v.abs() < 1e7 { format!("{v}") } else { format!("{v:e}") };
+        Some(match (self.low, self.high) {
+            (Some((a, l)), Some((b, h))) => {
+                format!("{}{}, {}{}", if l { '[' } else { '(' }, show(a), show(b), if h { ']' } else { ')' })
+            }
+            (Some((a, true)), None) => format!("≥ {}", show(a)),
+            (Some((a, false)), None) => format!("> {}", show(a)),
+            (None, Some((b, true))) => format!("≤ {}", show(b)),
+            (None, Some((b, false))) => format!("< {}", show(b)),
+            (None, None) => return None,
+        })
+    }
 }
 
 /// The unit a key's name states.
@@ -429,7 +455,7 @@ mod tests {
 
     #[test]
     fn ranges_read_as_intervals() {
-        let r = |v: serde_json::Value| range(&v);
+        let r = |v: serde_json::Value| bounds_of(&v).describe();
         assert_eq!(r(serde_json::json!({"minimum": 1, "maximum": 10000})).unwrap(), "[1, 10000]");
         assert_eq!(r(serde_json::json!({"exclusiveMinimum": 0})).unwrap(), "> 0");
         assert_eq!(r(serde_json::json!({"exclusiveMinimum": 0, "maximum": 1})).unwrap(), "(0, 1]");
@@ -470,5 +496,37 @@ mod tests {
         for key in resolved {
             assert!(keys.contains(&key), "{key} has no row in the key reference");
         }
+    }
+
+    /// The range column is what the validation enforces: a value just outside either end of
+    /// every stated range is refused, so a loosened check without its schema attribute fails.
+    #[test]
+    fn every_stated_range_is_enforced() {
+        let refused = |key: &str, value: String| {
+            let set = [format!("{key}={value}")];
+            Scenario::load("paper-3uav", &set)
+                .map_err(anyhow::Error::from)
+                .and_then(|s| LearnConfig::read(&s))
+                .is_err()
+        };
+        let mut probed = 0;
+        for k in sections().unwrap().into_iter().flat_map(|s| s.keys).filter(|k| k.variant.is_empty()) {
+            let text = |v: f64| if k.kind == "integer" { format!("{}", v as i64) } else { format!("{v:?}") };
+            let outside = [
+                k.bounds.low.map(|(v, inclusive)| if inclusive { v - 1.0 } else { v }),
+                k.bounds.high.map(|(v, inclusive)| if inclusive { v + 1.0 } else { v }),
+            ];
+            for v in outside.into_iter().flatten() {
+                assert!(
+                    refused(&k.key, text(v)),
+                    "{} = {} is outside {} but accepted",
+                    k.key,
+                    text(v),
+                    k.range
+                );
+                probed += 1;
+            }
+        }
+        assert!(probed > 60, "only {probed} ends probed");
     }
 }

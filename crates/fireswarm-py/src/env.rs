@@ -1,7 +1,7 @@
 //! `Env`: one environment, one episode at a time, with arrays per agent. The Python
 //! `fireswarm.ParallelEnv` (PettingZoo) turns these arrays into per-agent dicts.
 
-use fireswarm_experiment::frame::draw_frame;
+use fireswarm_experiment::frame::{draw_frame, frame_size};
 use fireswarm_sim::{
     policy::{Geometric, Policy},
     Action, EpisodeRecorder, Event, FireSwarmEnv, ACTION_DIM,
@@ -238,12 +238,11 @@ impl Env {
                 "width: must be between 8 and {MAX_RENDER_WIDTH} pixels, got {width}"
             )));
         }
-        let g = self.env.fire().grid();
-        let height = (width as f64 * g.height_m() / g.width_m()).ceil().max(1.0);
+        let (_, height) = frame_size(self.env.fire().grid(), width);
         // The picture, and about as much again while it is drawn.
         fireswarm_sim::budget::check(
             &format!("a {width}-pixel-wide frame"),
-            2.0 * 3.0 * width as f64 * height,
+            2.0 * 3.0 * (width * height) as f64,
         )
         .map_err(|e| PyValueError::new_err(format!("width: {e}")))?;
         let f = draw_frame(self.env.fire(), self.env.time_s(), self.env.uavs(), width);
