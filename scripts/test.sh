@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every test of the project (README.md "Quick start"; CI runs this after fmt and clippy):
-# 1. the Rust workspace's tests;
+# 1. the Rust workspace's tests, and the module and crate graphs' rules;
 # 2. the Python package built from this checkout into the virtual environment target/py
 #    (pinned versions, python/requirements.txt) and its tests, the federated run on Flower
 #    among them (a SuperLink, SuperNodes and the world as processes on loopback);
@@ -11,6 +11,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo test --workspace
+# The architecture's two rules that no compiler checks: no module of a crate imports one that
+# imports it back, and the world server links no plotting library.
+python3 scripts/check_modules.py
+if cargo tree -p fireswarm-world -e normal --prefix none | grep -E '^(plotters|gif|fireswarm-viz) '; then
+  echo "scripts/test.sh: fireswarm-world links a plotting library (above)" >&2
+  exit 1
+fi
 if [ "${FIRESWARM_TEST_LOW_DISK:-0}" = 1 ]; then
   # CI on a small disk: the debug build is not used past this point (the Python package is
   # built in release); 1.6 GB back before the Python environment's ~5 GB.

@@ -12,14 +12,14 @@ use std::{
 use serde::Serialize;
 use serde_json::Value;
 
+use fireswarm_sim::stats::{mean_ci95, MeanCi};
+
 use crate::{
-    curves::{draw_bands, Columns},
     files,
     input::{self, bad},
-    plots, progress,
+    progress,
     records::{round_bytes, Summary, Timing},
     rundir::Staging,
-    stats::{mean_ci95, MeanCi},
     LearnConfig, Method,
 };
 
@@ -279,26 +279,47 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
         dir.join(files::RESULTS_MD),
         markdown(&scenario.name, scenario.config.fleet.n_uavs, &results, &seeds),
     )?;
-    let panels: Vec<(String, PathBuf)> = variants
+    #[cfg(feature = "pictures")]
+    draw(&dir, &scenario.name, &variants, &methods, &seeds, &results)?;
+    staging.commit()
+}
+
+/// The comparison's pictures: the first seed's runs side by side, the spacing CV as bars,
+/// the training curves as bands over seeds.
+#[cfg(feature = "pictures")]
+fn draw(
+    dir: &Path,
+    name: &str,
+    variants: &[Variant],
+    methods: &[Method],
+    seeds: &[u64],
+    results: &[MethodResult],
+) -> anyhow::Result<()> {
+    use fireswarm_viz::{
+        curves::{draw_bands, Columns},
+        plots::{self, RunFiles},
+    };
+    let panels: Vec<(String, RunFiles)> = variants
         .iter()
         .flat_map(|v| methods.iter().map(move |&m| (v, m)))
         .map(|(v, m)| {
-            (format!("{}{}", prefix(v), m.name()), dir.join(files::RUNS).join(run_name(v, m, seeds[0])))
+            let run = dir.join(files::RUNS).join(run_name(v, m, seeds[0]));
+            (format!("{}{}", prefix(v), m.name()), files::pictures_of(&run))
         })
         .collect();
-    plots::draw_comparison(&dir, &panels, &format!("{}, seed {}", scenario.name, seeds[0]))?;
+    plots::draw_comparison(dir, &panels, &format!("{}, seed {}", name, seeds[0]))?;
     let bars: Vec<(String, MeanCi)> =
         results.iter().map(|r| (label(&r.variant, r.method), r.spacing_cv)).collect();
     plots::draw_bars(
-        &dir,
+        dir,
         "spacing_cv",
-        &format!("{}: spacing CV over {} seeds (95 % CI)", scenario.name, seeds.len()),
+        &format!("{}: spacing CV over {} seeds (95 % CI)", name, seeds.len()),
         "spacing CV",
         &bars,
     )?;
     // Training curves over seeds, for the learning methods.
     let mut groups = Vec::new();
-    for v in &variants {
+    for v in variants {
         for &m in methods.iter().filter(|m| m.learns()) {
             let runs = seeds
                 .iter()
@@ -308,15 +329,15 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
         }
     }
     draw_bands(
-        &dir,
+        dir,
         &groups,
         &format!(
             "{}: training over {} seeds (mean and 95 % CI, 10-episode moving average)",
-            scenario.name,
+            name,
             seeds.len()
         ),
     )?;
-    staging.commit()
+    Ok(())
 }
 
 /// `VARIANT/` before a method's name, or nothing without variants.

@@ -20,7 +20,7 @@ use crate::{
     evaluation::{evaluate, fire_history, summarise},
     files,
     input::{self, bad},
-    plots, policy, progress,
+    policy, progress,
     records::{EvalRecord, Summary, Timing},
     rundir::Staging,
     train, Method,
@@ -261,7 +261,12 @@ impl Experiment {
             ..training
         }
         .write(&dir)?;
-        plots::draw_run(&dir, &format!("{} — {} (seed {seed})", scenario.name, method.name()))?;
+        #[cfg(feature = "pictures")]
+        fireswarm_viz::plots::draw_run(
+            &dir,
+            &files::pictures_of(&dir),
+            &format!("{} — {} (seed {seed})", scenario.name, method.name()),
+        )?;
         let dir = staging.commit()?;
         Ok(RunOutcome { dir, summary })
     }

@@ -10,6 +10,8 @@ pub const TIMING: &str = "timing.json";
 pub const TRAJECTORIES: &str = "trajectories.csv";
 /// Fire fronts at six times of the episode (GeoJSON).
 pub const FRONTS: &str = "fronts.geojson";
+/// `fireswarm fire --out`'s front statistics at every snapshot.
+pub const FIRE_STATS: &str = "stats.json";
 /// One row per training episode ([`crate::training_log::columns`]).
 pub const METRICS: &str = "metrics.csv";
 /// One line per federation round.
@@ -33,3 +35,13 @@ pub const RESULTS_JSON: &str = "results.json";
 pub const RESULTS_MD: &str = "results.md";
 /// A comparison's run folders.
 pub const RUNS: &str = "runs";
+
+/// The files of run folder `dir` its pictures are drawn from.
+#[cfg(feature = "pictures")]
+pub fn pictures_of(dir: &std::path::Path) -> fireswarm_viz::plots::RunFiles {
+    fireswarm_viz::plots::RunFiles {
+        fronts: dir.join(FRONTS),
+        trajectories: dir.join(TRAJECTORIES),
+        metrics: Some(dir.join(METRICS)),
+    }
+}

@@ -1,6 +1,6 @@
 //! One fireswarm experiment, from its config to its run folder: the layer between the front
-//! ends (the `fireswarm` command line; later the Python package and the Flower app) and the
-//! crates below (fire, sim, learn).
+//! ends (the `fireswarm` command line, the Python package, the Flower app) and the crates
+//! below (fire, sim, learn, and viz for the pictures).
 //!
 //! - [`Experiment`]: a run request checked and resolved (scenario, method, seed, learner
 //!   sections) — [`Experiment::run`] trains, evaluates and writes the folder;
@@ -8,8 +8,9 @@
 //! - [`train`], [`fleet_env`], [`policy`], [`evaluation`]: the training driver, the env adapter,
 //!   the learned policy and the evaluation episodes;
 //! - [`records`], [`files`], [`training_log`]: the run folder's typed records, file names and
-//!   `metrics.csv` columns; [`plots`] and [`curves`] draw from those files, [`replay`] and
-//!   [`replay_gif`] animate an episode from them.
+//!   `metrics.csv` columns; with the `pictures` feature (on by default) the run's plots are
+//!   drawn from those files by `fireswarm_viz`, and `replay` reads an episode back for the
+//!   replay page and GIF.
 //!
 //! ```no_run
 //! use fireswarm_experiment::{Experiment, Method, RunRequest, Summary};
@@ -27,24 +28,20 @@
 pub mod backend;
 pub mod comparison;
 pub mod config;
-pub mod curves;
 pub mod evaluation;
 pub mod experiment;
 pub mod files;
 pub mod fleet_env;
-pub mod frame;
 pub mod input;
 pub mod keys;
 pub mod method;
-pub mod plots;
 pub mod policy;
 pub mod progress;
 pub mod records;
+#[cfg(feature = "pictures")]
 pub mod replay;
-pub mod replay_gif;
 pub mod rundir;
 pub mod selection;
-pub mod stats;
 pub mod tensorboard;
 pub mod train;
 pub mod training_log;

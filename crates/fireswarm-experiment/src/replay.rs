@@ -1,81 +1,24 @@
 //! Replays of evaluation episodes from a run folder's own files (`config.toml`,
 //! `summary.json`, `trajectories.csv`): one self-contained web page (`fireswarm replay`) or an
-//! animated GIF (`--gif`, [`crate::replay_gif`]). Nothing is flown again: the fire history is
+//! animated GIF (`--gif`, `fireswarm_viz::gif`). Nothing is flown again: the fire history is
 //! recomputed from the resolved scenario (it is deterministic), the UAVs come from the
 //! trajectories, and each step's reward is split into the terms of paper eq. 10 from the same
 //! rows (their sum is the recorded reward).
 
 use std::path::{Path, PathBuf};
 
-use fireswarm_fire::FireHistory;
 use fireswarm_sim::{rollout::TrajectoryRow, Scenario};
-use serde::Serialize;
+
+use fireswarm_viz::{
+    animation::{self, GifOptions},
+    replay::{colour_hex, Panel, Replay},
+};
 
 use crate::{
     files,
     input::bad,
-    plots::colour,
     records::{write_atomic, Summary},
 };
-
-/// The page's code and layout; the data goes where `/*REPLAY_DATA*/` stands.
-const TEMPLATE: &str = include_str!("replay.html");
-
-/// One run's episode, ready to draw: per step and UAV, flat arrays of `steps * n` values
-/// (step-major), rounded for size.
-#[derive(Debug, Clone, Serialize)]
-pub struct Panel {
-    /// e.g. `weighted, seed 0, episode 0`.
-    pub label: String,
-    /// Fleet size.
-    pub n: usize,
-    /// Fire time of each step, seconds.
-    pub t: Vec<f64>,
-    /// Positions, metres.
-    pub x: Vec<f64>,
-    /// See `x`.
-    pub y: Vec<f64>,
-    /// Heading, radians.
-    pub heading: Vec<f64>,
-    /// Speed, m/s.
-    pub speed: Vec<f64>,
-    /// `Phi` at the UAV, metres.
-    pub phi: Vec<f64>,
-    /// The step's reward (paper eq. 10).
-    pub reward: Vec<f64>,
-    /// Its terms, each as subtracted: `g1 |Phi|`, `g2 e_i`, `g3 sum |d_ij - d_des|`, burned.
-    pub terms: [Vec<f64>; 4],
-    /// Desired spacing of each step, metres.
-    pub d_des: Vec<f64>,
-    /// Events, as `(step index, text)`: near misses as they begin, leaving the domain.
-    pub events: Vec<(usize, String)>,
-    /// The UAVs' colours, CSS hex, as in the static plots.
-    pub colours: Vec<String>,
-}
-
-/// Fronts at the snapshot times the episodes span: `(t_s, polylines as flat x, y lists)`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Fronts {
-    /// Snapshot times, seconds.
-    pub t: Vec<f64>,
-    /// Per snapshot, its polylines, each `[x0, y0, x1, y1, ...]`.
-    pub lines: Vec<Vec<Vec<f64>>>,
-}
-
-/// A replay: one or more panels flown over the same fire.
-#[derive(Debug, Clone, Serialize)]
-pub struct Replay {
-    /// Page title.
-    pub title: String,
-    /// `[x0, y0, x1, y1]` of the fire grid's node span, metres.
-    pub domain: [f64; 4],
-    /// Near-miss distance, metres.
-    pub d_collision_m: f64,
-    /// Panels, side by side.
-    pub panels: Vec<Panel>,
-    /// The fronts.
-    pub fronts: Fronts,
-}
 
 /// A run folder read for replay: its scenario, summary and one episode's rows.
 pub struct RunEpisode {
@@ -173,9 +116,7 @@ impl RunEpisode {
             terms: Default::default(),
             d_des: Vec::with_capacity(steps),
             events: Vec::new(),
-            colours: (0..n)
-                .map(|i| format!("#{:02x}{:02x}{:02x}", colour(i).0, colour(i).1, colour(i).2))
-                .collect(),
+            colours: (0..n).map(colour_hex).collect(),
         };
         let mut close = vec![false; n * n];
         for s in 0..steps {
@@ -225,54 +166,6 @@ fn distance(a: &TrajectoryRow, b: &TrajectoryRow) -> f64 {
     (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
 }
 
-/// The fronts of `fire` at its snapshots from one before `t0` to one after `t1`.
-pub fn fronts(fire: &FireHistory, t0: f64, t1: f64) -> Fronts {
-    let times = fire.times_s();
-    let first = times.iter().rposition(|&t| t <= t0).unwrap_or(0);
-    let last = times.iter().position(|&t| t >= t1).unwrap_or(times.len() - 1);
-    let mut out = Fronts { t: Vec::new(), lines: Vec::new() };
-    for (k, &t) in times.iter().enumerate().take(last + 1).skip(first) {
-        out.t.push(t);
-        out.lines.push(
-            fire.front(k)
-                .into_iter()
-                .map(|l| {
-                    l.into_iter()
-                        .flat_map(|(x, y)| [(x * 10.0).round() / 10.0, (y * 10.0).round() / 10.0])
-                        .collect()
-                })
-                .collect(),
-        );
-    }
-    out
-}
-
-impl Replay {
-    /// The replay of `runs` (one or several episodes over the same fire), `fire` computed from
-    /// the first one's scenario.
-    pub fn new(title: String, runs: &[RunEpisode], fire: &FireHistory) -> Self {
-        let panels: Vec<Panel> = runs.iter().map(RunEpisode::panel).collect();
-        let t0 = panels.iter().filter_map(|p| p.t.first()).copied().fold(f64::INFINITY, f64::min);
-        let t1 = panels.iter().filter_map(|p| p.t.last()).copied().fold(f64::NEG_INFINITY, f64::max);
-        let g = fire.grid();
-        Self {
-            title,
-            // The node span: a UAV beyond it has left the domain.
-            domain: [g.x0_m, g.y0_m, g.x0_m + g.width_m(), g.y0_m + g.height_m()],
-            d_collision_m: runs[0].scenario.config.env.d_collision_m,
-            panels,
-            fronts: fronts(fire, t0, t1),
-        }
-    }
-
-    /// The self-contained page: the template with the data inline.
-    pub fn html(&self) -> anyhow::Result<String> {
-        // `</` cannot end the script early once escaped.
-        let data = serde_json::to_string(self)?.replace("</", "<\\/");
-        Ok(TEMPLATE.replacen("/*REPLAY_DATA*/", &data, 1))
-    }
-}
-
 /// What `fireswarm replay` (and `fireswarm.replay` in Python) writes.
 #[derive(Debug, Clone, Default)]
 pub struct ReplayRequest {
@@ -286,7 +179,7 @@ pub struct ReplayRequest {
     /// `DIR/replay-seedS-episodeK.html`; none when only `gif` is given).
     pub out: Option<PathBuf>,
     /// A GIF too (a run folder only).
-    pub gif: Option<(PathBuf, crate::replay_gif::GifOptions)>,
+    pub gif: Option<(PathBuf, GifOptions)>,
 }
 
 /// The runs a request shows and the page's title and default path; bad input names the
@@ -358,7 +251,8 @@ pub fn write(r: &ReplayRequest, quiet: bool) -> anyhow::Result<Vec<(PathBuf, usi
         }
     }
     let fire = crate::evaluation::fire_history(&runs[0].scenario, quiet);
-    let replay = Replay::new(title, &runs, &fire);
+    let panels = runs.iter().map(RunEpisode::panel).collect();
+    let replay = Replay::new(title, panels, &fire, runs[0].scenario.config.env.d_collision_m);
     let mut written = Vec::new();
     if let Some(out) = page {
         let html = replay.html()?;
@@ -366,8 +260,9 @@ pub fn write(r: &ReplayRequest, quiet: bool) -> anyhow::Result<Vec<(PathBuf, usi
         written.push((out, html.len()));
     }
     if let Some((gif, opts)) = &r.gif {
-        let bytes = crate::replay_gif::write_gif(&replay.panels[0], &fire, gif, *opts)?;
-        written.push((gif.clone(), bytes));
+        let bytes = animation::encode(&replay.panels[0], &fire, *opts)?;
+        write_atomic(gif, &bytes)?;
+        written.push((gif.clone(), bytes.len()));
     }
     Ok(written)
 }

@@ -2,15 +2,17 @@
 //! into the terms that sum to it, the GIF has a frame per `every` steps, and bad folders are
 //! refused naming the file without writing anything.
 
+#![cfg(feature = "pictures")]
+
 use std::path::Path;
 
 use fireswarm_experiment::{
-    evaluation::fire_history,
-    files,
+    evaluation::fire_history, files, replay::RunEpisode, Experiment, InputError, Method, RunRequest,
+};
+use fireswarm_viz::{
+    animation::{encode, GifOptions},
     plots::read_trajectories,
-    replay::{Replay, RunEpisode},
-    replay_gif::{write_gif, GifOptions},
-    Experiment, InputError, Method, RunRequest,
+    replay::Replay,
 };
 
 /// A 60-step, 2-episode geometric run of the 3-UAV built-in.
@@ -37,7 +39,8 @@ fn the_page_holds_every_step_and_the_reward_terms_sum_to_the_reward() {
     tiny_run(&dir);
     let run = RunEpisode::read(&dir, 1).unwrap();
     let fire = fire_history(&run.scenario, true);
-    let html = Replay::new("t".into(), std::slice::from_ref(&run), &fire).html().unwrap();
+    let d_collision_m = run.scenario.config.env.d_collision_m;
+    let html = Replay::new("t".into(), vec![run.panel()], &fire, d_collision_m).html().unwrap();
     assert!(!html.contains("/*REPLAY_DATA*/") && !html.contains("http"), "inline data, nothing fetched");
     let data = page_data(&html);
     let p = &data["panels"][0];
@@ -62,11 +65,9 @@ fn the_page_holds_every_step_and_the_reward_terms_sum_to_the_reward() {
     assert!(front_times.first().unwrap().as_f64().unwrap() <= rows[0].t_s);
     assert!(front_times.last().unwrap().as_f64().unwrap() >= rows.last().unwrap().t_s);
 
-    let gif = root.path().join("ep.gif");
     let opts = GifOptions { fps: 5, width: 160, every: 7 };
-    let bytes = write_gif(&Replay::new("t".into(), &[run], &fire).panels[0], &fire, &gif, opts).unwrap();
-    assert_eq!(bytes as u64, std::fs::metadata(&gif).unwrap().len());
-    let mut dec = gif::DecodeOptions::new().read_info(std::fs::File::open(&gif).unwrap()).unwrap();
+    let bytes = encode(&run.panel(), &fire, opts).unwrap();
+    let mut dec = gif::DecodeOptions::new().read_info(bytes.as_slice()).unwrap();
     assert_eq!(dec.width(), 160);
     let mut frames = 0;
     while let Some(f) = dec.read_next_frame().unwrap() {

@@ -65,7 +65,7 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<Raster, FireError> {
             format!("ncols x nrows = {ncols} x {nrows} values cannot fit in a file of {} bytes", text.len()),
         ));
     }
-    use crate::config::{MAX_CELL_M, MAX_COORD_M, MIN_CELL_M};
+    use crate::grid::{MAX_CELL_M, MAX_COORD_M, MIN_CELL_M};
     if !(MIN_CELL_M..=MAX_CELL_M).contains(&cell) {
         return Err(err(None, format!("cellsize must be between {MIN_CELL_M} and {MAX_CELL_M}, got {cell}")));
     }

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub use crate::grid::{MAX_CELL_M, MAX_COORD_M, MAX_NODES, MIN_CELL_M, MIN_NODES};
 use crate::{
     asc::read_asc, error::FireError, geotiff::read_geotiff, grid::Grid, levelset::NumericsConfig,
     spread::SpreadShape,
@@ -201,20 +202,8 @@ impl FireModel {
     }
 }
 
-/// Fewest grid nodes along an axis.
-pub const MIN_NODES: usize = 8;
-/// Most grid nodes along an axis.
-pub const MAX_NODES: usize = 20_000;
 /// Most threads for the band's rate (`fire.numerics.threads`).
 pub const MAX_THREADS: usize = crate::levelset::MAX_THREADS;
-
-/// Smallest grid cell, metres.
-pub const MIN_CELL_M: f64 = 0.01;
-/// Largest grid cell, metres (a 20 000-node side then spans 200 000 km; beyond it distances
-/// overflow into non-finite numbers).
-pub const MAX_CELL_M: f64 = 10_000.0;
-/// Largest |coordinate| of a raster's corner, metres (projected coordinates are well inside).
-pub const MAX_COORD_M: f64 = 1e9;
 
 fn finite_positive(key: &str, v: f64) -> Result<f64, FireError> {
     if !v.is_finite() || v <= 0.0 {

@@ -18,9 +18,8 @@ use tiff::{
 
 use crate::{
     asc::Raster,
-    config::{MAX_CELL_M, MAX_COORD_M, MIN_CELL_M},
     error::FireError,
-    grid::Grid,
+    grid::{Grid, MAX_CELL_M, MAX_COORD_M, MIN_CELL_M},
 };
 
 /// `GTRasterTypeGeoKey` in the GeoKey directory, and its `PixelIsPoint` value.

@@ -1,4 +1,17 @@
-//! The regular grid on which the level-set function lives.
+//! The regular grid on which the level-set function lives, and the limits every grid is held
+//! to (a scenario's `[fire]` and an imported raster alike).
+
+/// Fewest grid nodes along an axis.
+pub const MIN_NODES: usize = 8;
+/// Most grid nodes along an axis.
+pub const MAX_NODES: usize = 20_000;
+/// Smallest grid cell, metres.
+pub const MIN_CELL_M: f64 = 0.01;
+/// Largest grid cell, metres (a 20 000-node side then spans 200 000 km; beyond it distances
+/// overflow into non-finite numbers).
+pub const MAX_CELL_M: f64 = 10_000.0;
+/// Largest |coordinate| of a raster's corner, metres (projected coordinates are well inside).
+pub const MAX_COORD_M: f64 = 1e9;
 
 /// A regular grid of `nx * ny` nodes spaced `cell_m` apart.
 ///

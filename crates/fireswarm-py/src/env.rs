@@ -1,11 +1,11 @@
 //! `Env`: one environment, one episode at a time, with arrays per agent. The Python
 //! `fireswarm.ParallelEnv` (PettingZoo) turns these arrays into per-agent dicts.
 
-use fireswarm_experiment::frame::{draw_frame, frame_size};
 use fireswarm_sim::{
     policy::{Geometric, Policy},
     Action, EpisodeRecorder, Event, FireSwarmEnv, ACTION_DIM,
 };
+use fireswarm_viz::frame::{draw_frame, frame_size};
 use numpy::{
     ndarray::{Array2, Array3},
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyUntypedArrayMethods,

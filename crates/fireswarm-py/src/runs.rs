@@ -61,7 +61,7 @@ pub fn replay(
     every: usize,
     quiet: bool,
 ) -> PyResult<Vec<(String, usize)>> {
-    let opts = fireswarm_experiment::replay_gif::GifOptions { fps, width, every };
+    let opts = fireswarm_viz::animation::GifOptions { fps, width, every };
     let request =
         fireswarm_experiment::replay::ReplayRequest { dir, episode, seed, out, gif: gif.map(|g| (g, opts)) };
     py.detach(|| fireswarm_experiment::replay::write(&request, quiet))

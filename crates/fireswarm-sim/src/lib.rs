@@ -3,8 +3,8 @@
 //! Fixed-wing UAVs tracking a wildfire front (SPEC §3–4): saturated unicycles with the
 //! paper's two-layer controller ([`uav`]), scenario files ([`scenario`]), the multi-agent
 //! environment with a PettingZoo-style parallel API ([`mod@env`]), policies including the
-//! geometric controller ([`policy`]), episode metrics ([`metrics`]) and rollouts
-//! ([`rollout`]).
+//! geometric controller ([`policy`]), episode metrics ([`metrics`]) and their means over seeds with 95 % intervals
+//! ([`stats`]), and rollouts ([`rollout`]).
 //!
 //! ```no_run
 //! use std::sync::Arc;
@@ -34,6 +34,7 @@ pub mod rollout;
 pub mod scenario;
 pub mod seeds;
 pub mod shield;
+pub mod stats;
 pub mod uav;
 
 pub use env::{Action, ActionHead, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM, ACTION_HEADS};

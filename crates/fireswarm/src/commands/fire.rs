@@ -2,7 +2,8 @@
 
 use fireswarm_fire::{export::fronts_geojson, FireHistory};
 
-use fireswarm_experiment::{input, plots, progress, rundir::Staging};
+use fireswarm_experiment::{files, input, progress, rundir::Staging};
+use fireswarm_viz::plots;
 
 use crate::cli::FireArgs;
 
@@ -48,8 +49,8 @@ pub fn run(args: FireArgs) -> anyhow::Result<()> {
     if let Some(staging) = staging {
         let dir = staging.path();
         let which: Vec<usize> = (0..times.len()).collect();
-        std::fs::write(dir.join("fronts.geojson"), serde_json::to_vec(&fronts_geojson(&history, &which))?)?;
-        std::fs::write(dir.join("stats.json"), serde_json::to_vec_pretty(&stats)?)?;
+        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(&history, &which))?)?;
+        std::fs::write(dir.join(files::FIRE_STATS), serde_json::to_vec_pretty(&stats)?)?;
         let fronts = which.iter().map(|&k| (times[k], history.front(k))).collect();
         plots::draw_fronts(dir, &fronts, &format!("{}: fire fronts", s.name))?;
         let out = staging.commit()?;

@@ -1,6 +1,7 @@
 //! `fireswarm plot`: redraw a run folder's pictures from its files.
 
-use fireswarm_experiment::{input::bad, plots, records::Summary};
+use fireswarm_experiment::{files, input::bad, records::Summary};
+use fireswarm_viz::plots;
 
 use crate::cli::PlotArgs;
 
@@ -9,7 +10,11 @@ pub fn run(args: PlotArgs) -> anyhow::Result<()> {
         return Err(bad(format!("{}: not a run folder (no summary.json)", args.dir.display())));
     }
     let s = Summary::read(&args.dir)?;
-    plots::draw_run(&args.dir, &format!("{} — {} (seed {})", s.scenario, s.method, s.seed))?;
+    plots::draw_run(
+        &args.dir,
+        &files::pictures_of(&args.dir),
+        &format!("{} — {} (seed {})", s.scenario, s.method, s.seed),
+    )?;
     println!("redrew the plots in {}", args.dir.display());
     Ok(())
 }

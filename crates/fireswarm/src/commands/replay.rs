@@ -2,10 +2,8 @@
 //! comparison folder, side by side) as a self-contained web page and/or a GIF, from the
 //! folders' own files (`fireswarm_experiment::replay`).
 
-use fireswarm_experiment::{
-    replay::{write, ReplayRequest},
-    replay_gif::GifOptions,
-};
+use fireswarm_experiment::replay::{write, ReplayRequest};
+use fireswarm_viz::animation::GifOptions;
 
 use crate::cli::ReplayArgs;
 

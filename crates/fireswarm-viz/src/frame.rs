@@ -5,7 +5,7 @@
 use fireswarm_fire::FireHistory;
 use fireswarm_sim::uav::UavState;
 
-use crate::plots::colour;
+use crate::style::colour;
 
 const UNBURNED: [u8; 3] = [236, 240, 226];
 const BURNED: [u8; 3] = [120, 62, 50];

@@ -4,12 +4,10 @@
 use std::{collections::BTreeMap, path::Path};
 
 use anyhow::{anyhow, Context};
+use fireswarm_sim::stats::mean_ci95;
 use plotters::{coord::Shift, prelude::*};
 
-use crate::{
-    plots::{colour, draw_lines, plot_err, png_and_svg, register_fonts, Line},
-    stats::mean_ci95,
-};
+use crate::style::{colour, draw_lines, plot_err, png_and_svg, register_fonts, Line};
 
 /// The columns of a `metrics.csv`, by name; cells that are not numbers (`NaN`, empty) are NaN.
 #[derive(Debug, Clone, Default)]

@@ -2,65 +2,20 @@
 //! and SVG: trajectories over fire contours, speed and heading profiles (paper Fig. 8–9),
 //! and normalised cumulative rewards (paper Fig. 4/6).
 
-use std::{path::Path, sync::Once};
+use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context};
 use fireswarm_sim::rollout::TrajectoryRow;
+use fireswarm_sim::stats::MeanCi;
+use plotters::{coord::Shift, prelude::*};
 
-use crate::{curves::draw_learning, files};
-use plotters::{
-    coord::{types::RangedCoordf64, Shift},
-    prelude::*,
+use crate::{
+    curves::{draw_learning, Columns},
+    style::{axes, colour, draw_lines, extent, legend, plot_err, png_and_svg, register_fonts},
 };
-
-/// Colours of UAV 1, 2, ... as the paper draws them (blue, black, magenta, cyan, brown),
-/// then more.
-const UAV_COLOURS: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(0, 0, 0),
-    RGBColor(200, 0, 200),
-    RGBColor(0, 190, 210),
-    RGBColor(140, 80, 30),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-];
-
-/// The colour of UAV `i` in every picture (plots, frames).
-pub fn colour(i: usize) -> RGBColor {
-    UAV_COLOURS[i % UAV_COLOURS.len()]
-}
-
-/// A labelled, coloured line of `(x, y)` points.
-pub(crate) type Line = (String, RGBColor, Vec<(f64, f64)>);
 
 /// Fire fronts at some times: `(t_s, polylines)`.
 pub type Fronts = Vec<(f64, Vec<Vec<(f64, f64)>>)>;
-
-pub(crate) fn register_fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // DejaVu Sans, embedded by the `dejavu` crate: PNG text needs no system fonts.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-    });
-}
-
-pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e:?}")
-}
-
-macro_rules! png_and_svg_impl {
-    ($dir:expr, $stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
-        let png = $dir.join(format!("{}.png", $stem));
-        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
-        let svg = $dir.join(format!("{}.svg", $stem));
-        $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)?;
-    }};
-}
-
-pub(crate) use png_and_svg_impl as png_and_svg;
 
 /// Reads fronts from a GeoJSON file written by `fireswarm_fire::export::fronts_geojson`.
 pub fn read_fronts(path: &Path) -> anyhow::Result<Fronts> {
@@ -95,19 +50,29 @@ pub fn read_trajectories(path: &Path) -> anyhow::Result<Vec<TrajectoryRow>> {
         .with_context(|| format!("parsing {}", path.display()))
 }
 
-/// Draws every picture of a run folder from its files.
-pub fn draw_run(dir: &Path, title: &str) -> anyhow::Result<()> {
+/// The files of a run that its pictures are drawn from (the experiment crate names them).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunFiles {
+    /// The fronts, GeoJSON (`fireswarm_fire::export::fronts_geojson`).
+    pub fronts: PathBuf,
+    /// The evaluation's trajectories (`fireswarm_sim::rollout::TrajectoryRow` rows).
+    pub trajectories: PathBuf,
+    /// The training log, one row per episode, if the run trained.
+    pub metrics: Option<PathBuf>,
+}
+
+/// Draws every picture of a run from its files into `dir`.
+pub fn draw_run(dir: &Path, run: &RunFiles, title: &str) -> anyhow::Result<()> {
     register_fonts();
-    let fronts = read_fronts(&dir.join(files::FRONTS))?;
-    let rows = read_trajectories(&dir.join(files::TRAJECTORIES))?;
+    let fronts = read_fronts(&run.fronts)?;
+    let rows = read_trajectories(&run.trajectories)?;
     let first: Vec<TrajectoryRow> = rows.into_iter().filter(|r| r.episode == 0).collect();
     let n = first.iter().map(|r| r.agent + 1).max().unwrap_or(0);
     png_and_svg!(dir, "trajectories", (900, 900), draw_map(&fronts, &first, n, title));
     png_and_svg!(dir, "profiles", (1000, 700), draw_profiles(&first, n, title));
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
-    let metrics = dir.join(files::METRICS);
-    if metrics.exists() {
-        let table = crate::curves::Columns::read(&metrics)?;
+    if let Some(metrics) = run.metrics.as_deref().filter(|m| m.exists()) {
+        let table = Columns::read(metrics)?;
         png_and_svg!(dir, "learning", (2000, 820), draw_learning(&table, title));
     }
     Ok(())
@@ -120,22 +85,16 @@ pub fn draw_fronts(dir: &Path, fronts: &Fronts, title: &str) -> anyhow::Result<(
     Ok(())
 }
 
-/// One panel per run folder, side by side: trajectories over the fronts
+/// One panel per run, side by side: trajectories over the fronts
 /// (`compare_trajectories`) and normalised cumulative rewards (`compare_rewards`), each from the
 /// run's first evaluation episode.
-pub fn draw_comparison(
-    dir: &Path,
-    panels: &[(String, std::path::PathBuf)],
-    title: &str,
-) -> anyhow::Result<()> {
+pub fn draw_comparison(dir: &Path, panels: &[(String, RunFiles)], title: &str) -> anyhow::Result<()> {
     register_fonts();
     let mut runs = Vec::with_capacity(panels.len());
     for (label, run) in panels {
-        let fronts = read_fronts(&run.join(files::FRONTS))?;
-        let rows: Vec<TrajectoryRow> = read_trajectories(&run.join(files::TRAJECTORIES))?
-            .into_iter()
-            .filter(|r| r.episode == 0)
-            .collect();
+        let fronts = read_fronts(&run.fronts)?;
+        let rows: Vec<TrajectoryRow> =
+            read_trajectories(&run.trajectories)?.into_iter().filter(|r| r.episode == 0).collect();
         let n = rows.iter().map(|r| r.agent + 1).max().unwrap_or(0);
         runs.push((format!("{label} ({title})"), fronts, rows, n));
     }
@@ -174,7 +133,7 @@ pub fn draw_bars(
     stem: &str,
     title: &str,
     y_desc: &str,
-    bars: &[(String, crate::stats::MeanCi)],
+    bars: &[(String, MeanCi)],
 ) -> anyhow::Result<()> {
     register_fonts();
     png_and_svg!(dir, stem, (180 * bars.len().max(3) as u32, 500), draw_bar_chart(title, y_desc, bars));
@@ -185,7 +144,7 @@ fn draw_bar_chart<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
     y_desc: &str,
-    bars: &[(String, crate::stats::MeanCi)],
+    bars: &[(String, MeanCi)],
 ) -> anyhow::Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
@@ -235,60 +194,6 @@ fn draw_bar_chart<DB: DrawingBackend>(
     }
     root.present().map_err(plot_err)?;
     Ok(())
-}
-
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// A chart with a caption, labelled axes and a light grid over `(x0, x1, y0, y1)`.
-fn axes<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
-    caption: &str,
-    caption_size: u32,
-    (x0, x1, y0, y1): (f64, f64, f64, f64),
-    x_desc: &str,
-    y_desc: &str,
-) -> anyhow::Result<Chart<'a, DB>> {
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", caption_size))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(85)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()
-        .map_err(plot_err)?;
-    Ok(chart)
-}
-
-fn legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    position: SeriesLabelPosition,
-) -> anyhow::Result<()> {
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(plot_err)
-}
-
-/// Smallest box `(x0, x1, y0, y1)` holding every point; `None` when there is none.
-fn extent(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64, f64, f64)> {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for (x, y) in points {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    (x0 <= x1).then_some((x0, x1, y0, y1))
 }
 
 /// Square bounds around every point, with a margin.
@@ -350,36 +255,6 @@ fn draw_map<DB: DrawingBackend>(
 /// Per-agent series of `value` against fire time.
 fn series(rows: &[TrajectoryRow], agent: usize, value: impl Fn(&TrajectoryRow) -> f64) -> Vec<(f64, f64)> {
     rows.iter().filter(|r| r.agent == agent).map(|r| (r.t_s, value(r))).collect()
-}
-
-fn range(series: &[Vec<(f64, f64)>]) -> (f64, f64, f64, f64) {
-    let Some((x0, x1, y0, y1)) = extent(series.iter().flatten().copied()) else {
-        return (0.0, 1.0, 0.0, 1.0);
-    };
-    // A flat series gets an axis the labels can tell apart.
-    let pad = if y1 - y0 > 1e-6 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
-    (x0, x1.max(x0 + 1e-6), y0 - pad, y1 + pad)
-}
-
-/// Labelled lines on one chart; `x_desc` names the horizontal axis.
-pub(crate) fn draw_lines<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    caption: &str,
-    (x_desc, y_desc): (&str, &str),
-    lines: &[Line],
-    legend_at: SeriesLabelPosition,
-) -> anyhow::Result<()> {
-    let all: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| l.2.clone()).collect();
-    let mut chart = axes(area, caption, 18, range(&all), x_desc, y_desc)?;
-    for (label, c, pts) in lines {
-        let style = c.stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), style))
-            .map_err(plot_err)?
-            .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-    }
-    legend(&mut chart, legend_at)
 }
 
 fn draw_profiles<DB: DrawingBackend>(

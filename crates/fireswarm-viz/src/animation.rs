@@ -6,13 +6,13 @@
 //! MP4 is not offered: no maintained pure-Rust H.264 encoder is among the kept crates, and
 //! calling out to `ffmpeg` would make the output depend on what a machine has installed.
 
-use std::{borrow::Cow, collections::HashMap, path::Path};
+use std::{borrow::Cow, collections::HashMap};
 
 use anyhow::Context;
 use fireswarm_fire::FireHistory;
 use fireswarm_sim::uav::UavState;
 
-use crate::{frame::draw_frame, records::write_atomic, replay::Panel};
+use crate::{frame::draw_frame, replay::Panel, style::colour};
 
 /// GIF settings (`--fps`, `--width`, `--every`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,9 +52,8 @@ const LINK_GOOD: [u8; 3] = [40, 170, 40];
 const LINK_FAIR: [u8; 3] = [230, 170, 0];
 const LINK_BAD: [u8; 3] = [220, 30, 30];
 
-/// Encodes `panel` over `fire` as a GIF into `out` (whole or not at all); returns its size in
-/// bytes.
-pub fn write_gif(panel: &Panel, fire: &FireHistory, out: &Path, opts: GifOptions) -> anyhow::Result<usize> {
+/// `panel` over `fire` as the bytes of a GIF file.
+pub fn encode(panel: &Panel, fire: &FireHistory, opts: GifOptions) -> anyhow::Result<Vec<u8>> {
     anyhow::ensure!(opts.fps >= 1 && opts.fps <= 100, "--fps: must be between 1 and 100, got {}", opts.fps);
     anyhow::ensure!(
         (64..=4096).contains(&opts.width),
@@ -116,7 +115,7 @@ pub fn write_gif(panel: &Panel, fire: &FireHistory, out: &Path, opts: GifOptions
         }
         // Trails: the last TRAIL positions, in the UAV's colour.
         for i in 0..n {
-            let c = crate::plots::colour(i);
+            let c = colour(i);
             for q in s.saturating_sub(TRAIL)..s {
                 let (a, b) = (uav(i, q), uav(i, q + 1));
                 let (p0, p1) = (to_px(a.x_m, a.y_m), to_px(b.x_m, b.y_m));
@@ -159,6 +158,5 @@ pub fn write_gif(panel: &Panel, fire: &FireHistory, out: &Path, opts: GifOptions
             enc.write_frame(&frame)?;
         }
     }
-    write_atomic(out, &bytes)?;
-    Ok(bytes.len())
+    Ok(bytes)
 }
