@@ -37,7 +37,10 @@ def _fly(job: dict[str, Any]) -> bytes:
     scratch = os.environ.get("FIRESWARM_RAY_SCRATCH") or None
     with tempfile.TemporaryDirectory(prefix="fireswarm-ray-", dir=scratch) as tmp:
         out = Path(tmp) / "run"
-        _fireswarm.run(job["scenario"], job["method"], job["seed"], str(out), list(job["set"]), quiet=True)
+        _fireswarm.run(
+            job["scenario"], job["method"], job["seed"], str(out), list(job["set"]),
+            episodes=job["episodes"], eval_episodes=job["eval_episodes"], quiet=True,
+        )  # fmt: skip
         buf = io.BytesIO()
         with tarfile.open(fileobj=buf, mode="w") as tar:
             tar.add(out, arcname=".")
@@ -73,7 +76,7 @@ class RayRunner:
     def __call__(self, job: dict[str, Any]) -> None:
         # An interrupted run is flown again from the start on whatever node takes it (its
         # checkpoints are on the driver, not where the task lands).
-        ref = self._task.remote({k: job[k] for k in ("scenario", "method", "seed", "set")})
+        ref = self._task.remote({k: job[k] for k in ("scenario", "method", "seed", "set", "episodes", "eval_episodes")})
         try:
             packed = self._ray.get(ref)
         except self._ray.exceptions.RayTaskError as e:

@@ -15,12 +15,13 @@ use serde_json::Value;
 use fireswarm_sim::stats::{mean_ci95, MeanCi};
 
 use crate::{
+    config::RunConfig,
     files,
-    input::{self, bad},
+    input::bad,
     progress,
     records::{round_bytes, Summary, Timing},
     rundir::Staging,
-    LearnConfig, Method,
+    Method, RunRequest,
 };
 
 /// What a comparison is asked to be: what `fireswarm compare` takes from its flags.
@@ -53,14 +54,9 @@ pub struct CompareRequest {
 /// One run of a comparison, for the runner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
-    /// The scenario (file or built-in name).
-    pub scenario: String,
-    /// Its overrides: the comparison's, then the variant's.
-    pub set: Vec<String>,
-    /// The method.
-    pub method: Method,
-    /// The seed.
-    pub seed: u64,
+    /// The run: the scenario, its overrides (the comparison's, then the variant's), the
+    /// method, the seed and the training episodes.
+    pub run: RunRequest,
     /// The run folder to write.
     pub dir: PathBuf,
     /// Continue an interrupted run of that folder.
@@ -151,12 +147,13 @@ fn parse_variant(text: &str) -> anyhow::Result<Variant> {
 /// Runs the comparison and returns its folder. Everything is validated before any run starts.
 pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf> {
     let methods = args.methods.clone();
-    let mut set = args.set.clone();
-    if let Some(k) = args.episodes {
-        set.push(format!("train.episodes={k}"));
-    }
+    let set = args.set.clone();
     // Everything is validated before any run starts.
-    let scenario = input::scenario(&args.scenario, &set)?;
+    let config = RunConfig::load(&args.scenario, &set)?;
+    let scenario = &config.scenario;
+    if args.episodes == Some(0) {
+        return Err(bad("--episodes: must be >= 1"));
+    }
     if methods.is_empty() || args.seeds == 0 {
         return Err(bad("--methods and --seeds: need at least one method and one seed"));
     }
@@ -171,11 +168,9 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
             return Err(bad(format!("--variant: the name `{}` is given twice", v.name)));
         }
         let all: Vec<String> = set.iter().chain(&v.set).cloned().collect();
-        let scenario = input::scenario(&args.scenario, &all)?;
+        let config = RunConfig::load(&args.scenario, &all)?;
         for &m in &methods {
-            if m.learns() {
-                LearnConfig::from_scenario(&scenario, m)?;
-            }
+            config.learn(m)?;
         }
     }
     let out =
@@ -183,8 +178,9 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
     let seeds: Vec<u64> = (args.first_seed..args.first_seed + args.seeds as u64).collect();
     // What the runs depend on; a resumed comparison must ask for the same.
     let request = serde_json::to_string_pretty(&serde_json::json!({
-        "scenario": scenario.to_toml(),
+        "scenario": config.resolved(),
         "set": set,
+        "episodes": args.episodes,
         "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "seeds": seeds,
         "variants": if named { serde_json::to_value(&variants)? } else { Value::Null },
@@ -240,14 +236,13 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
                     bar.inc(1);
                     continue;
                 }
-                let job = Job {
-                    scenario: args.scenario.clone(),
+                let run = RunRequest {
                     set: set.iter().chain(&variant.set).cloned().collect(),
-                    method,
                     seed,
-                    dir: run_dir,
-                    resume: resumed,
+                    episodes: args.episodes,
+                    ..RunRequest::new(&args.scenario, method)
                 };
+                let job = Job { run, dir: run_dir, resume: resumed };
                 if let Err(e) = runner(&job) {
                     failures.lock().expect("failures").push(format!("{label}: {e}"));
                 }

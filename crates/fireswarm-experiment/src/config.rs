@@ -1,12 +1,15 @@
 //! The learner sections of a scenario, `[ddpg]`, `[train]` and `[federation]`, typed and
 //! checked for one method: what `fireswarm check`, `run` and `compare` all read.
 
-use fireswarm_learn::{DdpgConfig, FederationConfig, Mixer, OnTerminal, Rule};
-use fireswarm_sim::{scenario::RewardConfig, Scenario};
+use fireswarm_learn::{DdpgConfig, FederationConfig, LearnError, Mixer, OnTerminal, Rule};
+use fireswarm_sim::{
+    scenario::{RewardConfig, ScenarioConfig, Source},
+    ConfigError, Scenario,
+};
 use schemars::JsonSchema;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-use crate::{input::bad, Method};
+use crate::Method;
 
 /// The training budget, and the reward the learners are trained on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -35,6 +38,37 @@ pub struct TrainConfig {
     /// (earlier learners are not candidates). Default 0.5.
     #[schemars(range(min = 0), extend("exclusiveMaximum" = 1))]
     pub validate_from: f64,
+}
+
+impl TrainConfig {
+    /// Checks every value; the error names the key (`train.…`), not yet the file.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (key, v) in [
+            ("episodes", self.episodes),
+            ("checkpoint_every", self.checkpoint_every),
+            ("validate_every", self.validate_every),
+            ("validate_episodes", self.validate_episodes),
+        ] {
+            if v == 0 {
+                return Err(ConfigError::key(format!("train.{key}"), "must be >= 1"));
+            }
+        }
+        if !(0.0..1.0).contains(&self.validate_from) {
+            return Err(ConfigError::key(
+                "train.validate_from",
+                format!("must be in [0, 1), got {}", self.validate_from),
+            ));
+        }
+        for (k, v) in self.reward_factors.all() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::key(
+                    format!("train.reward_factors.{k}"),
+                    format!("must be a finite number >= 0, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for TrainConfig {
@@ -114,8 +148,9 @@ impl RewardFactors {
     }
 }
 
-/// The learner settings of a scenario for one method, with defaults where it has none.
-#[derive(Debug, Clone, Copy)]
+/// The learner settings of a run for one method: its sections with the method's mixer and
+/// rule set.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LearnConfig {
     /// DDPG hyper-parameters; `mixer` is the method's.
     pub ddpg: DdpgConfig,
@@ -140,22 +175,64 @@ pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
     }
 }
 
-/// Reads section `name` as `T`, keys given in the scenario over `base`.
-fn section<T: DeserializeOwned + Serialize + schemars::JsonSchema>(
-    scenario: &Scenario,
+/// The format of `config.toml` (its top-level `format` key) and of `summary.json` (its
+/// `format` field) that this build writes. A folder written before either had one reads as 0
+/// (the same keys); a newer one is refused, naming both versions.
+pub const FORMAT: u32 = 1;
+
+/// The learner sections of a run file, and the top-level key that is not the scenario's.
+const SECTIONS: [&str; 3] = ["ddpg", "train", "federation"];
+
+/// A run's whole configuration, read once from a scenario file (or a run folder's
+/// `config.toml`) with its overrides: the scenario (validated by the sim crate) and the
+/// learner sections typed, with defaults where the file has none. Unknown keys anywhere are
+/// refused; every refusal names the file, the key and the reason.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// The file's format (see [`FORMAT`]; 0 when it names none).
+    pub format: u32,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// `[ddpg]`, over [`fireswarm_ddpg_defaults`].
+    pub ddpg: DdpgConfig,
+    /// `[train]`.
+    pub train: TrainConfig,
+    /// `[federation]`.
+    pub federation: FederationConfig,
+    /// `ddpg.mixer` and `federation.rule` as the file gave them (the method sets both; a
+    /// different value written by hand is refused, not silently replaced).
+    given: (Option<Mixer>, Option<Rule>),
+}
+
+/// A value as a file writes it (`"fedavg"` for `Rule::FedAvg`).
+fn toml_name<T: Serialize>(value: &T) -> String {
+    serde_json::to_value(value).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+}
+
+/// `key` in `file` refused for `reason`, as bad input.
+fn refused(file: &str, key: impl Into<String>, reason: impl Into<String>) -> anyhow::Error {
+    crate::input::invalid(ConfigError::new(file, key, reason))
+}
+
+/// Section `name` of a run file as `T`, keys given over `base`; the error names the key.
+fn section<T: DeserializeOwned + Serialize + JsonSchema>(
+    file: &str,
     name: &str,
     base: T,
-    table: &Option<toml::Table>,
+    table: Option<toml::Value>,
 ) -> anyhow::Result<T> {
-    let Some(table) = table else { return Ok(base) };
+    let Some(given) = table else { return Ok(base) };
+    let toml::Value::Table(given) = given else {
+        return Err(refused(file, name, "expected a table ([section])"));
+    };
     let mut merged = toml::Table::try_from(&base)?;
-    merge(&mut merged, table);
+    merge(&mut merged, &given);
     serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
         let path = e.path().to_string();
         let key = if path == "." { name.to_string() } else { format!("{name}.{path}") };
         let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or_default();
         let message = fireswarm_sim::expected::explain(&schema, &path, e.into_inner().message().trim());
-        bad(format!("{}: key `{key}`: {message}", scenario.origin))
+        refused(file, key, message)
     })
 }
 
@@ -171,74 +248,71 @@ fn merge(base: &mut toml::Table, top: &toml::Table) {
     }
 }
 
-impl LearnConfig {
-    /// Reads and validates `[ddpg]`, `[train]` and `[federation]` for `method` (bad input
-    /// names file and key). The method decides `ddpg.mixer` (`vdn` for `vdn`, `none`
-    /// otherwise) and `federation.rule` (`fedavg` or `weighted`): a scenario value for either
-    /// that differs from the method's is refused ([`LearnConfig::check_method`]).
-    pub fn from_scenario(scenario: &Scenario, method: Method) -> anyhow::Result<Self> {
-        Self::check_method(scenario, method)?;
-        let mut cfg = Self::read(scenario)?;
-        cfg.ddpg.mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
-        if let Some(f) = &mut cfg.federation {
-            f.rule = if method == Method::Fedavg { Rule::FedAvg } else { Rule::Weighted };
-        }
-        if !matches!(method, Method::Fedavg | Method::Weighted) {
-            cfg.federation = None;
-        }
-        Ok(cfg)
+impl RunConfig {
+    /// A scenario file, a run folder's `config.toml` or a built-in name, with `key=value`
+    /// overrides applied in order; everything checked (bad input is an [`crate::InputError`]).
+    pub fn load(spec: &str, overrides: &[String]) -> anyhow::Result<Self> {
+        let source = Source::find(spec).map_err(crate::input::bad)?;
+        Self::from_source(&source, overrides)
     }
 
-    /// Every learner section read and checked, whatever the method: what `fireswarm check`
-    /// and a geometric run validate, so that a bad key is refused by every command.
-    pub fn read(scenario: &Scenario) -> anyhow::Result<Self> {
-        let ddpg = section(scenario, "ddpg", fireswarm_ddpg_defaults(), &scenario.config.ddpg)?;
-        let train = section(scenario, "train", TrainConfig::default(), &scenario.config.train)?;
-        let federation =
-            section(scenario, "federation", FederationConfig::default(), &scenario.config.federation)?;
-        let invalid =
-            |(key, reason): (String, String)| bad(format!("{}: key `{key}`: {reason}", scenario.origin));
-        ddpg.validate("ddpg").map_err(invalid)?;
-        federation.validate("federation").map_err(invalid)?;
-        federation
+    /// Like [`RunConfig::load`], from text already read.
+    pub fn from_source(source: &Source, overrides: &[String]) -> anyhow::Result<Self> {
+        let file = source.origin.as_str();
+        let mut table = source.table(overrides).map_err(crate::input::invalid)?;
+        let format = match table.remove("format") {
+            None => 0,
+            Some(toml::Value::Integer(v)) if (0..=i64::from(FORMAT)).contains(&v) => v as u32,
+            Some(toml::Value::Integer(v)) if v > 0 => {
+                return Err(refused(
+                    file,
+                    "format",
+                    format!(
+                        "format {v} is newer than this fireswarm reads (up to {FORMAT}): use a newer build"
+                    ),
+                ))
+            }
+            Some(v) => {
+                return Err(refused(file, "format", format!("expected an integer 0 to {FORMAT}, got {v}")))
+            }
+        };
+        let [ddpg, train, federation] = SECTIONS.map(|name| table.remove(name));
+        let given_str = |t: &Option<toml::Value>, key: &str| t.as_ref().and_then(|t| t.get(key)).is_some();
+        let (has_mixer, has_rule) = (given_str(&ddpg, "mixer"), given_str(&federation, "rule"));
+        let scenario = Scenario::from_table(table, source).map_err(crate::input::invalid)?;
+        let ddpg = section(file, "ddpg", fireswarm_ddpg_defaults(), ddpg)?;
+        let train = section(file, "train", TrainConfig::default(), train)?;
+        let federation = section(file, "federation", FederationConfig::default(), federation)?;
+        let given = (has_mixer.then_some(ddpg.mixer), has_rule.then_some(federation.rule));
+        let config = Self { format, scenario, ddpg, train, federation, given };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The learner sections' values, and the memory their replay buffers, networks and
+    /// minibatches take, against the budget.
+    fn validate(&self) -> anyhow::Result<()> {
+        let file = self.scenario.origin.as_str();
+        let in_section = |name: &'static str| {
+            move |e: LearnError| match e {
+                LearnError::Config { key, reason } => refused(file, format!("{name}.{key}"), reason),
+                other => refused(file, name, other.to_string()),
+            }
+        };
+        self.ddpg.validate().map_err(in_section("ddpg"))?;
+        self.federation.validate().map_err(in_section("federation"))?;
+        self.federation
             .scope
             .check(&crate::backend::action_spec())
-            .map_err(|reason| invalid(("federation.scope".into(), reason)))?;
-        if train.episodes == 0 || train.checkpoint_every == 0 {
-            return Err(bad(format!(
-                "{}: key `train`: episodes and checkpoint_every must be >= 1",
-                scenario.origin
-            )));
-        }
-        if train.validate_every == 0 || train.validate_episodes == 0 {
-            return Err(bad(format!(
-                "{}: key `train`: validate_every and validate_episodes must be >= 1",
-                scenario.origin
-            )));
-        }
-        if !(0.0..1.0).contains(&train.validate_from) {
-            return Err(bad(format!(
-                "{}: key `train.validate_from`: must be in [0, 1), got {}",
-                scenario.origin, train.validate_from
-            )));
-        }
-        for (k, v) in train.reward_factors.all() {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(format!(
-                    "{}: key `train.reward_factors.{k}`: must be a finite number >= 0, got {v}",
-                    scenario.origin
-                )));
-            }
-        }
-        let n = scenario.config.fleet.n_uavs as f64;
-        let obs =
-            fireswarm_sim::env::observation_dim(&scenario.config.env, scenario.config.fleet.n_uavs) as f64;
+            .map_err(|reason| refused(file, "federation.scope", reason))?;
+        self.train.validate().map_err(|e| e.in_file(file)).map_err(crate::input::invalid)?;
+        let (ddpg, c) = (&self.ddpg, &self.scenario.config);
+        let n = c.fleet.n_uavs as f64;
+        let obs = fireswarm_sim::env::observation_dim(&c.env, c.fleet.n_uavs) as f64;
+        let act = crate::backend::action_spec().dim() as f64;
         // obs, next obs, action, reward and flag per transition, f32, per agent.
-        let replay =
-            n * ddpg.buffer as f64 * (2.0 * obs + crate::backend::action_spec().dim() as f64 + 2.0) * 4.0;
-        let over = |key: &'static str| {
-            move |reason: String| bad(format!("{}: key `{key}`: {reason}", scenario.origin))
-        };
+        let replay = n * ddpg.buffer as f64 * (2.0 * obs + act + 2.0) * 4.0;
+        let over = |key: &'static str| move |reason: String| refused(file, key, reason);
         fireswarm_sim::budget::check(
             &format!("the replay buffers ({} transitions x {n} UAVs)", ddpg.buffer),
             replay,
@@ -246,8 +320,8 @@ impl LearnConfig {
         .map_err(over("ddpg.buffer"))?;
         // Actor and critic: two hidden layers each, every parameter held about eight times
         // (online, target, Adam's two moments, gradients, tensors in flight).
-        let (h, a) = (ddpg.hidden as f64, crate::backend::action_spec().dim() as f64);
-        let params = 2.0 * (h * h + h) + h * (2.0 * obs + a + 1.0) + h * (a + 1.0) + 2.0 * h;
+        let h = ddpg.hidden as f64;
+        let params = 2.0 * (h * h + h) + h * (2.0 * obs + act + 1.0) + h * (act + 1.0) + 2.0 * h;
         fireswarm_sim::budget::check(
             &format!("the networks (hidden {})", ddpg.hidden),
             n * params * 8.0 * 4.0,
@@ -257,53 +331,83 @@ impl LearnConfig {
         let batch = n * ddpg.batch as f64 * (4.0 * obs + 8.0 * h) * 4.0 * 4.0;
         fireswarm_sim::budget::check(&format!("a minibatch of {}", ddpg.batch), batch)
             .map_err(over("ddpg.batch"))?;
-        Ok(Self { ddpg, train, federation: Some(federation) })
+        Ok(())
     }
 
-    /// Refuses a scenario whose `ddpg.mixer` or `federation.rule` names something other than
-    /// what `method` is (`--method fedavg` with `federation.rule = "weighted"` would otherwise
-    /// silently train FedAvg).
-    pub fn check_method(scenario: &Scenario, method: Method) -> anyhow::Result<()> {
-        let given = |table: &Option<toml::Table>, key: &str| {
-            table.as_ref().and_then(|t| t.get(key)).and_then(|v| v.as_str()).map(str::to_string)
+    /// The learner settings for `method` (`None` for the geometric controller). The method
+    /// decides `ddpg.mixer` (`vdn` for `vdn`, `none` otherwise) and `federation.rule`
+    /// (`fedavg` or `weighted`): a file value for either that differs is refused
+    /// (`--method fedavg` with `federation.rule = "weighted"` would otherwise silently train
+    /// FedAvg).
+    pub fn learn(&self, method: Method) -> anyhow::Result<Option<LearnConfig>> {
+        if !method.learns() {
+            return Ok(None);
+        }
+        let mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
+        let rule = match method {
+            Method::Fedavg => Some(Rule::FedAvg),
+            Method::Weighted => Some(Rule::Weighted),
+            _ => None,
         };
-        let conflict = |key: &str, value: &str, rule: &str| {
-            bad(format!(
-                "{}: key `{key}`: `{value}` conflicts with --method {} ({rule})",
-                scenario.origin,
-                method.name()
-            ))
+        let conflict = |key: &str, value: String, how: &str| {
+            refused(
+                &self.scenario.origin,
+                key,
+                format!("`{value}` conflicts with --method {} ({how})", method.name()),
+            )
         };
-        if let Some(m) = given(&scenario.config.ddpg, "mixer") {
-            let wanted = if method == Method::Vdn { "vdn" } else { "none" };
-            if method.learns() && m != wanted {
+        if let Some(m) = self.given.0.filter(|&m| m != mixer) {
+            return Err(conflict(
+                "ddpg.mixer",
+                toml_name(&m),
+                "the method sets it: `vdn` for vdn, `none` otherwise",
+            ));
+        }
+        if let (Some(r), Some(wanted)) = (self.given.1, rule) {
+            if r != wanted {
                 return Err(conflict(
-                    "ddpg.mixer",
-                    &m,
-                    "the method sets it: `vdn` for vdn, `none` otherwise",
+                    "federation.rule",
+                    toml_name(&r),
+                    "the method sets it: `fedavg` or `weighted`",
                 ));
             }
         }
-        if let Some(r) = given(&scenario.config.federation, "rule") {
-            let wanted = match method {
-                Method::Fedavg => Some("fedavg"),
-                Method::Weighted => Some("weighted"),
-                _ => None,
-            };
-            if wanted.is_some_and(|w| w != r) {
-                return Err(conflict("federation.rule", &r, "the method sets it: `fedavg` or `weighted`"));
-            }
-        }
-        Ok(())
+        let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });
+        Ok(Some(LearnConfig { ddpg: DdpgConfig { mixer, ..self.ddpg }, train: self.train, federation }))
     }
 
-    /// Writes the resolved sections back into the scenario, for `config.toml` (`[federation]`
-    /// only for a method that federates).
-    pub fn resolve_into(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
-        scenario.config.ddpg = Some(toml::Table::try_from(self.ddpg)?);
-        scenario.config.train = Some(toml::Table::try_from(self.train)?);
-        scenario.config.federation = self.federation.map(toml::Table::try_from).transpose()?;
-        Ok(())
+    /// The whole configuration as read, every default written out and every learner section
+    /// in (`ddpg.mixer` and `federation.rule` as the file gives them or their defaults): what
+    /// a comparison's runs share, whatever their methods.
+    pub fn resolved(&self) -> String {
+        let all = LearnConfig { ddpg: self.ddpg, train: self.train, federation: Some(self.federation) };
+        Self::to_toml(&self.scenario, Some(&all))
+    }
+
+    /// `config.toml` for a run of this scenario with `learn`: the format, the scenario with
+    /// every default written out, then the method's learner sections (none for the geometric
+    /// controller; `[federation]` only for a method that federates).
+    pub fn to_toml(scenario: &Scenario, learn: Option<&LearnConfig>) -> String {
+        #[derive(Serialize)]
+        struct File<'a> {
+            format: u32,
+            #[serde(flatten)]
+            scenario: &'a ScenarioConfig,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            ddpg: Option<&'a DdpgConfig>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            train: Option<&'a TrainConfig>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            federation: Option<&'a FederationConfig>,
+        }
+        let file = File {
+            format: FORMAT,
+            scenario: &scenario.config,
+            ddpg: learn.map(|l| &l.ddpg),
+            train: learn.map(|l| &l.train),
+            federation: learn.and_then(|l| l.federation.as_ref()),
+        };
+        toml::to_string_pretty(&file).expect("a validated configuration serialises")
     }
 }
 
@@ -322,46 +426,71 @@ mod tests {
 
     #[test]
     fn a_negative_training_factor_is_refused_with_its_key() {
-        let s = Scenario::load("paper-3uav", &["train.reward_factors.g3=-1".to_string()]).unwrap();
-        let e = LearnConfig::read(&s).unwrap_err().to_string();
+        let e = RunConfig::load("paper-3uav", &["train.reward_factors.g3=-1".to_string()]).unwrap_err();
+        let e = e.to_string();
         assert!(e.contains("train.reward_factors.g3") && e.contains(">= 0"), "{e}");
     }
 
+    #[test]
+    fn a_scenario_with_learner_sections_reads_once_and_writes_back_the_same() {
+        let set = ["ddpg.tau=0.01", "train.episodes=7", "federation.tau_g=0.5"].map(String::from);
+        let c = RunConfig::load("paper-3uav", &set).unwrap();
+        assert_eq!((c.format, c.ddpg.tau, c.train.episodes, c.federation.tau_g), (0, 0.01, 7, 0.5));
+        let learn = c.learn(Method::Fedavg).unwrap();
+        let text = RunConfig::to_toml(&c.scenario, learn.as_ref());
+        assert!(text.starts_with(&format!("format = {FORMAT}\n")), "{text}");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("config.toml");
+        std::fs::write(&path, &text).unwrap();
+        let again = RunConfig::load(path.to_str().unwrap(), &[]).unwrap();
+        assert_eq!(again.format, FORMAT);
+        assert_eq!(again.scenario.config, c.scenario.config);
+        assert_eq!(again.learn(Method::Fedavg).unwrap(), learn);
+        // Unknown keys, a conflicting rule and a newer format are refused, naming the key.
+        let e = |set: &[&str]| {
+            RunConfig::load("paper-3uav", &set.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+                .and_then(|c| c.learn(Method::Weighted))
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(e(&["ddpg.tua=1"]).contains("`ddpg.tua`"));
+        assert!(e(&["federation.rule=\"fedavg\""]).contains("conflicts with --method weighted"));
+        assert!(e(&["format=99"]).contains("newer"));
+        assert!(e(&["train=3"]).contains("`train`"));
+        assert!(
+            Scenario::load("paper-3uav", &["ddpg.tau=0.1".into()]).is_err(),
+            "the sim crate has no [ddpg]"
+        );
+    }
+
     /// Mutation fuzz of the learner sections (issue 9): hostile values on every key load or
-    /// are refused naming the key, never a panic. `PROPTEST_CASES=20000` for a longer run.
+    /// are refused naming the key, never a panic. The keys are every key of the three
+    /// sections' config types (from their JSON Schema, as the key reference reads them).
+    /// `PROPTEST_CASES=20000` for a longer run.
     mod fuzz {
         use super::*;
         use proptest::prelude::*;
 
-        const KEYS: [&str; 26] = [
-            "ddpg.hidden",
-            "ddpg.gamma",
-            "ddpg.tau",
-            "ddpg.actor_lr",
-            "ddpg.critic_lr",
-            "ddpg.buffer",
-            "ddpg.batch",
-            "ddpg.warmup_steps",
-            "ddpg.updates_per_step",
-            "ddpg.reward_scale",
-            "ddpg.terminal_reward",
-            "ddpg.on_terminal",
-            "ddpg.preact_l2",
-            "ddpg.noise.theta",
-            "ddpg.noise.sigma_start",
-            "ddpg.noise.sigma_end",
-            "ddpg.noise.decay_steps",
-            "ddpg.mixer",
-            "train.episodes",
-            "train.checkpoint_every",
-            "train.reward_factors.g3",
-            "federation.rule",
-            "federation.scope",
-            "federation.round_every",
-            "federation.tau_g",
-            "federation.sigma",
-        ];
-        const VALUES: [&str; 17] = [
+        fn keys() -> Vec<String> {
+            crate::keys::sections()
+                .unwrap()
+                .into_iter()
+                .filter(|s| SECTIONS.contains(&s.name.as_str()))
+                .flat_map(|s| s.keys)
+                .map(|k| k.key)
+                .collect()
+        }
+
+        #[test]
+        fn the_key_list_holds_every_key_of_the_learner_sections() {
+            let keys = keys();
+            for k in ["train.select", "train.validate_from", "federation.round_unit", "ddpg.noise.theta"] {
+                assert!(keys.iter().any(|x| x == k), "{k} missing from {keys:?}");
+            }
+            assert!(keys.len() >= 30, "{keys:?}");
+        }
+
+        const VALUES: [&str; 19] = [
             "0",
             "-1",
             "1",
@@ -376,6 +505,8 @@ mod tests {
             "true",
             "\"vdn\"",
             "\"fedavg\"",
+            "\"validation\"",
+            "\"steps\"",
             "[]",
             "{ a = 1 }",
             "0.5",
@@ -394,12 +525,13 @@ mod tests {
 
             #[test]
             fn learner_sections_load_or_are_refused_never_a_panic(
-                edits in prop::collection::vec((0..KEYS.len(), 0..VALUES.len()), 1..4),
+                edits in prop::collection::vec((0..64usize, 0..VALUES.len()), 1..4),
                 method in 1..Method::ALL.len(),
             ) {
-                let set: Vec<String> = edits.iter().map(|&(k, v)| format!("{}={}", KEYS[k], VALUES[v])).collect();
-                let Ok(s) = Scenario::load("paper-3uav", &set) else { return Ok(()) };
-                if let Err(e) = LearnConfig::read(&s).and_then(|_| LearnConfig::from_scenario(&s, Method::ALL[method])) {
+                let keys = keys();
+                let set: Vec<String> =
+                    edits.iter().map(|&(k, v)| format!("{}={}", keys[k % keys.len()], VALUES[v])).collect();
+                if let Err(e) = RunConfig::load("paper-3uav", &set).and_then(|c| c.learn(Method::ALL[method])) {
                     let e = e.to_string();
                     prop_assert!(e.contains("key `"), "{set:?}: {e}");
                 }

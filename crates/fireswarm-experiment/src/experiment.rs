@@ -16,12 +16,12 @@ use fireswarm_sim::{
 
 use crate::{
     backend::{self, Learner},
-    config::LearnConfig,
+    config::{LearnConfig, RunConfig},
     evaluation::{evaluate, fire_history, summarise},
     files,
-    input::{self, bad},
+    input::bad,
     policy, progress,
-    records::{EvalRecord, Summary, Timing},
+    records::{write_atomic, EvalRecord, Summary, Timing},
     rundir::Staging,
     train, Method,
 };
@@ -85,32 +85,27 @@ impl Experiment {
     /// and the reason). Every learner section is checked whatever the method, so that
     /// `fireswarm check` and `fireswarm run` refuse the same files.
     pub fn load(request: &RunRequest) -> anyhow::Result<Self> {
-        let mut scenario = input::scenario(&request.scenario, &request.set)?;
+        let mut config = RunConfig::load(&request.scenario, &request.set)?;
+        // The flags set typed fields, checked as the flags they are.
         if let Some(k) = request.eval_episodes {
             if k == 0 {
                 return Err(bad("--eval-episodes: must be >= 1"));
             }
-            scenario.config.eval.episodes = k;
+            config.scenario.config.eval.episodes = k;
         }
-        let method = request.method;
-        let learn = if method.learns() {
-            let mut cfg = LearnConfig::from_scenario(&scenario, method)?;
-            if let Some(k) = request.episodes {
-                if k == 0 {
-                    return Err(bad("--episodes: must be >= 1"));
-                }
-                cfg.train.episodes = k;
+        if let Some(k) = request.episodes {
+            if k == 0 {
+                return Err(bad("--episodes: must be >= 1"));
             }
-            cfg.resolve_into(&mut scenario)?;
-            Some(cfg)
-        } else {
-            LearnConfig::read(&scenario)?;
-            scenario.config.ddpg = None;
-            scenario.config.train = None;
-            scenario.config.federation = None;
-            None
-        };
-        Ok(Self { scenario, method, seed: request.seed, learn })
+            config.train.episodes = k;
+        }
+        let learn = config.learn(request.method)?;
+        Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })
+    }
+
+    /// `config.toml` of this run: the format, the scenario and the method's learner sections.
+    pub fn config_toml(&self) -> String {
+        RunConfig::to_toml(&self.scenario, self.learn.as_ref())
     }
 
     /// `runs/SCENARIO-METHOD-seedS`.
@@ -130,17 +125,14 @@ impl Experiment {
             staging.keep_on_failure();
         }
         let dir = staging.path().to_path_buf();
-        let resolved = scenario.to_toml();
+        let resolved = self.config_toml();
         let mut resume_from = None;
         // A run killed before its config.toml was in place left nothing to continue.
         let resumed = resumed && dir.join(files::CONFIG).is_file();
         if resumed {
-            if std::fs::read_to_string(dir.join(files::CONFIG)).ok().as_deref() != Some(resolved.as_str()) {
-                return Err(bad(format!(
-                    "--resume: {} was started with a different configuration (see its config.toml)",
-                    dir.display()
-                )));
-            }
+            self.check_same_run(&dir)?;
+            // The folder's config.toml in this build's format (it may be older; it means the same).
+            write_atomic(&dir.join(files::CONFIG), resolved.as_bytes())?;
             let ckpt = dir.join(files::CHECKPOINT);
             if ckpt.is_file() {
                 resume_from = Some(checkpoint::load(&ckpt)?);
@@ -150,9 +142,7 @@ impl Experiment {
                 eprintln!("--resume: no interrupted run of {} found; starting afresh", out.display());
             }
             // Written whole or not at all (a run killed here must not leave half a config).
-            let tmp = dir.join(format!("{}.tmp", files::CONFIG));
-            std::fs::write(&tmp, &resolved)?;
-            std::fs::rename(&tmp, dir.join(files::CONFIG))?;
+            write_atomic(&dir.join(files::CONFIG), resolved.as_bytes())?;
         }
         if learns {
             staging.keep_on_failure();
@@ -193,15 +183,33 @@ impl Experiment {
         crate::train::check_apart(cfg)?;
         let staging = Staging::begin(out, "run")?;
         let dir = staging.path().to_path_buf();
-        let tmp = dir.join(format!("{}.tmp", files::CONFIG));
-        std::fs::write(&tmp, self.scenario.to_toml())?;
-        std::fs::rename(&tmp, dir.join(files::CONFIG))?;
+        write_atomic(&dir.join(files::CONFIG), self.config_toml().as_bytes())?;
         std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;
         checkpoint::save(&dir.join(files::CHECKPOINT), &learner.state()?)?;
         let started = Instant::now();
         let fire = fire_history(&self.scenario, quiet);
         let training = Timing { fire_history_s: started.elapsed().as_secs_f64(), ..Timing::default() };
         self.evaluate_into(staging, &fire, Some(learner), training, quiet)
+    }
+
+    /// Refuses to resume the interrupted run in `dir` unless it was started with this
+    /// configuration (read back through its own `config.toml`, whatever format wrote it).
+    fn check_same_run(&self, dir: &Path) -> anyhow::Result<()> {
+        let path = dir.join(files::CONFIG);
+        let differs = || {
+            bad(format!(
+                "--resume: {} was started with a different configuration (see its config.toml)",
+                dir.display()
+            ))
+        };
+        let Ok(then) = RunConfig::load(&path.display().to_string(), &[]) else { return Err(differs()) };
+        let same = then.scenario.config == self.scenario.config
+            && then.learn(self.method).ok().flatten() == self.learn;
+        if same {
+            Ok(())
+        } else {
+            Err(differs())
+        }
     }
 
     /// The evaluation episodes, trajectories, fronts, summary, timing and pictures of a run
@@ -243,6 +251,7 @@ impl Experiment {
         std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(fire, &which))?)?;
 
         let summary = Summary {
+            format: crate::config::FORMAT,
             scenario: scenario.name.clone(),
             method,
             seed,
@@ -307,9 +316,16 @@ pub fn reevaluate(
         return Err(bad(format!("{}: not a run folder (needs config.toml and summary.json)", dir.display())));
     }
     let summary = Summary::read(dir)?;
+    summary.check_format(dir)?;
     let seed = seed.unwrap_or(summary.seed);
-    let set: Vec<String> = episodes.map(|k| format!("eval.episodes={k}")).into_iter().collect();
-    let scenario = input::scenario(&config.display().to_string(), &set)?;
+    let run = RunConfig::load(&config.display().to_string(), &[])?;
+    let mut scenario = run.scenario.clone();
+    if let Some(k) = episodes {
+        if k == 0 {
+            return Err(bad("--eval-episodes: must be >= 1"));
+        }
+        scenario.config.eval.episodes = k;
+    }
     let n = scenario.config.fleet.n_uavs;
     if last && !summary.method.learns() {
         return Err(bad(format!(
@@ -318,8 +334,7 @@ pub fn reevaluate(
             summary.method.name()
         )));
     }
-    let (learner, learners) = if summary.method.learns() {
-        let cfg = LearnConfig::from_scenario(&scenario, summary.method)?;
+    let (learner, learners) = if let Some(cfg) = run.learn(summary.method)? {
         let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
         let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
         // The learners the run evaluated: those `train.select` kept, else the last.

@@ -2,13 +2,24 @@
 
 use std::fmt;
 
+use fireswarm_sim::ConfigError;
+
 /// An error in what the user gave (scenario, flag, folder), not in the work itself.
 #[derive(Debug)]
-pub struct InputError(pub String);
+pub enum InputError {
+    /// A configuration value refused: file, key and reason (every crate's validation of a
+    /// scenario or run configuration ends here).
+    Config(ConfigError),
+    /// Anything else: a flag, a folder, a file that cannot be read.
+    Other(String),
+}
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            InputError::Config(e) => e.fmt(f),
+            InputError::Other(s) => f.write_str(s),
+        }
     }
 }
 
@@ -16,10 +27,10 @@ impl std::error::Error for InputError {}
 
 /// Wraps any displayable error as an [`InputError`].
 pub fn bad(e: impl fmt::Display) -> anyhow::Error {
-    anyhow::Error::new(InputError(e.to_string()))
+    anyhow::Error::new(InputError::Other(e.to_string()))
 }
 
-/// Loads a scenario (file or built-in) with `--set` overrides; any refusal is bad input.
-pub fn scenario(spec: &str, set: &[String]) -> anyhow::Result<fireswarm_sim::Scenario> {
-    fireswarm_sim::Scenario::load(spec, set).map_err(bad)
+/// A refused configuration value as an [`InputError`].
+pub fn invalid(e: ConfigError) -> anyhow::Error {
+    anyhow::Error::new(InputError::Config(e))
 }

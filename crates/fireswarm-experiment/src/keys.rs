@@ -8,10 +8,10 @@
 use std::path::Path;
 
 use fireswarm_learn::{DdpgConfig, FederationConfig};
-use fireswarm_sim::{scenario::ScenarioConfig, Scenario};
+use fireswarm_sim::scenario::{ScenarioConfig, Source};
 use serde_json::Value;
 
-use crate::config::{LearnConfig, TrainConfig};
+use crate::config::{RunConfig, TrainConfig};
 
 /// One row of the reference.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,9 +168,16 @@ pub fn write_reference(path: &Path) -> anyhow::Result<()> {
 /// The configuration of an empty scenario with every default written out, learner sections
 /// included, as TOML.
 fn resolved_defaults() -> anyhow::Result<toml::Value> {
-    let mut scenario = Scenario::from_toml("", "defaults", "FILE-STEM", Path::new("."))?;
-    LearnConfig::read(&scenario)?.resolve_into(&mut scenario)?;
-    Ok(toml::Value::try_from(&scenario.config)?)
+    let source = Source {
+        text: String::new(),
+        origin: "defaults".into(),
+        default_name: "FILE-STEM".into(),
+        base_dir: ".".into(),
+    };
+    let mut table: toml::Table = RunConfig::from_source(&source, &[])?.resolved().parse()?;
+    // The file's format is not a scenario key (docs/getting-started.md, "The run folder").
+    table.remove("format");
+    Ok(toml::Value::Table(table))
 }
 
 struct Walker<'a> {
@@ -504,10 +511,7 @@ mod tests {
     fn every_stated_range_is_enforced() {
         let refused = |key: &str, value: String| {
             let set = [format!("{key}={value}")];
-            Scenario::load("paper-3uav", &set)
-                .map_err(anyhow::Error::from)
-                .and_then(|s| LearnConfig::read(&s))
-                .is_err()
+            RunConfig::load("paper-3uav", &set).is_err()
         };
         let mut probed = 0;
         for k in sections().unwrap().into_iter().flat_map(|s| s.keys).filter(|k| k.variant.is_empty()) {

@@ -22,6 +22,10 @@ pub struct Summary {
     pub episodes: Vec<EpisodeMetrics>,
     /// Means over the episodes.
     pub eval: EvalSummary,
+    /// The folder's format ([`crate::config::FORMAT`]; 0, or absent, for a folder written
+    /// before the format was recorded).
+    #[serde(default)]
+    pub format: u32,
     /// The method flown.
     pub method: Method,
     /// Fleet size.
@@ -30,6 +34,21 @@ pub struct Summary {
     pub scenario: String,
     /// The run's seed.
     pub seed: u64,
+}
+
+impl Summary {
+    /// Refuses a summary written by a newer format than this build reads, naming both.
+    pub fn check_format(&self, dir: &Path) -> anyhow::Result<()> {
+        if self.format > crate::config::FORMAT {
+            return Err(bad(format!(
+                "{}: format {} is newer than this fireswarm reads (up to {}): use a newer build",
+                dir.join(files::SUMMARY).display(),
+                self.format,
+                crate::config::FORMAT
+            )));
+        }
+        Ok(())
+    }
 }
 
 /// `timing.json`: where a run's time went (wall-clock seconds unless named CPU).
@@ -169,6 +188,7 @@ mod tests {
             departures_from_paper: vec![],
             eval: crate::evaluation::summarise(std::slice::from_ref(&m), 1),
             episodes: vec![m],
+            format: crate::config::FORMAT,
             method: Method::Geometric,
             n_uavs: 1,
             scenario: "one".into(),

@@ -45,7 +45,7 @@ impl RunEpisode {
             }
         }
         let config = dir.join(files::CONFIG);
-        let scenario = crate::input::scenario(&config.display().to_string(), &[])?;
+        let scenario = crate::config::RunConfig::load(&config.display().to_string(), &[])?.scenario;
         let summary = Summary::read(dir).map_err(|e| bad(format!("{e:#}")))?;
         let Some(expected) = summary.episodes.get(episode) else {
             return Err(bad(format!(

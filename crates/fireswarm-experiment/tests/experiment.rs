@@ -128,9 +128,7 @@ fn a_comparison_runs_in_process_and_tabulates_over_seeds() {
     };
     // The runner a Python front end would give: the library's own run, in this process.
     let runner = |job: &Job| {
-        let run =
-            RunRequest { set: job.set.clone(), seed: job.seed, ..RunRequest::new(&job.scenario, job.method) };
-        Experiment::load(&run)
+        Experiment::load(&job.run)
             .and_then(|e| e.run(&job.dir, job.resume, true))
             .map(|_| ())
             .map_err(|e| e.to_string())

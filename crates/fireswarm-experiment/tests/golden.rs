@@ -1,12 +1,14 @@
-//! The bytes a run writes, pinned: the SHA-256 of `summary.json`, `trajectories.csv` and
-//! `metrics.csv` (its `wall_s` column left out) for every method on a small budget. A
-//! refactoring that changes no numbers leaves them as they are; a change that means to
-//! change a number updates them here and says why in its commit.
+//! The bytes a run writes, pinned: the SHA-256 of `summary.json` (its `format` line left
+//! out: the one field added since the hashes were taken, before the configuration and crate
+//! refactoring of issue 24), `trajectories.csv` and `metrics.csv` (its `wall_s` column left
+//! out) for every method on a small budget. A refactoring that changes no numbers leaves them
+//! as they are; a change that means to change a number updates them here and says why in its
+//! commit.
 //!
 //! The learners' matrix products use the `gemm` crate's kernel for this machine's SIMD
 //! width; the hashes are those of the x86-64 machines CI runs on.
 
-use fireswarm_experiment::{files, Experiment, Method, RunRequest};
+use fireswarm_experiment::{config::FORMAT, files, Experiment, Method, RunRequest};
 use sha2::{Digest, Sha256};
 
 /// `(method, summary.json, trajectories.csv, metrics.csv)`.
@@ -79,9 +81,13 @@ fn every_method_writes_the_pinned_bytes() {
         } else {
             String::new()
         };
+        let summary = read(files::SUMMARY);
+        let format = format!("  \"format\": {FORMAT},\n");
+        assert!(summary.contains(&format), "summary.json records its format: {summary}");
+        let summary = summary.replacen(&format, "", 1);
         seen.push((
             method,
-            sha256(read(files::SUMMARY).as_bytes()),
+            sha256(summary.as_bytes()),
             sha256(read(files::TRAJECTORIES).as_bytes()),
             metrics,
         ));

@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use fireswarm_experiment::{experiment::reevaluate, Experiment, Method, RunRequest, Summary};
+use fireswarm_experiment::{
+    config::FORMAT, experiment::reevaluate, files, Experiment, Method, RunRequest, Summary,
+};
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/before-format-version");
 
@@ -60,6 +62,31 @@ fn an_old_interrupted_run_resumes_to_the_uninterrupted_result() {
     let out = root.path().join("cut");
     let outcome = Experiment::load(&request()).unwrap().run(&out, true, true).unwrap();
     let whole = Summary::read(&Path::new(FIXTURES).join("run")).unwrap();
-    assert_eq!(outcome.summary, whole, "resumed from episode 2 of 4, as the uninterrupted run");
+    assert_eq!(whole.format, 0, "the fixture was written before the format was recorded");
+    assert_eq!(
+        outcome.summary,
+        Summary { format: FORMAT, ..whole },
+        "resumed from episode 2 of 4, as the uninterrupted run"
+    );
     assert!(!root.path().join(".cut.partial-1").exists());
+    let config = std::fs::read_to_string(out.join(files::CONFIG)).unwrap();
+    assert!(config.starts_with(&format!("format = {FORMAT}\n")), "rewritten in today's format: {config}");
+
+    // Another request is refused, saying why, and the interrupted run stays for a right one.
+    copy_dir(&Path::new(FIXTURES).join("interrupted"), &root.path().join(".other.partial-1"));
+    let mut other = request();
+    other.episodes = Some(5);
+    let e = Experiment::load(&other).unwrap().run(&root.path().join("other"), true, true).unwrap_err();
+    assert!(e.to_string().contains("different configuration"), "{e}");
+}
+
+#[test]
+fn a_folder_of_a_newer_format_is_refused_naming_both() {
+    let root = tempfile::tempdir().unwrap();
+    let run = root.path().join("run");
+    copy_dir(&Path::new(FIXTURES).join("run"), &run);
+    let config = std::fs::read_to_string(run.join(files::CONFIG)).unwrap();
+    std::fs::write(run.join(files::CONFIG), format!("format = {}\n{config}", FORMAT + 1)).unwrap();
+    let e = reevaluate(&run, None, None, false, true).unwrap_err().to_string();
+    assert!(e.contains("newer") && e.contains(&format!("up to {FORMAT}")), "{e}");
 }

@@ -3,6 +3,8 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::LearnError;
+
 /// Ornstein–Uhlenbeck exploration noise whose scale decays linearly.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -150,21 +152,21 @@ impl Default for DdpgConfig {
 }
 
 impl DdpgConfig {
-    /// Checks every value; the error names the key under `prefix` (e.g. `ddpg`).
-    pub fn validate(&self, prefix: &str) -> Result<(), (String, String)> {
-        let key = |k: &str| format!("{prefix}.{k}");
+    /// Checks every value; the error names the key within the section (e.g. `noise.theta`).
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |k: &str, reason: String| LearnError::Config { key: k.to_string(), reason };
         let unit = |k: &str, v: f64| {
             if v.is_finite() && (0.0..=1.0).contains(&v) {
                 Ok(())
             } else {
-                Err((key(k), format!("must be in [0, 1], got {v}")))
+                Err(bad(k, format!("must be in [0, 1], got {v}")))
             }
         };
         let positive = |k: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err((key(k), format!("must be a finite number > 0, got {v}")))
+                Err(bad(k, format!("must be a finite number > 0, got {v}")))
             }
         };
         unit("gamma", self.gamma)?;
@@ -173,13 +175,13 @@ impl DdpgConfig {
         positive("critic_lr", self.critic_lr)?;
         positive("reward_scale", self.reward_scale)?;
         if self.on_terminal == OnTerminal::Absorb && self.gamma >= 1.0 {
-            return Err((key("on_terminal"), "`absorb` needs gamma < 1".into()));
+            return Err(bad("on_terminal", "`absorb` needs gamma < 1".into()));
         }
         if !(self.preact_l2.is_finite() && self.preact_l2 >= 0.0) {
-            return Err((key("preact_l2"), format!("must be a finite number >= 0, got {}", self.preact_l2)));
+            return Err(bad("preact_l2", format!("must be a finite number >= 0, got {}", self.preact_l2)));
         }
         if !self.terminal_reward.is_finite() {
-            return Err((key("terminal_reward"), format!("must be finite, got {}", self.terminal_reward)));
+            return Err(bad("terminal_reward", format!("must be finite, got {}", self.terminal_reward)));
         }
         for (k, v) in [
             ("hidden", self.hidden),
@@ -188,18 +190,18 @@ impl DdpgConfig {
             ("updates_per_step", self.updates_per_step),
         ] {
             if v == 0 {
-                return Err((key(k), "must be >= 1".into()));
+                return Err(bad(k, "must be >= 1".into()));
             }
         }
         if self.batch > self.buffer {
-            return Err((key("batch"), format!("must not exceed buffer = {}", self.buffer)));
+            return Err(bad("batch", format!("must not exceed buffer = {}", self.buffer)));
         }
         unit("noise.theta", self.noise.theta)?;
         for (k, v) in
             [("noise.sigma_start", self.noise.sigma_start), ("noise.sigma_end", self.noise.sigma_end)]
         {
             if !(v.is_finite() && v >= 0.0) {
-                return Err((key(k), format!("must be a finite number >= 0, got {v}")));
+                return Err(bad(k, format!("must be a finite number >= 0, got {v}")));
             }
         }
         Ok(())

@@ -16,7 +16,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::{learner::NamedTensor, spec::ActionSpec};
+use crate::{learner::NamedTensor, spec::ActionSpec, LearnError};
 
 /// How clients are weighted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -122,19 +122,17 @@ impl Default for FederationConfig {
 }
 
 impl FederationConfig {
-    /// Checks every value; the error names the key under `prefix` (e.g. `federation`).
-    pub fn validate(&self, prefix: &str) -> Result<(), (String, String)> {
+    /// Checks every value; the error names the key within the section (e.g. `tau_g`).
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |k: &str, reason: String| LearnError::Config { key: k.to_string(), reason };
         if self.round_every == 0 {
-            return Err((format!("{prefix}.round_every"), "must be >= 1".into()));
+            return Err(bad("round_every", "must be >= 1".into()));
         }
         if !(self.tau_g.is_finite() && (0.0..=1.0).contains(&self.tau_g)) {
-            return Err((format!("{prefix}.tau_g"), format!("must be in [0, 1], got {}", self.tau_g)));
+            return Err(bad("tau_g", format!("must be in [0, 1], got {}", self.tau_g)));
         }
         if !(self.sigma.is_finite() && self.sigma > 0.0) {
-            return Err((
-                format!("{prefix}.sigma"),
-                format!("must be a finite number > 0, got {}", self.sigma),
-            ));
+            return Err(bad("sigma", format!("must be a finite number > 0, got {}", self.sigma)));
         }
         Ok(())
     }

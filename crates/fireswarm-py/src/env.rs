@@ -12,7 +12,7 @@ use numpy::{
 };
 use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
 
-use fireswarm_experiment::{LearnConfig, Method};
+use fireswarm_experiment::Method;
 
 use crate::{
     arrays::real_array,
@@ -55,16 +55,18 @@ impl Env {
     ) -> PyResult<Self> {
         let world = World::load(py, scenario, &overrides)?;
         let reward = match training_for {
-            None => world.scenario.config.reward,
+            None => world.config.scenario.config.reward,
             Some(name) => {
                 let method: Method =
                     name.parse().map_err(|e: String| PyValueError::new_err(format!("training_for: {e}")))?;
-                let cfg = LearnConfig::from_scenario(&world.scenario, method).map_err(from_anyhow)?;
-                cfg.train.reward_factors.over(world.scenario.config.reward)
+                let cfg = world.config.learn(method).map_err(from_anyhow)?;
+                // The geometric controller trains on nothing: the scenario's own reward.
+                let factors = cfg.map(|c| c.train.reward_factors).unwrap_or_default();
+                factors.over(world.config.scenario.config.reward)
             }
         };
-        let env = FireSwarmEnv::with_reward(&world.scenario, world.fire.clone(), reward);
-        let geometric = Geometric::new(world.scenario.config.geometric);
+        let env = FireSwarmEnv::with_reward(&world.config.scenario, world.fire.clone(), reward);
+        let geometric = Geometric::new(world.config.scenario.config.geometric);
         let n = env.n_agents();
         let spec = (scenario.to_string(), overrides, training_for.map(String::from));
         Ok(Self { spec, world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n], recorder: None })
@@ -79,12 +81,12 @@ impl Env {
     /// The scenario's name.
     #[getter]
     fn name(&self) -> String {
-        self.world.scenario.name.clone()
+        self.world.config.scenario.name.clone()
     }
 
     /// The resolved scenario, as TOML (every default written out).
     fn config_toml(&self) -> String {
-        self.world.scenario.to_toml()
+        self.world.config.resolved()
     }
 
     /// Number of UAVs.
@@ -148,7 +150,7 @@ impl Env {
     /// Starts an episode; returns the observations, `(n_agents, obs_dim)` float32.
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray2<f32>> {
         let obs = self.env.reset(seed).to_vec();
-        self.recorder = Some(EpisodeRecorder::new(&self.env, self.world.scenario.config.eval));
+        self.recorder = Some(EpisodeRecorder::new(&self.env, self.world.config.scenario.config.eval));
         observations(py, obs, self.env.n_agents(), self.env.obs_dim())
     }
 

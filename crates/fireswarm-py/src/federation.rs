@@ -33,7 +33,7 @@ fn scope(name: &str) -> PyResult<Scope> {
 #[pyo3(signature = (inputs, rule_name = "weighted", sigma = 0.5))]
 pub fn log_weights(inputs: Vec<f64>, rule_name: &str, sigma: f64) -> PyResult<Vec<f64>> {
     let cfg = FederationConfig { rule: rule(rule_name)?, sigma, ..FederationConfig::default() };
-    cfg.validate("federation").map_err(|(k, r)| PyValueError::new_err(format!("{k}: {r}")))?;
+    cfg.validate().map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(cfg.log_weights(&inputs))
 }
 

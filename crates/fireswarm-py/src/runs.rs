@@ -106,15 +106,7 @@ pub fn compare(
         quiet,
     };
     let local = |job: &Job| -> Result<(), String> {
-        let request = RunRequest {
-            scenario: job.scenario.clone(),
-            set: job.set.clone(),
-            method: job.method,
-            seed: job.seed,
-            episodes: None,
-            eval_episodes: None,
-        };
-        Experiment::load(&request)
+        Experiment::load(&job.run)
             .and_then(|e| e.run(&job.dir, job.resume, true))
             .map(|_| ())
             .map_err(|e| format!("{e:#}"))
@@ -123,10 +115,13 @@ pub fn compare(
         let f = runner.as_ref().expect("remote runner only with a callable");
         Python::attach(|py| -> PyResult<()> {
             let d = PyDict::new(py);
-            d.set_item("scenario", &job.scenario)?;
-            d.set_item("set", &job.set)?;
-            d.set_item("method", job.method.name())?;
-            d.set_item("seed", job.seed)?;
+            let run = &job.run;
+            d.set_item("scenario", &run.scenario)?;
+            d.set_item("set", &run.set)?;
+            d.set_item("method", run.method.name())?;
+            d.set_item("seed", run.seed)?;
+            d.set_item("episodes", run.episodes)?;
+            d.set_item("eval_episodes", run.eval_episodes)?;
             d.set_item("dir", job.dir.display().to_string())?;
             d.set_item("resume", job.resume)?;
             f.call1(py, (d,))?;

@@ -66,7 +66,7 @@ impl VectorEnv {
             return Err(PyValueError::new_err("num_envs: must be >= 1"));
         }
         let world = World::load(py, scenario, &overrides)?;
-        let env = FireSwarmEnv::new(&world.scenario, Arc::clone(&world.fire));
+        let env = FireSwarmEnv::new(&world.config.scenario, Arc::clone(&world.fire));
         let (n, obs_dim) = (env.n_agents(), env.obs_dim());
         fireswarm_sim::budget::check(
             &format!("{num_envs} environment copies of {n} UAVs"),

@@ -7,18 +7,19 @@ use std::{
     sync::{Arc, Mutex, OnceLock, Weak},
 };
 
+use fireswarm_experiment::config::RunConfig;
 use fireswarm_fire::FireHistory;
 use fireswarm_sim::{
     env::{observation_bounds, ACTION_NAMES},
-    seeds, Scenario, ACTION_HEADS,
+    seeds, ACTION_HEADS,
 };
 use pyo3::prelude::*;
 
 use crate::errors::from_anyhow;
 
-/// A scenario and its fire.
+/// A run configuration (the scenario and its learner sections) and its fire.
 pub struct World {
-    pub scenario: Scenario,
+    pub config: RunConfig,
     pub fire: Arc<FireHistory>,
 }
 
@@ -33,10 +34,11 @@ impl World {
     /// Loads `scenario` (file or built-in name) with `key=value` overrides; the fire is
     /// computed without the GIL, or taken from a live environment of the same fire.
     pub fn load(py: Python<'_>, scenario: &str, overrides: &[String]) -> PyResult<Self> {
-        let scenario = fireswarm_experiment::input::scenario(scenario, overrides).map_err(from_anyhow)?;
-        // The learner sections too, as every command of the CLI checks them whatever the method:
-        // a bad `[ddpg]` key given to an environment is refused here, not when a learner reads it.
-        fireswarm_experiment::LearnConfig::read(&scenario).map_err(from_anyhow)?;
+        // The learner sections are read and checked too, as every command of the CLI does
+        // whatever the method: a bad `[ddpg]` key given to an environment is refused here, not
+        // when a learner reads it.
+        let config = RunConfig::load(scenario, overrides).map_err(from_anyhow)?;
+        let scenario = &config.scenario;
         // The fire depends on its section and the snapshot times alone.
         let key = format!(
             "{}\n{:?}",
@@ -44,18 +46,19 @@ impl World {
             scenario.history_times().iter().map(|t| t.to_bits()).collect::<Vec<_>>()
         );
         if let Some(fire) = cache().lock().expect("cache lock").get(&key).and_then(Weak::upgrade) {
-            return Ok(Self { scenario, fire });
+            return Ok(Self { config, fire });
         }
         let fire = py.detach(|| Arc::new(scenario.fire_history(&mut |_| {})));
         let mut c = cache().lock().expect("cache lock");
         c.retain(|_, w| w.strong_count() > 0);
         c.insert(key, Arc::downgrade(&fire));
-        Ok(Self { scenario, fire })
+        drop(c);
+        Ok(Self { config, fire })
     }
 
     /// Per observation component `(low, high)`.
     pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        let c = &self.scenario.config;
+        let c = &self.config.scenario.config;
         observation_bounds(&c.env, &c.uav, c.fleet.n_uavs)
     }
 }

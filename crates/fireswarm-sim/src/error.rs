@@ -2,19 +2,43 @@
 
 use std::path::PathBuf;
 
+/// A refused configuration value: the file it came from, its dotted key and why. Every
+/// crate's validation of a scenario or run configuration ends in this one type (the learner
+/// and fire crates give the key and the reason; the loader that read the file adds it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{file}: key `{key}`: {reason}")]
+pub struct ConfigError {
+    /// The file (`builtin:NAME`, or `--set` for an override); empty until the loader names it.
+    pub file: String,
+    /// Dotted key, e.g. `fire.cell_m`.
+    pub key: String,
+    /// Why it was refused.
+    pub reason: String,
+}
+
+impl ConfigError {
+    /// `key` refused for `reason`, in `file`.
+    pub fn new(file: impl Into<String>, key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self { file: file.into(), key: key.into(), reason: reason.into() }
+    }
+
+    /// `key` refused for `reason`; the file is named later ([`ConfigError::in_file`]).
+    pub fn key(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::new("", key, reason)
+    }
+
+    /// The same refusal, in `file`.
+    pub fn in_file(self, file: impl Into<String>) -> Self {
+        Self { file: file.into(), ..self }
+    }
+}
+
 /// What can go wrong loading a scenario or stepping the environment.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// The scenario file is not valid TOML of the expected shape, or a value is refused.
-    #[error("{file}: key `{key}`: {reason}")]
-    Scenario {
-        /// The file (or `builtin:NAME`).
-        file: String,
-        /// Dotted key.
-        key: String,
-        /// Why.
-        reason: String,
-    },
+    #[error(transparent)]
+    Config(#[from] ConfigError),
     /// The scenario file could not be read.
     #[error("{}: {source}", path.display())]
     Io {

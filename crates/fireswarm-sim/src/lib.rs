@@ -38,6 +38,6 @@ pub mod stats;
 pub mod uav;
 
 pub use env::{Action, ActionHead, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM, ACTION_HEADS};
-pub use error::SimError;
+pub use error::{ConfigError, SimError};
 pub use metrics::{EpisodeMetrics, EpisodeRecorder};
 pub use scenario::Scenario;

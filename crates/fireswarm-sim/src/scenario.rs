@@ -7,7 +7,10 @@ use fireswarm_fire::{FireConfig, FireHistory, FireModel};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::{error::SimError, uav::UavConfig};
+use crate::{
+    error::{ConfigError, SimError},
+    uav::UavConfig,
+};
 
 /// Built-in scenarios: name and TOML text.
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -323,19 +326,6 @@ pub struct ScenarioConfig {
     /// Geometric controller.
     #[serde(default)]
     pub geometric: GeometricConfig,
-    /// Learner sections (`[ddpg]`, `[train]`, ...), kept as written: this crate does not
-    /// learn, the programs that do read and validate them.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(skip)]
-    pub ddpg: Option<toml::Table>,
-    /// See `ddpg`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(skip)]
-    pub train: Option<toml::Table>,
-    /// See `ddpg`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(skip)]
-    pub federation: Option<toml::Table>,
 }
 
 /// A validated scenario, ready to build a fire history and environments from.
@@ -351,28 +341,66 @@ pub struct Scenario {
     pub fire: FireModel,
 }
 
-impl Scenario {
-    /// A scenario file, or a built-in scenario when no file of that name exists, with
-    /// `key=value` overrides applied (see [`Scenario::from_toml_with`]).
-    pub fn load(spec: &str, overrides: &[String]) -> Result<Self, SimError> {
+/// A scenario's text and where it came from, before anything is parsed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Source {
+    /// The TOML text.
+    pub text: String,
+    /// A path, or `builtin:NAME`: what errors name.
+    pub origin: String,
+    /// The name when the file gives none (its stem).
+    pub default_name: String,
+    /// Where relative raster paths start.
+    pub base_dir: PathBuf,
+}
+
+impl Source {
+    /// A scenario file, or a built-in scenario when no file of that name exists.
+    pub fn find(spec: &str) -> Result<Self, SimError> {
         let path = Path::new(spec);
         // A folder of that name (a run folder called after its scenario, say) is not a file:
         // fall through to the built-ins.
         if path.is_file() {
             let text = std::fs::read_to_string(path)
                 .map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-            return Self::from_toml_with(&text, &path.display().to_string(), &stem, &base, overrides);
+            let default_name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+            return Ok(Self { text, origin: path.display().to_string(), default_name, base_dir });
         }
         let (name, text) = builtin_text(spec)?;
-        Self::from_toml_with(text, &format!("builtin:{name}"), name, Path::new("."), overrides)
+        Ok(Self {
+            text: text.to_string(),
+            origin: format!("builtin:{name}"),
+            default_name: name.to_string(),
+            base_dir: PathBuf::from("."),
+        })
+    }
+
+    /// The text as a TOML table with overrides `section.key=value` applied in order (the value
+    /// is read as a TOML value, or as a string if it is not one), as the command line's
+    /// `--set` gives them.
+    pub fn table(&self, overrides: &[String]) -> Result<toml::Table, ConfigError> {
+        let mut table: toml::Table = self.text.parse().map_err(|e: toml::de::Error| {
+            ConfigError::new(&self.origin, "(syntax)", e.to_string().trim().to_string())
+        })?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|e| e.in_file("--set"))?;
+        }
+        Ok(table)
+    }
+}
+
+impl Scenario {
+    /// A scenario file, or a built-in scenario when no file of that name exists, with
+    /// `key=value` overrides applied (see [`Source::table`]).
+    pub fn load(spec: &str, overrides: &[String]) -> Result<Self, SimError> {
+        let source = Source::find(spec)?;
+        Ok(Self::from_table(source.table(overrides)?, &source)?)
     }
 
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Self, SimError> {
-        let (name, text) = builtin_text(name)?;
-        Self::from_toml(text, &format!("builtin:{name}"), name, Path::new("."))
+        Self::load(name, &[])
     }
 
     /// Parses and validates scenario text; `origin` names it in errors, `default_name` is used
@@ -386,9 +414,7 @@ impl Scenario {
         Self::from_toml_with(text, origin, default_name, base_dir, &[])
     }
 
-    /// Like [`Scenario::from_toml`], with overrides `section.key=value` applied first (the
-    /// value is read as a TOML value, or as a string if it is not one), as the command
-    /// line's `--set` gives them.
+    /// Like [`Scenario::from_toml`], with overrides applied first (see [`Source::table`]).
     pub fn from_toml_with(
         text: &str,
         origin: &str,
@@ -396,38 +422,37 @@ impl Scenario {
         base_dir: &Path,
         overrides: &[String],
     ) -> Result<Self, SimError> {
-        let bad = |key: &str, reason: String| SimError::Scenario {
-            file: origin.to_string(),
-            key: key.into(),
-            reason,
+        let source = Source {
+            text: text.to_string(),
+            origin: origin.to_string(),
+            default_name: default_name.to_string(),
+            base_dir: base_dir.to_path_buf(),
         };
-        let mut table: toml::Table =
-            text.parse().map_err(|e: toml::de::Error| bad("(syntax)", e.to_string().trim().to_string()))?;
-        for o in overrides {
-            apply_override(&mut table, o).map_err(|(key, reason)| SimError::Scenario {
-                file: "--set".into(),
-                key,
-                reason,
-            })?;
-        }
+        Ok(Self::from_table(source.table(overrides)?, &source)?)
+    }
+
+    /// Validates a scenario table read from `source` (with its overrides applied): every key
+    /// is one of [`ScenarioConfig`]'s, every value in range.
+    pub fn from_table(table: toml::Table, source: &Source) -> Result<Self, ConfigError> {
+        let origin = source.origin.as_str();
         let mut config: ScenarioConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let key = e.path().to_string();
                 let schema = serde_json::to_value(schemars::schema_for!(ScenarioConfig)).unwrap_or_default();
                 let message = crate::expected::explain(&schema, &key, e.into_inner().message().trim());
-                bad(if key == "." { "(top level)" } else { &key }, message)
+                ConfigError::new(origin, if key == "." { "(top level)" } else { &key }, message)
             })?;
-        let fire = config.fire.validate(base_dir).map_err(|e| match e {
-            fireswarm_fire::FireError::Config { key, reason } => bad(&key, reason),
-            other => bad("fire.arrival", other.to_string()),
+        let fire = config.fire.validate(&source.base_dir).map_err(|e| match e {
+            fireswarm_fire::FireError::Config { key, reason } => ConfigError::new(origin, key, reason),
+            other => ConfigError::new(origin, "fire.arrival", other.to_string()),
         })?;
         config.fire = config.fire.with_defaults();
         if let FireModel::Arrival { path, .. } = &fire {
             // The resolved file must find the raster from wherever it is written.
             config.fire.arrival = Some(std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()));
         }
-        validate_rest(&config, &fire).map_err(|(key, reason)| bad(key, reason))?;
-        let name = config.name.clone().unwrap_or_else(|| default_name.to_string());
+        validate_rest(&config, &fire).map_err(|e| e.in_file(origin))?;
+        let name = config.name.clone().unwrap_or_else(|| source.default_name.clone());
         config.name = Some(name.clone());
         Ok(Self { name, origin: origin.to_string(), config, fire })
     }
@@ -459,10 +484,9 @@ fn builtin_text(name: &str) -> Result<(&'static str, &'static str), SimError> {
     })
 }
 
-fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), (String, String)> {
-    let (key, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| (assignment.to_string(), "expected KEY=VALUE".to_string()))?;
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), ConfigError> {
+    let (key, raw) =
+        assignment.split_once('=').ok_or_else(|| ConfigError::key(assignment, "expected KEY=VALUE"))?;
     let (key, raw) = (key.trim(), raw.trim());
     let value = match format!("v = {raw}").parse::<toml::Table>() {
         Ok(mut t) => t.remove("v").expect("just parsed"),
@@ -470,62 +494,65 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), (Stri
     };
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err((key.to_string(), "empty key segment".to_string()));
+        return Err(ConfigError::key(key, "empty key segment"));
     }
     let mut here = table;
     for (depth, part) in parts[..parts.len() - 1].iter().enumerate() {
         let entry = here.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         here = entry
             .as_table_mut()
-            .ok_or_else(|| (parts[..=depth].join("."), "is a value, not a section".to_string()))?;
+            .ok_or_else(|| ConfigError::key(parts[..=depth].join("."), "is a value, not a section"))?;
     }
     here.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
 }
 
-fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static str, String)> {
-    fn positive(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError> {
+    fn positive(key: &'static str, v: f64) -> Result<(), ConfigError> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err((key, format!("must be a finite number > 0, got {v}")))
+            Err(ConfigError::key(key, format!("must be a finite number > 0, got {v}")))
         }
     }
-    fn non_negative(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+    fn non_negative(key: &'static str, v: f64) -> Result<(), ConfigError> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err((key, format!("must be a finite number >= 0, got {v}")))
+            Err(ConfigError::key(key, format!("must be a finite number >= 0, got {v}")))
         }
     }
     let u = &c.uav;
     positive("uav.v_min_mps", u.v_min_mps)?;
     positive("uav.v_max_mps", u.v_max_mps)?;
     if u.v_max_mps <= u.v_min_mps {
-        return Err(("uav.v_max_mps", format!("must exceed v_min_mps = {}", u.v_min_mps)));
+        return Err(ConfigError::key("uav.v_max_mps", format!("must exceed v_min_mps = {}", u.v_min_mps)));
     }
     positive("uav.a_max_mps2", u.a_max_mps2)?;
     positive("uav.omega_max_radps", u.omega_max_radps)?;
     non_negative("uav.tangent_weight", u.tangent_weight)?;
     if !(0.0..1.0).contains(&u.gain_min) {
-        return Err(("uav.gain_min", format!("must be in [0, 1), got {}", u.gain_min)));
+        return Err(ConfigError::key("uav.gain_min", format!("must be in [0, 1), got {}", u.gain_min)));
     }
     let f = &c.fleet;
     if !(1..=MAX_UAVS).contains(&f.n_uavs) {
-        return Err(("fleet.n_uavs", format!("must be between 1 and {MAX_UAVS}, got {}", f.n_uavs)));
+        return Err(ConfigError::key(
+            "fleet.n_uavs",
+            format!("must be between 1 and {MAX_UAVS}, got {}", f.n_uavs),
+        ));
     }
     let grid = fire.grid();
     if !f.start_x_m.is_finite() || !f.start_y_m.is_finite() || !grid.contains(f.start_x_m, f.start_y_m) {
-        return Err((
+        return Err(ConfigError::key(
             "fleet.start_x_m",
             format!("start ({}, {}) is outside the fire grid", f.start_x_m, f.start_y_m),
         ));
     }
     if !f.heading_deg.is_finite() {
-        return Err(("fleet.heading_deg", "must be finite".into()));
+        return Err(ConfigError::key("fleet.heading_deg", "must be finite"));
     }
     if !(f.speed_mps >= u.v_min_mps && f.speed_mps <= u.v_max_mps) {
-        return Err((
+        return Err(ConfigError::key(
             "fleet.speed_mps",
             format!("must be within [v_min_mps, v_max_mps], got {}", f.speed_mps),
         ));
@@ -533,27 +560,30 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     for (key, v) in [("fleet.spacing_m", f.spacing_m), ("fleet.jitter_m", f.jitter_m)] {
         non_negative(key, v)?;
         if v > MAX_DISTANCE_M {
-            return Err((key, format!("must be at most {MAX_DISTANCE_M:e} m, got {v}")));
+            return Err(ConfigError::key(key, format!("must be at most {MAX_DISTANCE_M:e} m, got {v}")));
         }
     }
     let e = &c.env;
     positive("env.dt_s", e.dt_s)?;
     if !(1..=MAX_SUBSTEPS).contains(&e.substeps) {
-        return Err(("env.substeps", format!("must be between 1 and {MAX_SUBSTEPS}, got {}", e.substeps)));
+        return Err(ConfigError::key(
+            "env.substeps",
+            format!("must be between 1 and {MAX_SUBSTEPS}, got {}", e.substeps),
+        ));
     }
     non_negative("env.start_s", e.start_s)?;
     positive("env.duration_s", e.duration_s)?;
     if e.duration_s > MAX_DURATION_S {
-        return Err((
+        return Err(ConfigError::key(
             "env.duration_s",
             format!("must be at most {MAX_DURATION_S} s (a day), got {:e}", e.duration_s),
         ));
     }
     if e.max_steps() == 0 {
-        return Err(("env.duration_s", "must be at least one step (dt_s)".into()));
+        return Err(ConfigError::key("env.duration_s", "must be at least one step (dt_s)"));
     }
     if e.max_steps() > MAX_STEPS {
-        return Err((
+        return Err(ConfigError::key(
             "env.duration_s",
             format!(
                 "duration_s / dt_s = {} steps, more than the {MAX_STEPS} an episode may have",
@@ -563,12 +593,15 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     if let DesiredSpacing::Fixed(d) = e.d_des {
         if !(d.is_finite() && (1.0..=MAX_DISTANCE_M).contains(&d)) {
-            return Err(("env.d_des", format!("must be between 1 and {MAX_DISTANCE_M:e} m, got {d}")));
+            return Err(ConfigError::key(
+                "env.d_des",
+                format!("must be between 1 and {MAX_DISTANCE_M:e} m, got {d}"),
+            ));
         }
     }
     for (k, feature) in e.extra_obs.iter().enumerate() {
         if e.extra_obs[..k].contains(feature) {
-            return Err(("env.extra_obs", format!("lists {} twice", toml_name(feature))));
+            return Err(ConfigError::key("env.extra_obs", format!("lists {} twice", toml_name(feature))));
         }
     }
     non_negative("env.d_collision_m", e.d_collision_m)?;
@@ -576,13 +609,13 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     non_negative("env.track_prior_m", e.track_prior_m)?;
     non_negative("env.avoid_floor_m", e.avoid_floor_m)?;
     if !(e.avoid_horizon_s.is_finite() && (0.0..=MAX_AVOID_HORIZON_S).contains(&e.avoid_horizon_s)) {
-        return Err((
+        return Err(ConfigError::key(
             "env.avoid_horizon_s",
             format!("must be between 0 and {MAX_AVOID_HORIZON_S} s, got {}", e.avoid_horizon_s),
         ));
     }
     if e.avoid_substeps() > MAX_AVOID_SUBSTEPS {
-        return Err((
+        return Err(ConfigError::key(
             "env.avoid_horizon_s",
             format!(
                 "{} s is {} integration sub-steps of dt_s / substeps, more than the {MAX_AVOID_SUBSTEPS} \
@@ -600,10 +633,13 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     }
     let ev = &c.eval;
     if ev.episodes == 0 {
-        return Err(("eval.episodes", "must be >= 1".into()));
+        return Err(ConfigError::key("eval.episodes", "must be >= 1"));
     }
     if !(ev.window_fraction > 0.0 && ev.window_fraction <= 1.0) {
-        return Err(("eval.window_fraction", format!("must be in (0, 1], got {}", ev.window_fraction)));
+        return Err(ConfigError::key(
+            "eval.window_fraction",
+            format!("must be in (0, 1], got {}", ev.window_fraction),
+        ));
     }
     non_negative("eval.coverage_radius_m", ev.coverage_radius_m)?;
     positive("geometric.track_scale_m", c.geometric.track_scale_m)?;
@@ -615,7 +651,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     if let FireModel::Simulated { shape, numerics, .. } = fire {
         let steps = (e.start_s + e.duration_s) * shape.max_rate_mps() / (numerics.cfl * grid.cell_m);
         if steps > MAX_SOLVER_STEPS {
-            return Err((
+            return Err(ConfigError::key(
                 "fire.spread",
                 format!(
                     "the fire solver would need more than {steps:.3e} steps to reach {} s (at most \
@@ -633,12 +669,12 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), (&'static s
     let snapshots = (e.duration_s / c.fire.snapshot_s).floor() + 2.0;
     let nodes = (grid.nx * grid.ny) as f64;
     crate::budget::check(&format!("a fire grid of {} x {} nodes", grid.nx, grid.ny), nodes * 52.0)
-        .map_err(|reason| ("fire.nx", reason))?;
+        .map_err(|reason| ConfigError::key("fire.nx", reason))?;
     crate::budget::check(
         &format!("the fire history ({snapshots} snapshots of {} x {} nodes)", grid.nx, grid.ny),
         nodes * (4.0 * snapshots + 48.0),
     )
-    .map_err(|reason| ("fire.snapshot_s", reason))?;
+    .map_err(|reason| ConfigError::key("fire.snapshot_s", reason))?;
     Ok(())
 }
 

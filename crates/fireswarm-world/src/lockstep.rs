@@ -12,7 +12,7 @@ use std::{
 };
 
 use anyhow::Context;
-use fireswarm_experiment::{config::LearnConfig, input, Method};
+use fireswarm_experiment::{config::RunConfig, Method};
 use fireswarm_sim::{env::ACTION_NAMES, seeds, Action, FireSwarmEnv, ACTION_DIM, ACTION_HEADS};
 use serde::Serialize;
 use tokio::{sync::watch, time::Instant};
@@ -200,8 +200,9 @@ impl Lockstep {
         if cfg.step_timeout.is_zero() || cfg.join_timeout.is_zero() {
             anyhow::bail!("step and join timeouts must be positive");
         }
-        let scenario = input::scenario(&cfg.scenario, &cfg.overrides)?;
-        let learn = LearnConfig::from_scenario(&scenario, cfg.method)?;
+        let config = RunConfig::load(&cfg.scenario, &cfg.overrides)?;
+        let learn = config.learn(cfg.method)?.expect("a learning method");
+        let scenario = config.scenario;
         let reward = learn.train.reward_factors.over(scenario.config.reward);
         let fire = Arc::new(scenario.fire_history(&mut |_| {}));
         let env = FireSwarmEnv::with_reward(&scenario, fire, reward);

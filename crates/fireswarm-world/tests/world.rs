@@ -8,7 +8,7 @@ use std::{
     time::Duration,
 };
 
-use fireswarm_experiment::{config::LearnConfig, input, Method};
+use fireswarm_experiment::{config::RunConfig, Method};
 use fireswarm_sim::{seeds, Action, FireSwarmEnv, ACTION_DIM};
 use fireswarm_world::{Lockstep, WorldConfig, WorldLink, WorldServer};
 
@@ -49,8 +49,9 @@ fn policy(agent: usize, step: usize, obs: &[f32]) -> [f32; ACTION_DIM] {
 /// UAV `silent` (if any) sends nothing from step `from` of episode 0 on and flies its last
 /// action until episode 1.
 fn in_process(path: &str, silent: Option<(usize, usize)>) -> Vec<Vec<(Vec<f32>, f64)>> {
-    let scenario = input::scenario(path, &[]).unwrap();
-    let learn = LearnConfig::from_scenario(&scenario, Method::Ddpg).unwrap();
+    let config = RunConfig::load(path, &[]).unwrap();
+    let learn = config.learn(Method::Ddpg).unwrap().unwrap();
+    let scenario = config.scenario;
     let reward = learn.train.reward_factors.over(scenario.config.reward);
     let mut env = FireSwarmEnv::with_reward(&scenario, Arc::new(scenario.fire_history(&mut |_| {})), reward);
     let (n, d) = (env.n_agents(), env.obs_dim());

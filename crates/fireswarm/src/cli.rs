@@ -175,9 +175,10 @@ pub struct EvalArgs {
     /// Evaluation seed. Default: the run's seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Evaluation episodes. Default: the run's `eval.episodes`.
+    /// Evaluation episodes (over the run's `eval.episodes`; named as `run`'s flag for the
+    /// same key).
     #[arg(long)]
-    pub episodes: Option<usize>,
+    pub eval_episodes: Option<usize>,
     /// Fly the learners as training left them (checkpoints/latest.safetensors) instead of
     /// those the run kept (`train.select`).
     #[arg(long)]

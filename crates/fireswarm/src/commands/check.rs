@@ -1,17 +1,17 @@
 //! `fireswarm check`: validate a scenario and say what it holds.
 
-use fireswarm_experiment::{input, LearnConfig};
+use fireswarm_experiment::config::RunConfig;
 
 use crate::cli::CheckArgs;
 
 pub fn run(args: CheckArgs) -> anyhow::Result<()> {
-    let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
-    // The learner sections too, though only learning methods read them, and with `--method`
-    // what `run` would refuse for that method.
-    match args.method {
-        Some(m) => LearnConfig::from_scenario(&s, m.0)?,
-        None => LearnConfig::read(&s)?,
-    };
+    // The learner sections are checked too, though only learning methods read them, and with
+    // `--method` what `run` would refuse for that method.
+    let config = RunConfig::load(&args.scenario.scenario, &args.scenario.set)?;
+    if let Some(m) = args.method {
+        config.learn(m.0)?;
+    }
+    let s = &config.scenario;
     let c = &s.config;
     let g = s.fire.grid();
     println!(

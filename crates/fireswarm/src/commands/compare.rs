@@ -54,11 +54,17 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let exe = std::env::current_exe()?;
     // Each run in its own process: one core each, and a crash stays in its run.
     let runner = |job: &Job| -> Result<(), String> {
-        let mut cmd = Command::new(&exe);
-        cmd.arg("run").arg(&job.scenario).args(["--method", job.method.name()]);
-        cmd.arg("--seed").arg(job.seed.to_string()).arg("--out").arg(&job.dir).arg("--quiet");
-        for s in &job.set {
+        let (run, mut cmd) = (&job.run, Command::new(&exe));
+        cmd.arg("run").arg(&run.scenario).args(["--method", run.method.name()]);
+        cmd.arg("--seed").arg(run.seed.to_string()).arg("--out").arg(&job.dir).arg("--quiet");
+        for s in &run.set {
             cmd.arg("--set").arg(s);
+        }
+        if let Some(k) = run.episodes {
+            cmd.arg("--episodes").arg(k.to_string());
+        }
+        if let Some(k) = run.eval_episodes {
+            cmd.arg("--eval-episodes").arg(k.to_string());
         }
         if job.resume {
             cmd.arg("--resume");

@@ -8,7 +8,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let record = fireswarm_experiment::experiment::reevaluate(
         &args.dir,
         args.seed,
-        args.episodes,
+        args.eval_episodes,
         args.last,
         args.quiet,
     )?;

@@ -2,13 +2,13 @@
 
 use fireswarm_fire::{export::fronts_geojson, FireHistory};
 
-use fireswarm_experiment::{files, input, progress, rundir::Staging};
+use fireswarm_experiment::{config::RunConfig, files, input, progress, rundir::Staging};
 use fireswarm_viz::plots;
 
 use crate::cli::FireArgs;
 
 pub fn run(args: FireArgs) -> anyhow::Result<()> {
-    let s = input::scenario(&args.scenario.scenario, &args.scenario.set)?;
+    let s = RunConfig::load(&args.scenario.scenario, &args.scenario.set)?.scenario;
     let mut times = args.times.clone();
     if times.is_empty() {
         return Err(input::bad("--times: give at least one time"));
