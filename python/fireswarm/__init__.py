@@ -31,10 +31,12 @@ from ._fireswarm import (
 )
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
-from .runs import Run, compare, evaluate_learners, load_run, replay, run
+from .runs import FILES, METHODS, Run, compare, evaluate_learners, load_run, replay, run
 
 __all__ = [
     "Env",
+    "FILES",
+    "METHODS",
     "ParallelEnv",
     "Run",
     "UavLearner",

@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                 engine=a.engine,
                 address=a.address,
             )
-            print((cmp.path / "results.md").read_text(), end="")
+            print((cmp.path / runs.FILES["results_md"]).read_text(), end="")
             print(f"wrote {cmp.path}")
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -121,7 +121,7 @@ def run_flower(a: argparse.Namespace) -> int:
     )  # fmt: skip
     work = Path(a.work) if a.work else out.parent / f"{out.name}.flower"
     launch(s, probe.n_agents, episodes, work, secure=not a.insecure, step_timeout_s=a.step_timeout_s)
-    print((out / "summary.json").read_text(), end="")
+    print((out / runs.FILES["summary"]).read_text(), end="")
     print(f"wrote {out} (processes' logs in {work / 'logs'})")
     return 0
 

@@ -26,6 +26,13 @@ def log_weights(inputs: Sequence[float], rule: str = "weighted", sigma: float = 
     return _fireswarm.log_weights([float(x) for x in inputs], rule, sigma)
 
 
+def round_input(message: tuple[Mapping[str, Any], float, float], rule: str = "weighted") -> float:
+    """A client's weight input from its ``UavLearner.round_message()``: its mean deviation
+    for ``weighted``, its replay size for ``fedavg`` (chosen by the Rust rule, as every
+    server of the project chooses it)."""
+    return _fireswarm.round_input(rule, float(message[1]), float(message[2]))
+
+
 def scope_includes(scope: str, name: str) -> bool:
     """Whether parameter ``name`` is federated under ``scope`` (``paper``, ``actor``, ``all``)."""
     return _fireswarm.scope_includes(scope, name)
@@ -68,5 +75,5 @@ def hold_round(
         return None, {"included": [], "excluded": [], "weights": [], "skipped": "no clients"}
     if template is None:
         template = {k: np.shape(v) for k, v in messages[0][0].items()}
-    inputs = [m[1] if rule == "weighted" else m[2] for m in messages]
+    inputs = [round_input(m, rule) for m in messages]
     return round(template, [m[0] for m in messages], inputs, rule=rule, sigma=sigma)

@@ -19,19 +19,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv as _PettingZooParallelEnv
 
-from ._fireswarm import Env
+from ._fireswarm import Env, agent_info_keys
 from .overrides import Overrides, as_overrides
 
-_INFO_ARRAYS = (
-    "phi_m",
-    "spacing_error",
-    "tracking_error",
-    "heading_setpoint_rad",
-    "speed_setpoint_mps",
-    "in_burned",
-    "near_miss",
-    "avoided",
-)
+# The per-agent arrays of a step's info, as the Rust environment names them.
+_INFO_ARRAYS = tuple(agent_info_keys())
 
 
 class ParallelEnv(_PettingZooParallelEnv):

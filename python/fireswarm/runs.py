@@ -15,7 +15,11 @@ import numpy as np
 from . import _fireswarm
 from .overrides import Overrides, as_overrides
 
-METHODS = ("geometric", "ddpg", "fedavg", "weighted", "vdn")
+#: The methods a run can fly, in table order (the Rust crate's list).
+METHODS: tuple[str, ...] = tuple(_fireswarm.methods())
+#: The names of the files in run and comparison folders, by role (``FILES["summary"]`` is
+#: ``summary.json``; the Rust crate's ``files`` module).
+FILES: dict[str, str] = dict(_fireswarm.run_files())
 
 
 def _read_json(path: Path) -> Any:
@@ -69,7 +73,7 @@ class Run:
     def metrics(self) -> dict[str, np.ndarray]:
         """``metrics.csv``, one entry per training episode (empty for the geometric controller)."""
         if "metrics" not in self._cache:
-            p = self.path / "metrics.csv"
+            p = self.path / FILES["metrics"]
             self._cache["metrics"] = read_columns(p) if p.exists() else {}
         return self._cache["metrics"]
 
@@ -77,13 +81,13 @@ class Run:
     def trajectories(self) -> dict[str, np.ndarray]:
         """``trajectories.csv``: every evaluation step of every UAV."""
         if "trajectories" not in self._cache:
-            self._cache["trajectories"] = read_columns(self.path / "trajectories.csv")
+            self._cache["trajectories"] = read_columns(self.path / FILES["trajectories"])
         return self._cache["trajectories"]
 
     @property
     def federation(self) -> list[dict[str, Any]]:
         """``federation.jsonl``, one dict per round (empty without federation)."""
-        p = self.path / "federation.jsonl"
+        p = self.path / FILES["federation"]
         if not p.exists():
             return []
         return [json.loads(line) for line in p.read_text().splitlines() if line.strip()]
@@ -94,10 +98,10 @@ def load_run(path: str | Path) -> Run:
     path = Path(path)
     if not path.is_dir():
         raise ValueError(f"{path}: not a folder")
-    summary = _read_json(path / "summary.json")
+    summary = _read_json(path / FILES["summary"])
     if not isinstance(summary, dict) or "eval" not in summary:
-        raise ValueError(f"{path / 'summary.json'}: not a run summary (no `eval`)")
-    config = path / "config.toml"
+        raise ValueError(f"{path / FILES['summary']}: not a run summary (no `eval`)")
+    config = path / FILES["config"]
     if not config.is_file():
         raise ValueError(f"{config}: no such file (not a run folder?)")
     return Run(path=path, summary=summary, config_toml=config.read_text())
@@ -137,13 +141,17 @@ def evaluate_learners(
     learners: Sequence[Any],
     out: str | Path,
     overrides: Overrides = None,
+    episodes: int | None = None,
     quiet: bool = True,
 ) -> Run:
     """The run folder that ``fireswarm run SCENARIO --method METHOD --seed SEED`` writes after
     its training, from learners trained elsewhere — :class:`fireswarm.UavLearner` objects or
-    their ``state()`` dicts, in agent order: the same ``summary.json`` for the same learners."""
+    their ``state()`` dicts, in agent order: the same ``summary.json`` for the same learners.
+    ``episodes`` is the training they stand for (``train.episodes`` in its ``config.toml``)."""
     states = [lr.state() if hasattr(lr, "state") else lr for lr in learners]
-    path = _fireswarm.evaluate_learners(scenario, method, seed, states, str(out), as_overrides(overrides), quiet)
+    path = _fireswarm.evaluate_learners(
+        scenario, method, seed, states, str(out), as_overrides(overrides), episodes=episodes, quiet=quiet
+    )
     return load_run(path)
 
 
@@ -179,14 +187,13 @@ class Comparison:
 
     def run(self, method: str, seed: int, variant: str = "") -> Run:
         """One of its runs."""
-        name = f"{variant + '-' if variant else ''}{method}-seed{seed}"
-        return load_run(self.path / "runs" / name)
+        return load_run(self.path / FILES["runs"] / _fireswarm.run_folder_name(variant, method, seed))
 
 
 def load_comparison(path: str | Path) -> Comparison:
     """Reads a comparison folder (``fireswarm compare`` or :func:`compare`)."""
     path = Path(path)
-    return Comparison(path=path, results=_read_json(path / "results.json"))
+    return Comparison(path=path, results=_read_json(path / FILES["results_json"]))
 
 
 def compare(

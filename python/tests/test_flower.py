@@ -153,3 +153,14 @@ def test_the_strategy_leaves_out_bad_replies_with_the_reason_as_in_process(small
     assert "ClientApp crashed" in reasons["node"], reasons
     assert line["missing"] == [3]
     assert glob is not None and set(glob) == set(template)
+
+
+def test_the_apps_run_config_is_generated_from_the_settings_defaults():
+    from fireswarm.flower.settings import app_config_toml
+
+    app = Path(fireswarm.__file__).parent / "flower" / "app" / "pyproject.toml"
+    text = app.read_text()
+    assert text.rstrip().endswith(app_config_toml().rstrip()), (
+        "python/fireswarm/flower/app/pyproject.toml's [tool.flwr.app.config] differs from "
+        "settings.DEFAULTS: paste `python -m fireswarm.flower.settings` over it"
+    )

@@ -14,11 +14,15 @@ pub fn new_learner(n_agents: usize, obs_dim: usize, ddpg: DdpgConfig, seed: u64)
     Ok(GemmDdpg::new(n_agents, obs_dim, action_spec(), ddpg, seed)?)
 }
 
-/// The environment's action layout (`fireswarm_sim::ACTION_HEADS`) as the learners' heads.
+/// The environment's action layout (`fireswarm_sim::ACTION_HEADS`) as the learners' heads,
+/// with the heads the paper federates marked.
 pub fn action_spec() -> ActionSpec {
     let ranges: Vec<(&str, usize, f64, f64)> =
         ACTION_HEADS.iter().map(|h| (h.name, h.components.len(), h.low, h.high)).collect();
-    ActionSpec::from_ranges(&ranges).expect("the environment's heads are [-1, 1] or [0, 1]")
+    let federated: Vec<&str> = ACTION_HEADS.iter().filter(|h| h.federated).map(|h| h.name).collect();
+    ActionSpec::from_ranges(&ranges)
+        .and_then(|s| s.federating(&federated))
+        .expect("the environment's heads are [-1, 1] or [0, 1]")
 }
 
 #[cfg(test)]
@@ -32,5 +36,8 @@ mod tests {
         let names: Vec<&str> = spec.heads.iter().map(|h| h.name.as_str()).collect();
         assert_eq!(names, ["heading", "v_d", "k_phi", "k_v"]);
         assert_eq!(spec.bounds()[3], (0.0, 1.0));
+        let federated: Vec<&str> =
+            spec.heads.iter().filter(|h| h.federated).map(|h| h.name.as_str()).collect();
+        assert_eq!(federated, ["v_d", "k_v"], "the paper's velocity-related heads (SPEC §6)");
     }
 }

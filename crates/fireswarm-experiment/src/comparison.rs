@@ -353,10 +353,16 @@ fn label(variant: &str, method: &str) -> String {
 }
 
 fn run_name(variant: &Variant, method: Method, seed: u64) -> String {
-    if variant.name.is_empty() {
+    run_folder_name(&variant.name, method, seed)
+}
+
+/// The folder of the run of `method` on `seed` (of variant `variant`, empty for none) in a
+/// comparison's `runs/`: `weighted-seed3`, `lowlr-weighted-seed3`.
+pub fn run_folder_name(variant: &str, method: Method, seed: u64) -> String {
+    if variant.is_empty() {
         format!("{}-seed{seed}", method.name())
     } else {
-        format!("{}-{}-seed{seed}", variant.name, method.name())
+        format!("{variant}-{}-seed{seed}", method.name())
     }
 }
 

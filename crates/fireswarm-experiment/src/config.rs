@@ -199,9 +199,20 @@ pub struct RunConfig {
     pub train: TrainConfig,
     /// `[federation]`.
     pub federation: FederationConfig,
-    /// `ddpg.mixer` and `federation.rule` as the file gave them (the method sets both; a
-    /// different value written by hand is refused, not silently replaced).
-    given: (Option<Mixer>, Option<Rule>),
+    /// What the file (or its overrides) wrote itself, where a default would be chosen by
+    /// the run instead.
+    given: Given,
+}
+
+/// Keys whose presence matters, not only their value.
+#[derive(Debug, Clone, Copy, Default)]
+struct Given {
+    /// `ddpg.mixer` and `federation.rule`: the method sets both; a different value written by
+    /// hand is refused, not silently replaced.
+    mixer: Option<Mixer>,
+    rule: Option<Rule>,
+    /// `train.select`: learners trained apart keep their last parameters unless it is given.
+    select: bool,
 }
 
 /// A value as a file writes it (`"fedavg"` for `Rule::FedAvg`).
@@ -277,13 +288,18 @@ impl RunConfig {
             }
         };
         let [ddpg, train, federation] = SECTIONS.map(|name| table.remove(name));
-        let given_str = |t: &Option<toml::Value>, key: &str| t.as_ref().and_then(|t| t.get(key)).is_some();
-        let (has_mixer, has_rule) = (given_str(&ddpg, "mixer"), given_str(&federation, "rule"));
+        let has = |t: &Option<toml::Value>, key: &str| t.as_ref().and_then(|t| t.get(key)).is_some();
+        let (has_mixer, has_rule, has_select) =
+            (has(&ddpg, "mixer"), has(&federation, "rule"), has(&train, "select"));
         let scenario = Scenario::from_table(table, source).map_err(crate::input::invalid)?;
         let ddpg = section(file, "ddpg", fireswarm_ddpg_defaults(), ddpg)?;
         let train = section(file, "train", TrainConfig::default(), train)?;
         let federation = section(file, "federation", FederationConfig::default(), federation)?;
-        let given = (has_mixer.then_some(ddpg.mixer), has_rule.then_some(federation.rule));
+        let given = Given {
+            mixer: has_mixer.then_some(ddpg.mixer),
+            rule: has_rule.then_some(federation.rule),
+            select: has_select,
+        };
         let config = Self { format, scenario, ddpg, train, federation, given };
         config.validate()?;
         Ok(config)
@@ -334,6 +350,16 @@ impl RunConfig {
         Ok(())
     }
 
+    /// For learners trained apart (one per process or node, meeting only at the end): they
+    /// keep their last parameters, `train.select = "last"`, unless the file says otherwise
+    /// (then `"validation"` is refused when they are built: no validation can fly them as a
+    /// team).
+    pub fn trained_apart(&mut self) {
+        if !self.given.select {
+            self.train.select = Select::Last;
+        }
+    }
+
     /// The learner settings for `method` (`None` for the geometric controller). The method
     /// decides `ddpg.mixer` (`vdn` for `vdn`, `none` otherwise) and `federation.rule`
     /// (`fedavg` or `weighted`): a file value for either that differs is refused
@@ -356,14 +382,14 @@ impl RunConfig {
                 format!("`{value}` conflicts with --method {} ({how})", method.name()),
             )
         };
-        if let Some(m) = self.given.0.filter(|&m| m != mixer) {
+        if let Some(m) = self.given.mixer.filter(|&m| m != mixer) {
             return Err(conflict(
                 "ddpg.mixer",
                 toml_name(&m),
                 "the method sets it: `vdn` for vdn, `none` otherwise",
             ));
         }
-        if let (Some(r), Some(wanted)) = (self.given.1, rule) {
+        if let (Some(r), Some(wanted)) = (self.given.rule, rule) {
             if r != wanted {
                 return Err(conflict(
                     "federation.rule",

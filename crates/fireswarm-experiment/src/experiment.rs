@@ -41,6 +41,9 @@ pub struct RunRequest {
     pub episodes: Option<usize>,
     /// Evaluation episodes, over `eval.episodes`.
     pub eval_episodes: Option<usize>,
+    /// Learners trained apart (one UAV per process or node): `train.select` defaults to
+    /// `last` ([`RunConfig::trained_apart`]).
+    pub apart: bool,
 }
 
 impl RunRequest {
@@ -53,6 +56,7 @@ impl RunRequest {
             seed: 0,
             episodes: None,
             eval_episodes: None,
+            apart: false,
         }
     }
 }
@@ -98,6 +102,9 @@ impl Experiment {
                 return Err(bad("--episodes: must be >= 1"));
             }
             config.train.episodes = k;
+        }
+        if request.apart {
+            config.trained_apart();
         }
         let learn = config.learn(request.method)?;
         Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })

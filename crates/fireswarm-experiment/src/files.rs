@@ -36,6 +36,28 @@ pub const RESULTS_MD: &str = "results.md";
 /// A comparison's run folders.
 pub const RUNS: &str = "runs";
 
+/// Every name above by its constant's name in lower case (`summary` for [`SUMMARY`]): what
+/// the Python package reads instead of spelling the names again.
+pub const ALL: [(&str, &str); 17] = [
+    ("config", CONFIG),
+    ("summary", SUMMARY),
+    ("timing", TIMING),
+    ("trajectories", TRAJECTORIES),
+    ("fronts", FRONTS),
+    ("fire_stats", FIRE_STATS),
+    ("metrics", METRICS),
+    ("federation", FEDERATION),
+    ("events", EVENTS),
+    ("checkpoint", CHECKPOINT),
+    ("selected", SELECTED),
+    ("validation", VALIDATION),
+    ("eval", EVAL),
+    ("compare", COMPARE),
+    ("results_json", RESULTS_JSON),
+    ("results_md", RESULTS_MD),
+    ("runs", RUNS),
+];
+
 /// The files of run folder `dir` its pictures are drawn from.
 #[cfg(feature = "pictures")]
 pub fn pictures_of(dir: &std::path::Path) -> fireswarm_viz::plots::RunFiles {
@@ -43,5 +65,19 @@ pub fn pictures_of(dir: &std::path::Path) -> fireswarm_viz::plots::RunFiles {
         fronts: dir.join(FRONTS),
         trajectories: dir.join(TRAJECTORIES),
         metrics: Some(dir.join(METRICS)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_name_is_listed_once() {
+        let text = include_str!("files.rs");
+        let consts = text.lines().filter(|l| l.starts_with("pub const ") && l.contains(": &str =")).count();
+        assert_eq!(consts, super::ALL.len(), "a file name constant missing from ALL");
+        let mut names: Vec<&str> = super::ALL.iter().map(|e| e.1).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), super::ALL.len());
     }
 }

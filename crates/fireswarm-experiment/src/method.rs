@@ -2,51 +2,68 @@
 
 use serde::{Deserialize, Serialize};
 
-/// How the fleet is controlled.
+/// How the fleet is controlled (each variant's summary: [`Method::about`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// The non-learning geometric controller (tangent tracking + spacing regulation).
+    /// `geometric`.
     Geometric,
-    /// Independent DDPG learners, one per UAV (no federation).
+    /// `ddpg`.
     Ddpg,
-    /// FL-DDPG with FedAvg: rounds weighted by replay size.
+    /// `fedavg`.
     Fedavg,
-    /// FL-DDPG with the paper's performance weights (eq. 12): the paper's method.
+    /// `weighted`.
     Weighted,
-    /// Value decomposition: per-UAV critics summed into a team critic, decentralised actors.
+    /// `vdn`.
     Vdn,
 }
 
+/// Every method with its name (files, the command line, Python) and its one-line summary
+/// (`--help`), in the order tables list them: the one place the list is written.
+const METHODS: [(Method, &str, &str); 5] = [
+    (
+        Method::Geometric,
+        "geometric",
+        "The non-learning geometric controller (tangent tracking + spacing regulation)",
+    ),
+    (Method::Ddpg, "ddpg", "Independent DDPG learners, one per UAV (no federation)"),
+    (Method::Fedavg, "fedavg", "FL-DDPG with FedAvg: rounds weighted by replay size"),
+    (
+        Method::Weighted,
+        "weighted",
+        "FL-DDPG with the paper's performance weights (eq. 12): the paper's method",
+    ),
+    (
+        Method::Vdn,
+        "vdn",
+        "Value decomposition: per-UAV critics summed into a team critic, decentralised actors",
+    ),
+];
+
 impl Method {
     /// Every method, in the order tables list them.
-    pub const ALL: [Method; 5] =
-        [Method::Geometric, Method::Ddpg, Method::Fedavg, Method::Weighted, Method::Vdn];
+    pub const ALL: [Method; METHODS.len()] = {
+        let mut all = [Method::Geometric; METHODS.len()];
+        let mut k = 0;
+        while k < METHODS.len() {
+            all[k] = METHODS[k].0;
+            k += 1;
+        }
+        all
+    };
+
+    fn entry(self) -> &'static (Method, &'static str, &'static str) {
+        METHODS.iter().find(|m| m.0 == self).expect("every method is in METHODS")
+    }
 
     /// The name used in files and on the command line.
     pub fn name(self) -> &'static str {
-        match self {
-            Method::Geometric => "geometric",
-            Method::Ddpg => "ddpg",
-            Method::Fedavg => "fedavg",
-            Method::Weighted => "weighted",
-            Method::Vdn => "vdn",
-        }
+        self.entry().1
     }
 
     /// One line on what it is, for `--help`.
     pub fn about(self) -> &'static str {
-        match self {
-            Method::Geometric => {
-                "The non-learning geometric controller (tangent tracking + spacing regulation)"
-            }
-            Method::Ddpg => "Independent DDPG learners, one per UAV (no federation)",
-            Method::Fedavg => "FL-DDPG with FedAvg: rounds weighted by replay size",
-            Method::Weighted => "FL-DDPG with the paper's performance weights (eq. 12): the paper's method",
-            Method::Vdn => {
-                "Value decomposition: per-UAV critics summed into a team critic, decentralised actors"
-            }
-        }
+        self.entry().2
     }
 
     /// Whether it trains (every method but the geometric controller).

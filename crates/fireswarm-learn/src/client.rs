@@ -33,6 +33,8 @@ pub struct ClientTrainer<L> {
     n: usize,
     act_dim: usize,
     bounds: Vec<(f32, f32)>,
+    /// The action layout (a federation scope selects its heads).
+    spec: ActionSpec,
     replay: Replay,
     noise: OuNoise,
     explore_rng: ChaCha8Rng,
@@ -78,6 +80,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
             n: n_agents,
             act_dim,
             bounds: spec.bounds(),
+            spec: spec.clone(),
             replay: Replay::new(cfg.buffer, 1, obs_dim, act_dim),
             noise: OuNoise::new(n_agents * act_dim, cfg.noise.theta),
             explore_rng: ChaCha8Rng::seed_from_u64(noise_seed),
@@ -218,7 +221,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
             .learner
             .parameters()
             .into_iter()
-            .filter(|t| scope.includes(&t.name))
+            .filter(|t| scope.includes(&self.spec, &t.name))
             .map(|t| NamedTensor { name: t.name, shape: t.shape[1..].to_vec(), data: t.data })
             .collect();
         let dev = if self.deviation_steps == 0 {

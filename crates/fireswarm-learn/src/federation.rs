@@ -28,11 +28,25 @@ pub enum Rule {
     Weighted,
 }
 
+impl Rule {
+    /// A client's weight input in a round, chosen here for every caller (the trainer, a
+    /// client on its own node, the Python and Flower servers): its replay size `n_i` for
+    /// `fedavg`, its mean formation deviation `dev_i` since the last round for `weighted`
+    /// (NaN when it flew no step: the client is left out).
+    pub fn input(self, mean_deviation: f64, replay_size: f64) -> f64 {
+        match self {
+            Rule::FedAvg => replay_size,
+            Rule::Weighted => mean_deviation,
+        }
+    }
+}
+
 /// Which parameters are federated, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Scope {
-    /// The paper's choice (§3): the actor heads that govern speed, `v_d` and `k_v`.
+    /// The paper's choice (§3): the actor heads the environment marks as federated (for the
+    /// UAVs, those that govern speed: `v_d` and `k_v`).
     Paper,
     /// Every actor parameter.
     Actor,
@@ -41,20 +55,20 @@ pub enum Scope {
 }
 
 impl Scope {
-    /// The actor heads the paper federates.
-    pub const PAPER_HEADS: [&'static str; 2] = ["v_d", "k_v"];
-
-    /// The action heads the scope is made of, or `None` for whole networks.
-    pub fn heads(self) -> Option<&'static [&'static str]> {
+    /// The action heads of `spec` the scope is made of, or `None` for whole networks.
+    pub fn heads(self, spec: &ActionSpec) -> Option<Vec<&str>> {
         match self {
-            Scope::Paper => Some(&Self::PAPER_HEADS),
+            Scope::Paper => {
+                Some(spec.heads.iter().filter(|h| h.federated).map(|h| h.name.as_str()).collect())
+            }
             Scope::Actor | Scope::All => None,
         }
     }
 
-    /// Whether parameter `name` (e.g. `actor.head.v_d.weight`) is federated.
-    pub fn includes(self, name: &str) -> bool {
-        match self.heads() {
+    /// Whether parameter `name` (e.g. `actor.head.v_d.weight`) of a learner acting with
+    /// `spec` is federated.
+    pub fn includes(self, spec: &ActionSpec, name: &str) -> bool {
+        match self.heads(spec) {
             Some(heads) => name.strip_prefix("actor.head.").is_some_and(|rest| {
                 heads.iter().any(|h| rest.strip_prefix(h).is_some_and(|r| r.starts_with('.')))
             }),
@@ -62,17 +76,15 @@ impl Scope {
         }
     }
 
-    /// Refuses a scope that names a head `spec` does not have.
+    /// Refuses a scope that selects no parameter of a learner acting with `spec` (`paper` on
+    /// an action that marks no head as federated).
     pub fn check(self, spec: &ActionSpec) -> Result<(), String> {
-        match self.heads().and_then(|heads| heads.iter().find(|h| !spec.has_head(h))) {
-            Some(missing) => {
-                let names: Vec<&str> = spec.heads.iter().map(|h| h.name.as_str()).collect();
-                Err(format!(
-                    "names the head `{missing}`, which the action does not have (heads: {})",
-                    names.join(", ")
-                ))
-            }
-            None => Ok(()),
+        match self.heads(spec) {
+            Some(heads) if heads.is_empty() => Err(format!(
+                "the action marks none of its heads as federated (heads: {}), so `paper` selects nothing",
+                spec.head_names().join(", ")
+            )),
+            _ => Ok(()),
         }
     }
 }
@@ -404,19 +416,27 @@ mod tests {
             "actor.head.heading.weight",
             "critic.l1.bias",
         ];
-        let picked = |s: Scope| names.iter().filter(|n| s.includes(n)).count();
+        let spec = ActionSpec::example();
+        let picked = |s: Scope| names.iter().filter(|n| s.includes(&spec, n)).count();
         assert_eq!(picked(Scope::Paper), 2);
         assert_eq!(picked(Scope::Actor), 4);
         assert_eq!(picked(Scope::All), 5);
-        assert!(!Scope::Paper.includes("actor.head.v_d_extra.weight"));
-        assert!(!Scope::Actor.includes("critic.l1.weight") && Scope::All.includes("critic.l1.weight"));
+        assert!(!Scope::Paper.includes(&spec, "actor.head.v_d_extra.weight"));
+        assert!(
+            !Scope::Actor.includes(&spec, "critic.l1.weight")
+                && Scope::All.includes(&spec, "critic.l1.weight")
+        );
+        // The environment decides which heads `paper` means.
+        let other = ActionSpec::example().federating(&["heading"]).unwrap();
+        assert!(Scope::Paper.includes(&other, "actor.head.heading.weight"));
+        assert!(!Scope::Paper.includes(&other, "actor.head.v_d.weight"));
     }
 
     #[test]
-    fn a_scope_naming_a_head_the_action_lacks_is_refused() {
+    fn a_scope_that_selects_nothing_is_refused() {
         let pendulum = ActionSpec::from_ranges(&[("torque", 1, -2.0, 2.0)]).unwrap();
         let e = Scope::Paper.check(&pendulum).unwrap_err();
-        assert!(e.contains("`v_d`") && e.contains("torque"), "{e}");
+        assert!(e.contains("none of its heads") && e.contains("torque"), "{e}");
         assert!(Scope::Actor.check(&pendulum).is_ok() && Scope::All.check(&pendulum).is_ok());
     }
 

@@ -36,6 +36,7 @@ impl Pendulum {
                 size: 1,
                 squash: Squash::Tanh,
                 scale: MAX_TORQUE as f32,
+                federated: false,
             }],
         }
     }

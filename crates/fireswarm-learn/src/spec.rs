@@ -1,7 +1,8 @@
 //! What the actor outputs: groups of action components ("heads"), each with its own
 //! parameters, activation and scale, so that a group's parameters can be selected by name
 //! (federation of the paper's v_d and K_v heads, SPEC §5–6). The environment defines the
-//! heads; this crate knows nothing of UAVs.
+//! heads, and marks those the `paper` federation scope averages; this crate knows nothing of
+//! UAVs.
 
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +26,10 @@ pub struct Head {
     pub squash: Squash,
     /// Multiplier after the activation (e.g. Pendulum's 2 N·m).
     pub scale: f32,
+    /// Whether the `paper` federation scope averages this head's parameters (the
+    /// environment's choice: for the UAVs, the velocity-related heads).
+    #[serde(default)]
+    pub federated: bool,
 }
 
 /// The actor's heads, in action order.
@@ -74,9 +79,21 @@ impl ActionSpec {
         Ok(Self { heads })
     }
 
+    /// The same heads with those named in `names` marked [`Head::federated`]; a name the
+    /// spec lacks is refused.
+    pub fn federating(mut self, names: &[&str]) -> Result<Self, String> {
+        if let Some(missing) = names.iter().find(|n| !self.has_head(n)) {
+            return Err(format!("no head `{missing}` to federate (heads: {})", self.head_names().join(", ")));
+        }
+        for h in &mut self.heads {
+            h.federated = names.contains(&h.name.as_str());
+        }
+        Ok(self)
+    }
+
     /// An example layout for tests and benchmarks: five components in four heads, a steering
-    /// pair and a speed in [-1, 1] and two gains in [0, 1] (the shape of a UAV planner's action;
-    /// the real one comes from the environment).
+    /// pair and a speed in [-1, 1] and two gains in [0, 1], the speed and its gain federated
+    /// (the shape of a UAV planner's action; the real one comes from the environment).
     pub fn example() -> Self {
         Self::from_ranges(&[
             ("heading", 2, -1.0, 1.0),
@@ -84,6 +101,7 @@ impl ActionSpec {
             ("k_phi", 1, 0.0, 1.0),
             ("k_v", 1, 0.0, 1.0),
         ])
+        .and_then(|s| s.federating(&["v_d", "k_v"]))
         .expect("valid ranges")
     }
 
@@ -91,17 +109,22 @@ impl ActionSpec {
     pub fn has_head(&self, name: &str) -> bool {
         self.heads.iter().any(|h| h.name == name)
     }
+
+    /// The heads' names, in order.
+    pub fn head_names(&self) -> Vec<&str> {
+        self.heads.iter().map(|h| h.name.as_str()).collect()
+    }
 }
 
 impl Head {
     /// `size` components in (-scale, scale).
     pub fn tanh(name: &str, size: usize, scale: f32) -> Self {
-        Self { name: name.into(), size, squash: Squash::Tanh, scale }
+        Self { name: name.into(), size, squash: Squash::Tanh, scale, federated: false }
     }
 
     /// `size` components in (0, scale).
     pub fn sigmoid(name: &str, size: usize, scale: f32) -> Self {
-        Self { name: name.into(), size, squash: Squash::Sigmoid, scale }
+        Self { name: name.into(), size, squash: Squash::Sigmoid, scale, federated: false }
     }
 }
 

@@ -13,9 +13,7 @@ use crate::{
     config::{DdpgConfig, Mixer, OnTerminal},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
-    federation::{
-        aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit, Rule,
-    },
+    federation::{aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit},
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
     noise::OuNoise,
     replay::Replay,
@@ -228,15 +226,20 @@ impl<L: DdpgLearner> Trainer<L> {
     fn federate(&mut self) -> Result<Option<RoundLog>, LearnError> {
         let replay_len = self.replay.len() as f64;
         let Some(fed) = self.federation.as_mut() else { return Ok(None) };
-        let inputs = match fed.cfg.rule {
-            Rule::FedAvg => vec![replay_len; self.n],
-            Rule::Weighted if fed.deviation_steps == 0 => vec![f64::NAN; self.n],
-            Rule::Weighted => fed.deviation_sum.iter().map(|s| s / fed.deviation_steps as f64).collect(),
-        };
+        let steps = fed.deviation_steps;
+        let inputs: Vec<f64> = fed
+            .deviation_sum
+            .iter()
+            .map(|s| fed.cfg.rule.input(if steps == 0 { f64::NAN } else { s / steps as f64 }, replay_len))
+            .collect();
         fed.deviation_sum.iter_mut().for_each(|s| *s = 0.0);
         fed.deviation_steps = 0;
-        let mut scoped: Vec<NamedTensor> =
-            self.learner.parameters().into_iter().filter(|t| fed.cfg.scope.includes(&t.name)).collect();
+        let mut scoped: Vec<NamedTensor> = self
+            .learner
+            .parameters()
+            .into_iter()
+            .filter(|t| fed.cfg.scope.includes(&self.spec, &t.name))
+            .collect();
         let template: Vec<(String, Vec<usize>)> =
             scoped.iter().map(|t| (t.name.clone(), t.shape[1..].to_vec())).collect();
         let spread = relative_spread(&scoped, self.n);

@@ -3,7 +3,7 @@
 
 use fireswarm_sim::{
     policy::{Geometric, Policy},
-    Action, EpisodeRecorder, Event, FireSwarmEnv, ACTION_DIM,
+    Action, EpisodeRecorder, Event, FireSwarmEnv, InfoValue, ACTION_DIM,
 };
 use fireswarm_viz::frame::{draw_frame, frame_size};
 use numpy::{
@@ -187,19 +187,22 @@ impl Env {
         let rewards = out.rewards.to_vec().into_pyarray(py);
         let (terminated, truncated) = (out.terminated[0], out.truncated[0]);
         let info = PyDict::new(py);
-        let col =
-            |f: &dyn Fn(&fireswarm_sim::AgentInfo) -> f64| -> Vec<f64> { out.infos.iter().map(f).collect() };
-        let flag = |f: &dyn Fn(&fireswarm_sim::AgentInfo) -> bool| -> Vec<bool> {
-            out.infos.iter().map(f).collect()
-        };
-        info.set_item("phi_m", col(&|i| i.phi_m).into_pyarray(py))?;
-        info.set_item("spacing_error", col(&|i| i.spacing_error).into_pyarray(py))?;
-        info.set_item("tracking_error", col(&|i| i.tracking_error).into_pyarray(py))?;
-        info.set_item("heading_setpoint_rad", col(&|i| i.heading_setpoint_rad).into_pyarray(py))?;
-        info.set_item("speed_setpoint_mps", col(&|i| i.speed_setpoint_mps).into_pyarray(py))?;
-        info.set_item("in_burned", flag(&|i| i.in_burned).into_pyarray(py))?;
-        info.set_item("near_miss", flag(&|i| i.near_miss).into_pyarray(py))?;
-        info.set_item("avoided", flag(&|i| i.avoided).into_pyarray(py))?;
+        // One array per field of the agents' info, named by the sim crate.
+        let per_agent: Vec<_> = out.infos.iter().map(fireswarm_sim::AgentInfo::fields).collect();
+        for (k, (name, first)) in fireswarm_sim::AgentInfo::default().fields().into_iter().enumerate() {
+            let values = per_agent.iter().map(|f| f[k].1);
+            match first {
+                InfoValue::Number(_) => {
+                    let v: Vec<f64> =
+                        values.map(|v| if let InfoValue::Number(x) = v { x } else { f64::NAN }).collect();
+                    info.set_item(name, v.into_pyarray(py))?;
+                }
+                InfoValue::Flag(_) => {
+                    let v: Vec<bool> = values.map(|v| matches!(v, InfoValue::Flag(true))).collect();
+                    info.set_item(name, v.into_pyarray(py))?;
+                }
+            }
+        }
         info.set_item("new_near_misses", out.new_near_misses)?;
         info.set_item("min_separation_m", out.min_separation_m)?;
         info.set_item("event", event_dict(py, out.event)?)?;

@@ -37,10 +37,17 @@ pub fn log_weights(inputs: Vec<f64>, rule_name: &str, sigma: f64) -> PyResult<Ve
     Ok(cfg.log_weights(&inputs))
 }
 
+/// A client's weight input from its round message: its replay size for `fedavg`, its mean
+/// deviation for `weighted` (the one place the choice is made, `Rule::input`).
+#[pyfunction]
+pub fn round_input(rule_name: &str, mean_deviation: f64, replay_size: f64) -> PyResult<f64> {
+    Ok(rule(rule_name)?.input(mean_deviation, replay_size))
+}
+
 /// Whether parameter `name` (e.g. `actor.head.v_d.weight`) is federated under `scope`.
 #[pyfunction]
 pub fn scope_includes(scope_name: &str, name: &str) -> PyResult<bool> {
-    Ok(scope(scope_name)?.includes(name))
+    Ok(scope(scope_name)?.includes(&fireswarm_experiment::backend::action_spec(), name))
 }
 
 /// The weighted mean of the clients' parameters (`{name: float32 array}` each) named in

@@ -57,16 +57,6 @@ fn dict_to_tensors(params: HashMap<String, PyReadonlyArrayDyn<'_, f32>>) -> Vec<
     out
 }
 
-/// `overrides` for learners trained apart: they keep the last learners (`train.select =
-/// "last"`) unless the overrides name `train.select` themselves (then `"validation"` is refused:
-/// such learners meet only at the end, so no validation can fly them as a team).
-fn apart(mut overrides: Vec<String>) -> Vec<String> {
-    if !overrides.iter().any(|o| o.trim_start().starts_with("train.select")) {
-        overrides.push("train.select=\"last\"".into());
-    }
-    overrides
-}
-
 #[pymethods]
 impl UavLearner {
     /// The learner of UAV `agent` for a learning `method` on `scenario` with `overrides`.
@@ -87,8 +77,7 @@ impl UavLearner {
                 method.name()
             )));
         }
-        let request =
-            RunRequest { scenario, set: apart(overrides), method, seed, episodes: None, eval_episodes: None };
+        let request = RunRequest { set: overrides, seed, apart: true, ..RunRequest::new(scenario, method) };
         let experiment = Experiment::load(&request).map_err(from_anyhow)?;
         let cfg = experiment.learn.expect("a learning method has learner settings");
         let c = &experiment.scenario.config;
@@ -246,7 +235,7 @@ impl UavLearner {
 /// They are stacked into the team's learner, evaluated and written as `run` writes its folder
 /// after training (the same `summary.json` for the same learners). Returns the folder.
 #[pyfunction]
-#[pyo3(signature = (scenario, method, seed, states, out, overrides = Vec::new(), quiet = true))]
+#[pyo3(signature = (scenario, method, seed, states, out, overrides = Vec::new(), episodes = None, quiet = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_learners(
     py: Python<'_>,
@@ -256,11 +245,12 @@ pub fn evaluate_learners(
     states: Vec<HashMap<String, PyReadonlyArrayDyn<'_, f32>>>,
     out: std::path::PathBuf,
     overrides: Vec<String>,
+    episodes: Option<usize>,
     quiet: bool,
 ) -> PyResult<String> {
     let method: Method = method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
     let request =
-        RunRequest { scenario, set: apart(overrides), method, seed, episodes: None, eval_episodes: None };
+        RunRequest { set: overrides, seed, episodes, apart: true, ..RunRequest::new(scenario, method) };
     let experiment = Experiment::load(&request).map_err(from_anyhow)?;
     let cfg = experiment.learn.ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
     let c = &experiment.scenario.config;

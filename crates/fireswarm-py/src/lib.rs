@@ -34,10 +34,15 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::compare, m)?)?;
     m.add_function(wrap_pyfunction!(runs::replay, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::methods, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::run_files, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::agent_info_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::run_folder_name, m)?)?;
     m.add_function(wrap_pyfunction!(world::derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(federation::aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(federation::blend, m)?)?;
     m.add_function(wrap_pyfunction!(federation::log_weights, m)?)?;
     m.add_function(wrap_pyfunction!(federation::scope_includes, m)?)?;
+    m.add_function(wrap_pyfunction!(federation::round_input, m)?)?;
     Ok(())
 }

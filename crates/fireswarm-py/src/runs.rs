@@ -33,8 +33,13 @@ pub fn run(
     resume: bool,
     quiet: bool,
 ) -> PyResult<(String, String)> {
-    let request =
-        RunRequest { scenario, set: overrides, method: method(method_name)?, seed, episodes, eval_episodes };
+    let request = RunRequest {
+        set: overrides,
+        seed,
+        episodes,
+        eval_episodes,
+        ..RunRequest::new(scenario, method(method_name)?)
+    };
     py.detach(|| -> anyhow::Result<(String, String)> {
         let experiment = Experiment::load(&request)?;
         let out = out.unwrap_or_else(|| experiment.default_dir());
@@ -133,6 +138,31 @@ pub fn compare(
     py.detach(|| if has_runner { compare_runs(&request, &remote) } else { compare_runs(&request, &local) })
         .map(|dir| dir.display().to_string())
         .map_err(from_anyhow)
+}
+
+/// The methods a run can fly, in the order tables list them (`Method::ALL`).
+#[pyfunction]
+pub fn methods() -> Vec<&'static str> {
+    fireswarm_experiment::Method::ALL.iter().map(|m| m.name()).collect()
+}
+
+/// The names of the files in run and comparison folders, by role (`summary`, `metrics`, …:
+/// `fireswarm_experiment::files`).
+#[pyfunction]
+pub fn run_files() -> std::collections::HashMap<&'static str, &'static str> {
+    fireswarm_experiment::files::ALL.into_iter().collect()
+}
+
+/// The keys of a step's per-agent info arrays, in order (`fireswarm_sim::AgentInfo::fields`).
+#[pyfunction]
+pub fn agent_info_keys() -> Vec<&'static str> {
+    fireswarm_sim::AgentInfo::default().fields().iter().map(|f| f.0).collect()
+}
+
+/// A comparison's run folder name for `method` on `seed` of variant `variant` ("" for none).
+#[pyfunction]
+pub fn run_folder_name(variant: &str, method_name: &str, seed: u64) -> PyResult<String> {
+    Ok(fireswarm_experiment::comparison::run_folder_name(variant, method(method_name)?, seed))
 }
 
 /// Names of the built-in scenarios.

@@ -52,15 +52,18 @@ pub struct ActionHead {
     pub low: f64,
     /// Highest value of each component.
     pub high: f64,
+    /// Whether the paper federates it (SPEC §6: the velocity-related heads, the speed
+    /// set-point and its gain): what `federation.scope = "paper"` averages.
+    pub federated: bool,
 }
 
 /// The action layout, head by head (SPEC §4): the heading correction, the speed set-point and
 /// the two gains.
 pub const ACTION_HEADS: [ActionHead; 4] = [
-    ActionHead { name: "heading", components: &["a0", "a1"], low: -1.0, high: 1.0 },
-    ActionHead { name: "v_d", components: &["v_d"], low: -1.0, high: 1.0 },
-    ActionHead { name: "k_phi", components: &["K_phi"], low: 0.0, high: 1.0 },
-    ActionHead { name: "k_v", components: &["K_v"], low: 0.0, high: 1.0 },
+    ActionHead { name: "heading", components: &["a0", "a1"], low: -1.0, high: 1.0, federated: false },
+    ActionHead { name: "v_d", components: &["v_d"], low: -1.0, high: 1.0, federated: true },
+    ActionHead { name: "k_phi", components: &["K_phi"], low: 0.0, high: 1.0, federated: false },
+    ActionHead { name: "k_v", components: &["K_v"], low: 0.0, high: 1.0, federated: true },
 ];
 
 /// One agent's action (paper eq. 7–8): heading corrections `a0`, `a1` and speed set-point
@@ -219,6 +222,44 @@ pub struct AgentInfo {
     pub speed_setpoint_mps: f64,
     /// The collision avoidance (`env.avoid_horizon_s`) replaced this UAV's commands.
     pub avoided: bool,
+}
+
+/// One field of an [`AgentInfo`], as front ends hand it out by name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InfoValue {
+    /// A number.
+    Number(f64),
+    /// A yes or no.
+    Flag(bool),
+}
+
+impl AgentInfo {
+    /// Every field by name, in declaration order: the keys of a step's per-agent info in
+    /// Python and PettingZoo (the one place they are spelled).
+    pub fn fields(&self) -> [(&'static str, InfoValue); 8] {
+        // Destructured without `..`: a new field does not compile until it is listed here.
+        let AgentInfo {
+            phi_m,
+            in_burned,
+            near_miss,
+            spacing_error,
+            tracking_error,
+            heading_setpoint_rad,
+            speed_setpoint_mps,
+            avoided,
+        } = *self;
+        use InfoValue::{Flag, Number};
+        [
+            ("phi_m", Number(phi_m)),
+            ("in_burned", Flag(in_burned)),
+            ("near_miss", Flag(near_miss)),
+            ("spacing_error", Number(spacing_error)),
+            ("tracking_error", Number(tracking_error)),
+            ("heading_setpoint_rad", Number(heading_setpoint_rad)),
+            ("speed_setpoint_mps", Number(speed_setpoint_mps)),
+            ("avoided", Flag(avoided)),
+        ]
+    }
 }
 
 /// What `step` returns, borrowed from the environment's own buffers (no allocation per step).

@@ -37,7 +37,9 @@ pub mod shield;
 pub mod stats;
 pub mod uav;
 
-pub use env::{Action, ActionHead, AgentInfo, Event, FireSwarmEnv, StepOutput, ACTION_DIM, ACTION_HEADS};
+pub use env::{
+    Action, ActionHead, AgentInfo, Event, FireSwarmEnv, InfoValue, StepOutput, ACTION_DIM, ACTION_HEADS,
+};
 pub use error::{ConfigError, SimError};
 pub use metrics::{EpisodeMetrics, EpisodeRecorder};
 pub use scenario::Scenario;

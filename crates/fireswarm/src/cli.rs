@@ -57,15 +57,16 @@ pub struct ScenarioArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MethodArg(pub Method);
 
+impl std::fmt::Display for MethodArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 impl ValueEnum for MethodArg {
     fn value_variants<'a>() -> &'a [Self] {
-        const ALL: [MethodArg; 5] = [
-            MethodArg(Method::ALL[0]),
-            MethodArg(Method::ALL[1]),
-            MethodArg(Method::ALL[2]),
-            MethodArg(Method::ALL[3]),
-            MethodArg(Method::ALL[4]),
-        ];
+        static ALL: std::sync::LazyLock<Vec<MethodArg>> =
+            std::sync::LazyLock::new(|| Method::ALL.map(MethodArg).to_vec());
         &ALL
     }
 
@@ -109,7 +110,7 @@ pub struct CompareArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Methods, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "geometric,ddpg,fedavg,weighted,vdn")]
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Method::ALL.map(MethodArg))]
     pub methods: Vec<MethodArg>,
     /// Number of seeds per method.
     #[arg(long, default_value_t = 5)]

@@ -115,7 +115,8 @@ def main(grid: Grid, context: Context) -> None:
     states = strategy.collect(grid, result.arrays if fed else ArrayRecord())
     learners = [states[a] for a in range(probe.n_agents)]
     # `episodes` as flown: the run folder records the training it stands for.
-    overrides = list(s.overrides) + ([f"train.episodes={episodes}"] if s.episodes else [])
-    run = fireswarm.evaluate_learners(s.scenario, s.method, s.seed, learners, out, overrides=overrides)
-    shutil.move(str(log), run.path / "federation.jsonl")
+    run = fireswarm.evaluate_learners(
+        s.scenario, s.method, s.seed, learners, out, overrides=list(s.overrides), episodes=episodes if s.episodes else None
+    )
+    shutil.move(str(log), run.path / fireswarm.FILES["federation"])
     print(f"fireswarm flower: {len(strategy.rounds)} rounds; run folder {run.path}")

@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..runs import FILES
 from .settings import Settings
 
 APP = Path(__file__).parent / "app"
@@ -310,8 +311,9 @@ def launch(
                 watch(fed)
             time.sleep(0.5)
         out = Path(s.out)
-        if run.returncode != 0 or not (out / "summary.json").exists():
-            raise RuntimeError(f"flwr run (exit code {run.returncode}) wrote no {out}/summary.json:\n{fed.log('flwr-run')[-4000:]}")
+        summary = out / FILES["summary"]
+        if run.returncode != 0 or not summary.exists():
+            raise RuntimeError(f"flwr run (exit code {run.returncode}) wrote no {summary}:\n{fed.log('flwr-run')[-4000:]}")
         return out
     finally:
         fed.stop()

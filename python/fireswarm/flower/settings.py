@@ -7,7 +7,10 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-#: The run config keys and their defaults (also in app/pyproject.toml).
+#: The run config keys and their defaults: the one place they are written. The app's
+#: ``[tool.flwr.app.config]`` (app/pyproject.toml, a static file ``flwr run`` reads) is
+#: generated from it — ``python -m fireswarm.flower.settings`` prints the section, and a test
+#: fails when the committed file differs.
 DEFAULTS: dict[str, Any] = {
     "scenario": "paper-3uav",
     "method": "weighted",
@@ -109,3 +112,17 @@ class NodeSettings:
             raise ValueError(f"node config `agent`: {agent!r} is not a UAV index")
         world = node_config.get("world")
         return cls(agent=agent, state_dir=str(node_config["state-dir"]), world=None if world is None else str(world))
+
+
+def app_config_toml() -> str:
+    """``[tool.flwr.app.config]`` of app/pyproject.toml, from :data:`DEFAULTS`."""
+    def value(v: Any) -> str:
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return repr(v)
+
+    return "[tool.flwr.app.config]\n" + "".join(f"{k} = {value(v)}\n" for k, v in DEFAULTS.items())
+
+
+if __name__ == "__main__":
+    print(app_config_toml(), end="")

@@ -160,7 +160,7 @@ class FireswarmStrategy(Strategy):
             excluded += [{"agent": order[i], "reason": why} for i, why in report["excluded"]]
             self.blend = [order[i] for i in report["included"]]
             line.update(
-                inputs=[got[a][1] if rule == "weighted" else got[a][2] for a in order],
+                inputs=[federation.round_input(got[a], rule) for a in order],
                 weights=report["weights"],
                 included=self.blend,
                 excluded=excluded,

@@ -7,12 +7,11 @@ use crate::cli::RunArgs;
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let request = RunRequest {
-        scenario: args.scenario.scenario.clone(),
         set: args.scenario.set.clone(),
-        method: args.method.0,
         seed: args.seed,
         episodes: args.episodes,
         eval_episodes: args.eval_episodes,
+        ..RunRequest::new(args.scenario.scenario.clone(), args.method.0)
     };
     let experiment = Experiment::load(&request)?;
     let out = args.out.clone().unwrap_or_else(|| experiment.default_dir());
