@@ -20,7 +20,8 @@ from conftest import APART, QUICK
 SEED = 2
 N = 3
 # The SHA-256 of the Flower run's summary.json, pinned before the configuration refactoring
-# of the Rust crates (crates/fireswarm-experiment/tests/golden.rs pins the in-process runs').
+# of the Rust crates (crates/fireswarm-experiment/tests/golden.rs pins the in-process runs'),
+# taken without its `format` line, the one field added since.
 SUMMARY_SHA256 = {
     "weighted": "fc7b5d5a3f7e418ddc408b52c2475b132279fd0f12071e54ddb2ef551ea983d4",
     "fedavg": "6aabefff4c86b001c6d9a8bafe3952709d24e7e788d7519842d007b59c288ce5",
@@ -45,7 +46,9 @@ def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     out = launch(s, N, 2, tmp_path / "work")
     ref = fireswarm.run(small, method=method, seed=SEED, episodes=2, out=tmp_path / "ref", overrides=list(s.overrides))
     assert (out / "summary.json").read_bytes() == (ref.path / "summary.json").read_bytes()
-    assert hashlib.sha256((out / "summary.json").read_bytes()).hexdigest() == SUMMARY_SHA256[method]
+    text = (out / "summary.json").read_text()
+    assert '  "format": 1,\n' in text
+    assert hashlib.sha256(text.replace('  "format": 1,\n', "", 1).encode()).hexdigest() == SUMMARY_SHA256[method]
     rounds, ref_rounds = lines(out / "federation.jsonl"), lines(ref.path / "federation.jsonl")
     assert [r["weights"] for r in rounds] == [r["weights"] for r in ref_rounds]
     assert [r["inputs"] for r in rounds] == [r["inputs"] for r in ref_rounds]

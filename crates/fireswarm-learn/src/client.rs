@@ -9,18 +9,15 @@
 //!
 //! Independent learners only (`ddpg.mixer = "none"`): a VDN critic needs every agent's Q.
 
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngExt;
 
 use crate::{
-    config::{DdpgConfig, Mixer, OnTerminal},
+    config::{DdpgConfig, Mixer},
     error::LearnError,
     federation::{blend, Scope},
     learner::{find_u64s, Batch, DdpgLearner, Losses, NamedTensor},
-    noise::OuNoise,
-    replay::Replay,
     spec::ActionSpec,
-    trainer::{rng_from_words, rng_words},
+    step::Step,
 };
 
 /// Agent `agent` of an `n`-agent team.
@@ -28,19 +25,14 @@ use crate::{
 pub struct ClientTrainer<L> {
     /// The agent's learner (one agent).
     pub learner: L,
-    cfg: DdpgConfig,
     agent: usize,
     n: usize,
     act_dim: usize,
-    bounds: Vec<(f32, f32)>,
     /// The action layout (a federation scope selects its heads).
     spec: ActionSpec,
-    replay: Replay,
-    noise: OuNoise,
-    explore_rng: ChaCha8Rng,
-    replay_rng: ChaCha8Rng,
+    /// The team's exploration (its share is this agent's), this agent's replay.
+    step: Step,
     team_actions: Vec<f32>,
-    env_steps: usize,
     batch: Batch,
     deviation_sum: f64,
     deviation_steps: usize,
@@ -75,18 +67,12 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         let act_dim = spec.dim();
         Ok(Self {
             learner,
-            cfg,
             agent,
             n: n_agents,
             act_dim,
-            bounds: spec.bounds(),
             spec: spec.clone(),
-            replay: Replay::new(cfg.buffer, 1, obs_dim, act_dim),
-            noise: OuNoise::new(n_agents * act_dim, cfg.noise.theta),
-            explore_rng: ChaCha8Rng::seed_from_u64(noise_seed),
-            replay_rng: ChaCha8Rng::seed_from_u64(replay_seed),
+            step: Step::new(cfg, spec, n_agents, 1, obs_dim, noise_seed, replay_seed),
             team_actions: vec![0.0; n_agents * act_dim],
-            env_steps: 0,
             batch: Batch::default(),
             deviation_sum: 0.0,
             deviation_steps: 0,
@@ -95,7 +81,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
 
     /// Environment steps taken so far.
     pub fn env_steps(&self) -> usize {
-        self.env_steps
+        self.step.env_steps
     }
 
     /// Everything needed to continue training exactly where it stands (between episodes):
@@ -103,12 +89,8 @@ impl<L: DdpgLearner> ClientTrainer<L> {
     /// the step count and the deviation since the last round — a node's checkpoint.
     pub fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
         let mut out = self.learner.state()?;
-        out.extend(self.replay.state());
-        let noise: Vec<u64> = self.noise.values().iter().map(|v| v.to_bits()).collect();
-        out.push(NamedTensor::from_u64s("client.noise", &noise));
-        out.push(NamedTensor::from_u64s("client.explore_rng", &rng_words(&self.explore_rng)));
-        out.push(NamedTensor::from_u64s("client.replay_rng", &rng_words(&self.replay_rng)));
-        let counters = [self.agent as u64, self.n as u64, self.env_steps as u64];
+        out.extend(self.step.state("client"));
+        let counters = [self.agent as u64, self.n as u64, self.step.env_steps as u64];
         out.push(NamedTensor::from_u64s("client.counters", &counters));
         let deviation = [self.deviation_sum.to_bits(), self.deviation_steps as u64];
         out.push(NamedTensor::from_u64s("client.deviation", &deviation));
@@ -118,9 +100,6 @@ impl<L: DdpgLearner> ClientTrainer<L> {
     /// Restores [`ClientTrainer::state`] of the same agent of the same team; checks
     /// everything first and changes nothing on refusal.
     pub fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
-        let noise = find_u64s(state, "client.noise", self.noise.values().len())?;
-        let explore = rng_from_words(&find_u64s(state, "client.explore_rng", 7)?);
-        let replay_rng = rng_from_words(&find_u64s(state, "client.replay_rng", 7)?);
         let counters = find_u64s(state, "client.counters", 3)?;
         if (counters[0], counters[1]) != (self.agent as u64, self.n as u64) {
             return Err(LearnError::BadTensor {
@@ -132,39 +111,29 @@ impl<L: DdpgLearner> ClientTrainer<L> {
             });
         }
         let deviation = find_u64s(state, "client.deviation", 2)?;
-        let mut replay = self.replay.clone();
-        replay.load_state(state)?;
+        let mut step = self.step.restored(state, "client")?;
         self.learner.load_state(state)?;
-        self.replay = replay;
-        self.noise.set_values(&noise.iter().map(|&b| f64::from_bits(b)).collect::<Vec<_>>());
-        (self.explore_rng, self.replay_rng) = (explore, replay_rng);
-        self.env_steps = counters[2] as usize;
+        step.env_steps = counters[2] as usize;
+        self.step = step;
         (self.deviation_sum, self.deviation_steps) = (f64::from_bits(deviation[0]), deviation[1] as usize);
         Ok(())
     }
 
     /// At the start of every episode.
     pub fn begin_episode(&mut self) {
-        self.noise.reset();
+        self.step.begin_episode();
     }
 
     /// The exploring action for the agent's observation `obs` (uniform during warm-up, then the
     /// actor's with OU noise).
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) -> Result<(), LearnError> {
-        let a = self.act_dim;
-        let own = self.agent * a..(self.agent + 1) * a;
-        if self.env_steps < self.cfg.warmup_steps {
-            for (k, v) in self.team_actions.iter_mut().enumerate() {
-                let (lo, hi) = self.bounds[k % a];
-                *v = self.explore_rng.random_range(lo..=hi);
-            }
-        } else {
-            let sigma = self.cfg.noise.sigma_at(self.env_steps);
+        let own = self.agent * self.act_dim..(self.agent + 1) * self.act_dim;
+        let learner = &mut self.learner;
+        self.step.explore(&mut self.team_actions, |team| {
             // The other agents' actions do not change the noise drawn for this one's.
-            self.team_actions.fill(0.0);
-            self.learner.act(obs, &mut self.team_actions[own.clone()])?;
-            self.noise.perturb(&mut self.explore_rng, sigma, &mut self.team_actions, &self.bounds);
-        }
+            team.fill(0.0);
+            learner.act(obs, &mut team[own.clone()])
+        })?;
         out.copy_from_slice(&self.team_actions[own]);
         Ok(())
     }
@@ -181,31 +150,25 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         terminated: bool,
         deviation: Option<f64>,
     ) -> Result<Vec<Losses>, LearnError> {
-        let learned = match (terminated, self.cfg.on_terminal) {
-            (false, _) => reward,
-            (true, OnTerminal::Absorb) => reward / (1.0 - self.cfg.gamma) + self.cfg.terminal_reward,
-            (true, _) => reward + self.cfg.terminal_reward,
-        };
-        let scaled = [(learned * self.cfg.reward_scale) as f32];
-        let cut = terminated && self.cfg.on_terminal != OnTerminal::Bootstrap;
-        self.replay.push(obs, action, &scaled, next_obs, cut);
-        self.env_steps += 1;
+        let scaled = [self.step.learned(reward, terminated)];
+        self.step.store(obs, action, &scaled, next_obs, terminated);
         if let Some(d) = deviation {
             self.deviation_sum += d;
             self.deviation_steps += 1;
         }
         let mut losses = Vec::new();
-        if self.env_steps >= self.cfg.warmup_steps && self.replay.len() >= self.cfg.batch {
-            for _ in 0..self.cfg.updates_per_step {
+        if self.step.learning() {
+            let (batch, s) = (self.step.cfg.batch, &mut self.step);
+            for _ in 0..s.cfg.updates_per_step {
                 // Each agent's indices in turn from the one stream: the others' are drawn and
                 // dropped.
-                let len = self.replay.len();
-                for _ in 0..self.agent * self.cfg.batch {
-                    let _: usize = self.replay_rng.random_range(0..len);
+                let len = s.replay.len();
+                for _ in 0..self.agent * batch {
+                    let _: usize = s.replay_rng.random_range(0..len);
                 }
-                self.replay.sample(&mut self.replay_rng, self.cfg.batch, false, &mut self.batch);
-                for _ in 0..(self.n - 1 - self.agent) * self.cfg.batch {
-                    let _: usize = self.replay_rng.random_range(0..len);
+                s.replay.sample(&mut s.replay_rng, batch, false, &mut self.batch);
+                for _ in 0..(self.n - 1 - self.agent) * batch {
+                    let _: usize = s.replay_rng.random_range(0..len);
                 }
                 losses.push(self.learner.update(&self.batch)?);
             }
@@ -231,7 +194,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         };
         self.deviation_sum = 0.0;
         self.deviation_steps = 0;
-        (params, dev, self.replay.len() as f64)
+        (params, dev, self.step.replay.len() as f64)
     }
 
     /// Moves the agent's parameters named in `global` (shapes without the agent axis) by

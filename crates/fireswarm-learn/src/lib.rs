@@ -27,6 +27,7 @@ mod params;
 pub mod pendulum;
 pub mod replay;
 pub mod spec;
+mod step;
 pub mod trainer;
 
 pub use candle_ddpg::CandleDdpg;

@@ -5,19 +5,16 @@
 //! The bootstrap is kept on truncation (a time limit), as it must be, and on termination (a
 //! crash, leaving the domain) it follows `on_terminal` (cut by default).
 
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::{
-    config::{DdpgConfig, Mixer, OnTerminal},
+    config::{DdpgConfig, Mixer},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
     federation::{aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit},
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
-    noise::OuNoise,
-    replay::Replay,
     spec::ActionSpec,
+    step::Step,
 };
 
 /// What one training episode did.
@@ -142,39 +139,15 @@ struct Federation {
 pub struct Trainer<L> {
     /// The learners.
     pub learner: L,
-    cfg: DdpgConfig,
     n: usize,
     obs_dim: usize,
-    bounds: Vec<(f32, f32)>,
     /// The action layout (a federation scope is checked against its heads).
     spec: ActionSpec,
-    replay: Replay,
-    noise: OuNoise,
-    explore_rng: ChaCha8Rng,
-    replay_rng: ChaCha8Rng,
-    env_steps: usize,
+    /// Exploration, replay and the step count.
+    step: Step,
     episodes: usize,
     batch: Batch,
     federation: Option<Federation>,
-}
-
-/// A ChaCha generator as seven words: its seed, stream and position.
-pub(crate) fn rng_words(rng: &ChaCha8Rng) -> [u64; 7] {
-    let seed = rng.get_seed();
-    let word = |k: usize| u64::from_le_bytes(seed[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-    let pos = rng.get_word_pos();
-    [word(0), word(1), word(2), word(3), rng.get_stream(), pos as u64, (pos >> 64) as u64]
-}
-
-pub(crate) fn rng_from_words(w: &[u64]) -> ChaCha8Rng {
-    let mut seed = [0u8; 32];
-    for k in 0..4 {
-        seed[8 * k..8 * k + 8].copy_from_slice(&w[k].to_le_bytes());
-    }
-    let mut rng = ChaCha8Rng::from_seed(seed);
-    rng.set_stream(w[4]);
-    rng.set_word_pos(w[5] as u128 | ((w[6] as u128) << 64));
-    rng
 }
 
 impl<L: DdpgLearner> Trainer<L> {
@@ -189,19 +162,12 @@ impl<L: DdpgLearner> Trainer<L> {
         replay_seed: u64,
     ) -> Self {
         let n = learner.n_agents();
-        let act_dim = spec.dim();
         Self {
             learner,
-            cfg,
             n,
             obs_dim,
-            bounds: spec.bounds(),
             spec: spec.clone(),
-            replay: Replay::new(cfg.buffer, n, obs_dim, act_dim),
-            noise: OuNoise::new(n * act_dim, cfg.noise.theta),
-            explore_rng: ChaCha8Rng::seed_from_u64(noise_seed),
-            replay_rng: ChaCha8Rng::seed_from_u64(replay_seed),
-            env_steps: 0,
+            step: Step::new(cfg, spec, n, n, obs_dim, noise_seed, replay_seed),
             episodes: 0,
             batch: Batch::default(),
             federation: None,
@@ -224,7 +190,7 @@ impl<L: DdpgLearner> Trainer<L> {
 
     /// One federation round; `None` without federation.
     fn federate(&mut self) -> Result<Option<RoundLog>, LearnError> {
-        let replay_len = self.replay.len() as f64;
+        let replay_len = self.step.replay.len() as f64;
         let Some(fed) = self.federation.as_mut() else { return Ok(None) };
         let steps = fed.deviation_steps;
         let inputs: Vec<f64> = fed
@@ -255,7 +221,8 @@ impl<L: DdpgLearner> Trainer<L> {
         }
         let per_client: usize = template.iter().map(|(_, s)| s.iter().product::<usize>()).sum();
         let bytes = if global.is_some() { 2 * 4 * per_client * report.included.len() } else { 0 };
-        let log = RoundLog { round: fed.rounds, env_step: self.env_steps, inputs, report, bytes, spread };
+        let log =
+            RoundLog { round: fed.rounds, env_step: self.step.env_steps, inputs, report, bytes, spread };
         fed.rounds += 1;
         Ok(Some(log))
     }
@@ -276,7 +243,7 @@ impl<L: DdpgLearner> Trainer<L> {
 
     /// Environment steps taken so far.
     pub fn env_steps(&self) -> usize {
-        self.env_steps
+        self.step.env_steps
     }
 
     /// Episodes trained so far.
@@ -289,12 +256,11 @@ impl<L: DdpgLearner> Trainer<L> {
     /// and the counters.
     pub fn state(&self) -> Result<Vec<NamedTensor>, LearnError> {
         let mut out = self.learner.state()?;
-        out.extend(self.replay.state());
-        let noise: Vec<u64> = self.noise.values().iter().map(|v| v.to_bits()).collect();
-        out.push(NamedTensor::from_u64s("trainer.noise", &noise));
-        out.push(NamedTensor::from_u64s("trainer.explore_rng", &rng_words(&self.explore_rng)));
-        out.push(NamedTensor::from_u64s("trainer.replay_rng", &rng_words(&self.replay_rng)));
-        out.push(NamedTensor::from_u64s("trainer.counters", &[self.env_steps as u64, self.episodes as u64]));
+        out.extend(self.step.state("trainer"));
+        out.push(NamedTensor::from_u64s(
+            "trainer.counters",
+            &[self.step.env_steps as u64, self.episodes as u64],
+        ));
         if let Some(fed) = &self.federation {
             let mut words = vec![fed.deviation_steps as u64, fed.since as u64, fed.rounds as u64];
             words.extend(fed.deviation_sum.iter().map(|v| v.to_bits()));
@@ -305,9 +271,6 @@ impl<L: DdpgLearner> Trainer<L> {
 
     /// Restores [`Trainer::state`]; checks everything first and changes nothing on refusal.
     pub fn load_state(&mut self, state: &[NamedTensor]) -> Result<(), LearnError> {
-        let noise = find_u64s(state, "trainer.noise", self.noise.values().len())?;
-        let explore = rng_from_words(&find_u64s(state, "trainer.explore_rng", 7)?);
-        let replay_rng = rng_from_words(&find_u64s(state, "trainer.replay_rng", 7)?);
         let counters = find_u64s(state, "trainer.counters", 2)?;
         let federation = match &self.federation {
             Some(fed) => {
@@ -318,13 +281,11 @@ impl<L: DdpgLearner> Trainer<L> {
             }
             None => None,
         };
-        let mut replay = self.replay.clone();
-        replay.load_state(state)?;
+        let mut step = self.step.restored(state, "trainer")?;
         self.learner.load_state(state)?;
-        self.replay = replay;
-        self.noise.set_values(&noise.iter().map(|&b| f64::from_bits(b)).collect::<Vec<_>>());
-        (self.explore_rng, self.replay_rng) = (explore, replay_rng);
-        (self.env_steps, self.episodes) = (counters[0] as usize, counters[1] as usize);
+        step.env_steps = counters[0] as usize;
+        self.step = step;
+        self.episodes = counters[1] as usize;
         self.federation = federation;
         Ok(())
     }
@@ -335,50 +296,36 @@ impl<L: DdpgLearner> Trainer<L> {
         env: &mut impl MultiAgentEnv,
         reset_seed: u64,
     ) -> Result<EpisodeLog, LearnError> {
-        let act_dim = self.bounds.len();
+        let act_dim = self.spec.dim();
         let mut obs = Vec::with_capacity(self.n * self.obs_dim);
         env.reset(reset_seed, &mut obs);
-        self.noise.reset();
+        self.step.begin_episode();
+        let cfg = self.step.cfg;
         let mut actions = vec![0.0f32; self.n * act_dim];
         let mut scaled = vec![0.0f32; self.n];
         let mut out = Transition::default();
         let mut returns = vec![0.0; self.n];
         let (mut critic_sum, mut actor_sum, mut updates) = (0.0f64, 0.0f64, 0usize);
-        let joint = self.cfg.mixer == Mixer::Vdn;
+        let joint = cfg.mixer == Mixer::Vdn;
         let mut rounds = Vec::new();
         let mut steps = 0;
         // Per step: the actions taken, the critics' Q and the learned rewards (diagnostics).
         let (mut taken, mut qs, mut learned_rewards) = (Vec::new(), Vec::new(), Vec::new());
         let mut q = vec![0.0f32; self.n];
         loop {
-            let sigma = self.cfg.noise.sigma_at(self.env_steps);
-            if self.env_steps < self.cfg.warmup_steps {
-                for (k, a) in actions.iter_mut().enumerate() {
-                    let (lo, hi) = self.bounds[k % act_dim];
-                    *a = self.explore_rng.random_range(lo..=hi);
-                }
-            } else {
-                self.learner.act(&obs, &mut actions)?;
-                self.noise.perturb(&mut self.explore_rng, sigma, &mut actions, &self.bounds);
-            }
+            let learner = &mut self.learner;
+            let sigma = self.step.explore(&mut actions, |team| learner.act(&obs, team))?;
             self.learner.q_values(&obs, &actions, &mut q)?;
             qs.extend_from_slice(&q);
             taken.extend_from_slice(&actions);
             env.step(&actions, &mut out).map_err(LearnError::Env)?;
             for (i, &r) in out.rewards.iter().enumerate() {
                 returns[i] += r;
-                let learned = match (out.terminated, self.cfg.on_terminal) {
-                    (false, _) => r,
-                    (true, OnTerminal::Absorb) => r / (1.0 - self.cfg.gamma) + self.cfg.terminal_reward,
-                    (true, _) => r + self.cfg.terminal_reward,
-                };
-                scaled[i] = (learned * self.cfg.reward_scale) as f32;
+                scaled[i] = self.step.learned(r, out.terminated);
             }
             learned_rewards.extend_from_slice(&scaled);
-            let cut = out.terminated && self.cfg.on_terminal != OnTerminal::Bootstrap;
-            self.replay.push(&obs, &actions, &scaled, &out.next_obs, cut);
+            self.step.store(&obs, &actions, &scaled, &out.next_obs, out.terminated);
             std::mem::swap(&mut obs, &mut out.next_obs);
-            self.env_steps += 1;
             steps += 1;
             if let Some(fed) = self.federation.as_mut() {
                 if out.deviations.len() == self.n {
@@ -387,9 +334,10 @@ impl<L: DdpgLearner> Trainer<L> {
                 }
             }
 
-            if self.env_steps >= self.cfg.warmup_steps && self.replay.len() >= self.cfg.batch {
-                for _ in 0..self.cfg.updates_per_step {
-                    self.replay.sample(&mut self.replay_rng, self.cfg.batch, joint, &mut self.batch);
+            if self.step.learning() {
+                for _ in 0..cfg.updates_per_step {
+                    let s = &mut self.step;
+                    s.replay.sample(&mut s.replay_rng, cfg.batch, joint, &mut self.batch);
                     let losses = self.learner.update(&self.batch)?;
                     critic_sum += losses.critic.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;
                     actor_sum += losses.actor.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;
@@ -402,9 +350,8 @@ impl<L: DdpgLearner> Trainer<L> {
                 let (action_mean, action_std) = column_stats(&taken, act_dim);
                 // Under `bootstrap` a terminal step is learned like a time limit: its return
                 // is not determined by the episode either.
-                let cut = out.terminated && self.cfg.on_terminal != OnTerminal::Bootstrap;
-                let (q_mean, observed_return) =
-                    value_check(&qs, &learned_rewards, self.n, self.cfg.gamma, cut);
+                let cut = self.step.cuts(out.terminated);
+                let (q_mean, observed_return) = value_check(&qs, &learned_rewards, self.n, cfg.gamma, cut);
                 let log = EpisodeLog {
                     episode: self.episodes,
                     steps,
@@ -412,7 +359,7 @@ impl<L: DdpgLearner> Trainer<L> {
                     critic_loss: if updates > 0 { critic_sum / updates as f64 } else { f64::NAN },
                     actor_loss: if updates > 0 { actor_sum / updates as f64 } else { f64::NAN },
                     sigma,
-                    env_steps: self.env_steps,
+                    env_steps: self.step.env_steps,
                     terminated: out.terminated,
                     rounds,
                     action_mean,
