@@ -9,10 +9,7 @@ use std::{
 
 use fireswarm_experiment::config::RunConfig;
 use fireswarm_fire::FireHistory;
-use fireswarm_sim::{
-    env::{observation_bounds, ACTION_NAMES},
-    seeds, ACTION_HEADS,
-};
+use fireswarm_sim::{env::observation_bounds, seeds, ACTION_HEADS};
 use pyo3::prelude::*;
 
 use crate::errors::from_anyhow;
@@ -67,18 +64,10 @@ fn toml_of<T: serde::Serialize>(value: &T) -> String {
     toml::to_string(value).unwrap_or_default()
 }
 
-/// Per action component `(low, high)`, in `[a0, a1, v_d, K_phi, K_v]` order.
+/// Per action component `(low, high)`, in `[a0, a1, v_d, K_phi, K_v]` order: each head's
+/// range for each of its components, in the heads' order (which is the components').
 pub fn action_bounds() -> Vec<(f64, f64)> {
-    ACTION_NAMES
-        .iter()
-        .map(|name| {
-            let head = ACTION_HEADS
-                .iter()
-                .find(|h| h.components.contains(name))
-                .expect("every component has a head");
-            (head.low, head.high)
-        })
-        .collect()
+    ACTION_HEADS.iter().flat_map(|h| std::iter::repeat_n((h.low, h.high), h.components.len())).collect()
 }
 
 /// The seed of stream `name` of run `seed`, as every Rust consumer derives it (evaluation
