@@ -180,7 +180,7 @@ pub fn fireswarm_ddpg_defaults() -> DdpgConfig {
 /// (the same keys); a newer one is refused, naming both versions.
 pub const FORMAT: u32 = 1;
 
-/// The learner sections of a run file, and the top-level key that is not the scenario's.
+/// The learner sections of a run file (the rest, but `format`, is the scenario's).
 const SECTIONS: [&str; 3] = ["ddpg", "train", "federation"];
 
 /// A run's whole configuration, read once from a scenario file (or a run folder's

@@ -105,4 +105,27 @@ mod tests {
         assert_eq!(c.last().map(String::as_str), Some("wall_s"));
         assert!(c.contains(&"k_v_std".to_string()) && c.contains(&"min_separation_m".to_string()));
     }
+
+    /// The pictures read `metrics.csv` by column name: every name they ask for is one this
+    /// module defines, so renaming a column here cannot leave a panel silently empty.
+    #[cfg(feature = "pictures")]
+    #[test]
+    fn the_training_pictures_read_only_columns_defined_here() {
+        use fireswarm_viz::curves::{draw_bands, write_learning, Columns};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(crate::files::METRICS);
+        let header = columns(3);
+        let rows: Vec<String> =
+            (0..3).map(|k| header.iter().map(|_| format!("{k}.5")).collect::<Vec<_>>().join(",")).collect();
+        std::fs::write(&path, format!("{}\n{}\n", header.join(","), rows.join("\n"))).unwrap();
+        let table = Columns::read(&path).unwrap();
+        write_learning(dir.path(), &table, "t").unwrap();
+        let groups = [("m".to_string(), vec![table.clone(), table.clone()])];
+        draw_bands(dir.path(), &groups, "t").unwrap();
+        assert_eq!(table.missing(), Vec::<String>::new(), "the learning picture");
+        assert_eq!(groups[0].1[0].missing(), Vec::<String>::new(), "the bands over seeds");
+        assert!(table.get("no_such_column").is_empty());
+        assert_eq!(table.missing(), ["no_such_column"], "a name the file lacks is caught");
+        assert!(dir.path().join("learning.svg").is_file() && dir.path().join("learning_bands.svg").is_file());
+    }
 }

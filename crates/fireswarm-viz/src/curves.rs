@@ -14,6 +14,9 @@ use crate::style::{colour, draw_lines, plot_err, png_and_svg, register_fonts, Li
 pub struct Columns {
     names: Vec<String>,
     values: BTreeMap<String, Vec<f64>>,
+    /// Names asked for that the file does not have (the pictures name the columns the
+    /// experiment crate defines; [`Columns::missing`] lets a test hold them together).
+    missing: std::cell::RefCell<std::collections::BTreeSet<String>>,
 }
 
 impl Columns {
@@ -32,12 +35,23 @@ impl Columns {
                 values.get_mut(name).expect("a header").push(cell.parse().unwrap_or(f64::NAN));
             }
         }
-        Ok(Self { names, values })
+        Ok(Self { names, values, missing: Default::default() })
     }
 
     /// A column, empty if there is none.
     pub fn get(&self, name: &str) -> &[f64] {
-        self.values.get(name).map_or(&[], |v| v.as_slice())
+        match self.values.get(name) {
+            Some(v) => v.as_slice(),
+            None => {
+                self.missing.borrow_mut().insert(name.to_string());
+                &[]
+            }
+        }
+    }
+
+    /// Every column asked for so far that the file lacks.
+    pub fn missing(&self) -> Vec<String> {
+        self.missing.borrow().iter().cloned().collect()
     }
 
     /// `(episode, value)` points of a column, non-finite values left out.
@@ -83,7 +97,7 @@ pub fn draw_learning<DB: DrawingBackend>(
         .enumerate()
         .map(|(a, name)| m.line(name, &format!("UAV {}", a + 1), colour(a)))
         .collect();
-    if let (Some(team), n) = (m.values.get("team_return"), returns.len()) {
+    if let (Some(team), n) = (Some(m.get("team_return")).filter(|t| !t.is_empty()), returns.len()) {
         let pts = m.get("episode").iter().zip(team).map(|(&x, &y)| (x, y / n.max(1) as f64)).collect();
         returns.push(("mean over UAVs".into(), RED, pts));
     }
@@ -190,6 +204,13 @@ fn smooth(points: &[(f64, f64, f64)], w: usize) -> Vec<(f64, f64, f64)> {
             (points[k].0, s.iter().map(|p| p.1).sum::<f64>() / n, s.iter().map(|p| p.2).sum::<f64>() / n)
         })
         .collect()
+}
+
+/// One run's training diagnostics ([`draw_learning`]) as `DIR/learning.{png,svg}`.
+pub fn write_learning(dir: &Path, m: &Columns, title: &str) -> anyhow::Result<()> {
+    register_fonts();
+    png_and_svg!(dir, "learning", (2000, 820), draw_learning(m, title));
+    Ok(())
 }
 
 /// Curves over seeds, one colour per label (a method, or a variant and method): mean and 95 %

@@ -10,7 +10,7 @@ use fireswarm_sim::stats::MeanCi;
 use plotters::{coord::Shift, prelude::*};
 
 use crate::{
-    curves::{draw_learning, Columns},
+    curves::{write_learning, Columns},
     style::{axes, colour, draw_lines, extent, legend, plot_err, png_and_svg, register_fonts},
 };
 
@@ -72,8 +72,7 @@ pub fn draw_run(dir: &Path, run: &RunFiles, title: &str) -> anyhow::Result<()> {
     png_and_svg!(dir, "profiles", (1000, 700), draw_profiles(&first, n, title));
     png_and_svg!(dir, "reward", (1000, 500), draw_rewards(&first, n, title));
     if let Some(metrics) = run.metrics.as_deref().filter(|m| m.exists()) {
-        let table = Columns::read(metrics)?;
-        png_and_svg!(dir, "learning", (2000, 820), draw_learning(&table, title));
+        write_learning(dir, &Columns::read(metrics)?, title)?;
     }
     Ok(())
 }
