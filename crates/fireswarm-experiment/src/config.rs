@@ -351,13 +351,19 @@ impl RunConfig {
     }
 
     /// For learners trained apart (one per process or node, meeting only at the end): they
-    /// keep their last parameters, `train.select = "last"`, unless the file says otherwise
-    /// (then `"validation"` is refused when they are built: no validation can fly them as a
-    /// team).
-    pub fn trained_apart(&mut self) {
-        if !self.given.select {
-            self.train.select = Select::Last;
+    /// keep their last parameters, `train.select = "last"`; a file that asks for
+    /// `"validation"` is refused, since no validation can fly them as a team.
+    pub fn trained_apart(&mut self) -> anyhow::Result<()> {
+        if self.given.select && self.train.select == Select::Validation {
+            return Err(refused(
+                &self.scenario.origin,
+                "train.select",
+                "`validation`: learners trained apart meet only at the end, so no validation can fly \
+                 them as a team during training; set `last`",
+            ));
         }
+        self.train.select = Select::Last;
+        Ok(())
     }
 
     /// The learner settings for `method` (`None` for the geometric controller). The method
@@ -487,6 +493,13 @@ mod tests {
             Scenario::load("paper-3uav", &["ddpg.tau=0.1".into()]).is_err(),
             "the sim crate has no [ddpg]"
         );
+        // Learners trained apart keep their last parameters; asking for validation is refused.
+        let mut apart = RunConfig::load("paper-3uav", &[]).unwrap();
+        apart.trained_apart().unwrap();
+        assert_eq!(apart.train.select, Select::Last);
+        let mut apart = RunConfig::load("paper-3uav", &["train.select=\"validation\"".into()]).unwrap();
+        let e = apart.trained_apart().unwrap_err().to_string();
+        assert!(e.starts_with("builtin:paper-3uav: key `train.select`"), "{e}");
     }
 
     /// Mutation fuzz of the learner sections (issue 9): hostile values on every key load or

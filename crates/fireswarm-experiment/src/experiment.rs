@@ -104,7 +104,7 @@ impl Experiment {
             config.train.episodes = k;
         }
         if request.apart {
-            config.trained_apart();
+            config.trained_apart()?;
         }
         let learn = config.learn(request.method)?;
         Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })
