@@ -19,6 +19,13 @@
 //! re-distancing the band as well was measured to slow the head of the 900 s test fire by 4–5
 //! m, because the head is moved by values upwind of it, inside the burned area, and the
 //! contour's chords are off there by `h² κ / 8` at every pass.
+//!
+//! The rate may vary in time and space (SPEC §10: `R(x, t, n)`): the spread shape changes at
+//! given times (a wind shift; sub-steps end on each shift), and a per-node multiplier `m(x) >= 0`
+//! scales the Hamiltonian (fuels): `H(x, p) = m(x) H(p)`. At a node `m` is a constant factor,
+//! so the numerical Hamiltonian is `m_k` times the unscaled one (its upwind choices are the
+//! same, its Lax–Friedrichs dissipation the local bound `m_k alpha`), and the CFL step uses the
+//! largest `m`. Without either the solver computes what it did before, to the bit.
 
 use std::sync::Arc;
 
@@ -83,6 +90,10 @@ pub struct LevelSet {
     redistancer: Redistancer,
     /// The box the last re-distancing swept (`None`: the whole grid next time).
     swept: Option<NodeBox>,
+    /// Shape changes still to come: `(time_s, shape)`, ascending.
+    shifts: Vec<(f64, SpreadShape)>,
+    /// Rate multiplier per node and its largest value, if the rate varies in space.
+    multiplier: Option<(Arc<[f64]>, f64)>,
 }
 
 impl LevelSet {
@@ -111,9 +122,39 @@ impl LevelSet {
             far_m,
             redistancer: Redistancer::default(),
             swept: None,
+            shifts: Vec::new(),
+            multiplier: None,
         };
         ls.reinitialise();
         ls
+    }
+
+    /// The same level set with the spread shape changing to `shape` at each `(time_s,
+    /// shape)` of `shifts` (a wind shift; times ascending and ahead of the current time).
+    ///
+    /// # Panics
+    /// If a time is not finite, not ahead of the current time, or not ascending.
+    pub fn with_shifts(mut self, shifts: Vec<(f64, SpreadShape)>) -> Self {
+        let mut last = self.time_s;
+        for &(t, _) in &shifts {
+            assert!(t.is_finite() && t > last, "shift times must be finite and ascending");
+            last = t;
+        }
+        self.shifts = shifts;
+        self
+    }
+
+    /// The same level set with the rate multiplied by `field[k] >= 0` at node `k` (fuels:
+    /// 0 does not burn, 1 is the shape's rate).
+    ///
+    /// # Panics
+    /// If the field's length is not the grid's or a value is negative or not finite.
+    pub fn with_rate_field(mut self, field: Arc<[f64]>) -> Self {
+        assert_eq!(field.len(), self.grid.len(), "one multiplier per node");
+        assert!(field.iter().all(|m| m.is_finite() && *m >= 0.0), "multipliers must be finite and >= 0");
+        let max = field.iter().copied().fold(0.0, f64::max);
+        self.multiplier = Some((field, max));
+        self
     }
 
     /// Current `Phi`, one value per node.
@@ -131,10 +172,14 @@ impl LevelSet {
         &self.grid
     }
 
-    /// Largest stable sub-step, seconds.
+    /// Largest stable sub-step, seconds, of the current shape (and the largest multiplier).
     pub fn max_dt_s(&self) -> f64 {
         let (ax, ay) = self.shape.characteristic_bounds();
-        self.numerics.cfl * self.grid.cell_m / (ax + ay).max(1e-12)
+        let speed = match &self.multiplier {
+            Some((_, max)) => (ax + ay) * max,
+            None => ax + ay,
+        };
+        self.numerics.cfl * self.grid.cell_m / speed.max(1e-12)
     }
 
     /// Re-distances `Phi` over the whole grid and rebuilds the narrow band.
@@ -174,12 +219,20 @@ impl LevelSet {
         self.steps_since_reinit = 0;
     }
 
-    /// Advances to time `t_s` in CFL-bounded sub-steps (the last one shortened to land on it).
+    /// Advances to time `t_s` in CFL-bounded sub-steps (the last one shortened to land on it;
+    /// one before a shift likewise ends on the shift, after which the new shape spreads).
     pub fn advance_to(&mut self, t_s: f64) {
-        let dt_max = self.max_dt_s();
         let run = |ls: &mut Self| {
+            let mut dt_max = ls.max_dt_s();
             while ls.time_s < t_s - 1e-9 {
-                let dt = dt_max.min(t_s - ls.time_s);
+                while ls.shifts.first().is_some_and(|&(at, _)| ls.time_s >= at - 1e-9) {
+                    ls.shape = ls.shifts.remove(0).1;
+                    dt_max = ls.max_dt_s();
+                }
+                let mut dt = dt_max.min(t_s - ls.time_s);
+                if let Some(&(at, _)) = ls.shifts.first() {
+                    dt = dt.min(at - ls.time_s);
+                }
                 ls.step(dt);
             }
         };
@@ -194,9 +247,11 @@ impl LevelSet {
     }
 
     /// The band's rate of change of `phi` into `self.rate` (`rate[i]` for node `band[i]`).
+    #[allow(clippy::too_many_arguments)]
     fn band_rate(
         grid: &Grid,
         shape: &SpreadShape,
+        multiplier: Option<&[f64]>,
         band: &[u32],
         pool: Option<&rayon::ThreadPool>,
         phi: &[f64],
@@ -210,27 +265,33 @@ impl LevelSet {
             }),
             _ => rate_of_change(grid, shape, band, phi, rate),
         }
+        if let Some(m) = multiplier {
+            for (r, &k) in rate.iter_mut().zip(band) {
+                *r *= m[k as usize];
+            }
+        }
     }
 
     /// One TVD Runge–Kutta step of `dt` seconds.
     pub fn step(&mut self, dt: f64) {
         let [s1, s2] = &mut self.stage;
         let (grid, shape, band, pool) = (&self.grid, &self.shape, &self.band, self.pool.as_deref());
+        let m = self.multiplier.as_ref().map(|(m, _)| &m[..]);
         let rate = &mut self.rate;
         // phi1 = phi + dt L(phi)
-        Self::band_rate(grid, shape, band, pool, &self.phi, rate);
+        Self::band_rate(grid, shape, m, band, pool, &self.phi, rate);
         for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
             s1[k] = self.phi[k] + dt * r;
         }
         // phi2 = 3/4 phi + 1/4 (phi1 + dt L(phi1))
-        Self::band_rate(grid, shape, band, pool, s1, rate);
+        Self::band_rate(grid, shape, m, band, pool, s1, rate);
         for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
             s2[k] = 0.75 * self.phi[k] + 0.25 * (s1[k] + dt * r);
         }
         // phi = 1/3 phi + 2/3 (phi2 + dt L(phi2))
-        Self::band_rate(grid, shape, band, pool, s2, rate);
+        Self::band_rate(grid, shape, m, band, pool, s2, rate);
         for (&k, r) in band.iter().zip(rate.iter()) {
             let k = k as usize;
             self.phi[k] = self.phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * r);
