@@ -198,6 +198,11 @@ impl Walker<'_> {
         if s.get("properties").is_some() && s.get("oneOf").is_none() {
             return Some(s);
         }
+        // An array of tables (`fire.wind_shifts`): the keys of each entry.
+        if let Some(items) = s.get("items").map(|i| self.resolve(i)).filter(|i| i.get("properties").is_some())
+        {
+            return Some(items);
+        }
         s.get("anyOf")?.as_array()?.iter().map(|b| self.resolve(b)).find(|b| b.get("properties").is_some())
     }
 

@@ -92,6 +92,26 @@ impl Default for SpreadConfig {
     }
 }
 
+/// A change of the wind during the fire (an elliptical spread only): from `t_s` on, the
+/// front spreads toward `wind_deg`, with the speeds given here or those before.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WindShift {
+    /// When, seconds of fire time; later than the shift before.
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub t_s: f64,
+    /// The new direction the fire is pushed toward, degrees counter-clockwise from +x.
+    pub wind_deg: f64,
+    /// The new mid-flame wind speed, m/s; when not given, the speed before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0))]
+    pub midflame_wind_mps: Option<f64>,
+    /// The new head rate, m/s; when not given, the rate before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub head_mps: Option<f64>,
+}
+
 /// Unit of the values of an arrival-time raster.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
@@ -133,6 +153,9 @@ pub struct FireConfig {
     pub ignition: Option<Ignitions>,
     /// Spread model. Default: elliptical, 1.33 m/s head, 7 m/s mid-flame wind toward 45°.
     pub spread: Option<SpreadConfig>,
+    /// Wind shifts during the fire, in time order (an elliptical spread only). Default none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wind_shifts: Vec<WindShift>,
     /// Time-of-arrival raster to use instead of simulating: GeoTIFF (`.tif`, `.tiff`) or ESRI
     /// ASCII (any other name); relative paths are taken from the scenario file's folder.
     pub arrival: Option<PathBuf>,
@@ -160,6 +183,7 @@ impl Default for FireConfig {
             cell_m: None,
             ignition: None,
             spread: None,
+            wind_shifts: Vec::new(),
             arrival: None,
             arrival_unit: TimeUnit::default(),
             snapshot_s: default_snapshot(),
@@ -177,6 +201,8 @@ pub enum FireModel {
         grid: Grid,
         /// Spread shape.
         shape: SpreadShape,
+        /// The shape after each wind shift: `(time_s, shape)`, ascending.
+        shifts: Vec<(f64, SpreadShape)>,
         /// Ignitions, at least one, all inside the grid.
         ignitions: Vec<Ignition>,
         /// Solver settings.
@@ -277,6 +303,7 @@ impl FireConfig {
                 ("fire.cell_m", self.cell_m.is_some()),
                 ("fire.ignition", self.ignition.is_some()),
                 ("fire.spread", self.spread.is_some()),
+                ("fire.wind_shifts", !self.wind_shifts.is_empty()),
             ] {
                 if given {
                     return Err(FireError::config(
@@ -356,20 +383,44 @@ impl FireConfig {
                 ));
             }
         }
-        let shape = match self.spread.unwrap_or_default() {
-            SpreadConfig::Isotropic { rate_mps } => {
-                SpreadShape::isotropic(finite_positive("fire.spread.rate_mps", rate_mps)?)
+        let elliptical = |key: &dyn Fn(&str) -> String, head_mps: f64, wind_mps: f64, wind_deg: f64| {
+            let head = finite_positive(&key("head_mps"), head_mps)?;
+            let wind = finite_non_negative(&key("midflame_wind_mps"), wind_mps)?;
+            if !wind_deg.is_finite() {
+                return Err(FireError::config(&key("wind_deg"), "must be finite"));
             }
-            SpreadConfig::Elliptical { head_mps, midflame_wind_mps, wind_deg } => {
-                let head = finite_positive("fire.spread.head_mps", head_mps)?;
-                let wind = finite_non_negative("fire.spread.midflame_wind_mps", midflame_wind_mps)?;
-                if !wind_deg.is_finite() {
-                    return Err(FireError::config("fire.spread.wind_deg", "must be finite"));
-                }
-                SpreadShape::elliptical(head, wind, wind_deg)
-            }
+            Ok(SpreadShape::elliptical(head, wind, wind_deg))
         };
-        Ok(FireModel::Simulated { grid, shape, ignitions, numerics: self.numerics })
+        let (shape, mut now) = match self.spread.unwrap_or_default() {
+            SpreadConfig::Isotropic { rate_mps } => {
+                if !self.wind_shifts.is_empty() {
+                    return Err(FireError::config(
+                        "fire.wind_shifts",
+                        "needs an elliptical spread (an isotropic fire has no wind)",
+                    ));
+                }
+                (SpreadShape::isotropic(finite_positive("fire.spread.rate_mps", rate_mps)?), (0.0, 0.0))
+            }
+            SpreadConfig::Elliptical { head_mps, midflame_wind_mps, wind_deg } => (
+                elliptical(&|f| format!("fire.spread.{f}"), head_mps, midflame_wind_mps, wind_deg)?,
+                (head_mps, midflame_wind_mps),
+            ),
+        };
+        let mut shifts = Vec::with_capacity(self.wind_shifts.len());
+        let mut last_s = 0.0;
+        for (k, w) in self.wind_shifts.iter().enumerate() {
+            let key = |f: &str| format!("fire.wind_shifts[{k}].{f}");
+            if !(w.t_s.is_finite() && w.t_s > last_s) {
+                return Err(FireError::config(
+                    &key("t_s"),
+                    format!("must be finite and later than {last_s} s (the shift before), got {}", w.t_s),
+                ));
+            }
+            last_s = w.t_s;
+            now = (w.head_mps.unwrap_or(now.0), w.midflame_wind_mps.unwrap_or(now.1));
+            shifts.push((w.t_s, elliptical(&key, now.0, now.1, w.wind_deg)?));
+        }
+        Ok(FireModel::Simulated { grid, shape, shifts, ignitions, numerics: self.numerics })
     }
 }
 
@@ -379,6 +430,28 @@ mod tests {
 
     fn parse(text: &str) -> Result<FireConfig, toml::de::Error> {
         toml::from_str(text)
+    }
+
+    #[test]
+    fn wind_shifts_reach_the_model_in_order_with_the_speeds_before() {
+        let cfg = parse(
+            r#"
+            spread = { model = "elliptical", head_mps = 1.2, midflame_wind_mps = 6.0, wind_deg = 0.0 }
+            wind_shifts = [{ t_s = 300.0, wind_deg = 90.0 }, { t_s = 600.0, wind_deg = 180.0, head_mps = 0.8 }]
+            "#,
+        )
+        .unwrap();
+        let FireModel::Simulated { shifts, .. } = cfg.validate(Path::new(".")).unwrap() else { panic!() };
+        assert_eq!(shifts.len(), 2);
+        assert_eq!(shifts[0], (300.0, SpreadShape::elliptical(1.2, 6.0, 90.0)));
+        assert_eq!(shifts[1], (600.0, SpreadShape::elliptical(0.8, 6.0, 180.0)));
+        let err = |text: &str| parse(text).unwrap().validate(Path::new(".")).unwrap_err().to_string();
+        let e = err("wind_shifts = [{ t_s = 300.0, wind_deg = 90.0 }, { t_s = 200.0, wind_deg = 0.0 }]");
+        assert!(e.contains("fire.wind_shifts[1].t_s") && e.contains("later than 300"), "{e}");
+        let e = err("spread = { model = \"isotropic\", rate_mps = 1.0 }\nwind_shifts = [{ t_s = 1.0, wind_deg = 0.0 }]");
+        assert!(e.contains("fire.wind_shifts") && e.contains("elliptical"), "{e}");
+        let e = err("wind_shifts = [{ t_s = 10.0, wind_deg = 0.0, midflame_wind_mps = -1.0 }]");
+        assert!(e.contains("fire.wind_shifts[0].midflame_wind_mps"), "{e}");
     }
 
     #[test]

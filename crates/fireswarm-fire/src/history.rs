@@ -69,9 +69,9 @@ impl FireHistory {
             snapshots.push(phi.iter().map(|&v| v as f32).collect());
         };
         let reference = match model {
-            FireModel::Simulated { grid, shape, ignitions, numerics } => {
+            FireModel::Simulated { grid, shape, shifts, ignitions, numerics } => {
                 let phi0 = initial_phi(grid, ignitions);
-                let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0);
+                let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0).with_shifts(shifts.clone());
                 let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
                 let mut phi = Vec::new();
                 for &t in times_s {

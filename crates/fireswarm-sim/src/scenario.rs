@@ -648,8 +648,10 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
     // Solver steps to the end of the history: dt = cfl * cell / (|alpha_x| + |alpha_y|) <=
     // cfl * cell / max_rate (the solver's CFL step), so this is a lower bound on the work.
-    if let FireModel::Simulated { shape, numerics, .. } = fire {
-        let steps = (e.start_s + e.duration_s) * shape.max_rate_mps() / (numerics.cfl * grid.cell_m);
+    if let FireModel::Simulated { shape, shifts, numerics, .. } = fire {
+        // The fastest of the shapes the wind shifts bring (a bound on every stretch of time).
+        let rate = shifts.iter().map(|(_, s)| s.max_rate_mps()).fold(shape.max_rate_mps(), f64::max);
+        let steps = (e.start_s + e.duration_s) * rate / (numerics.cfl * grid.cell_m);
         if steps > MAX_SOLVER_STEPS {
             return Err(ConfigError::key(
                 "fire.spread",
@@ -657,7 +659,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
                     "the fire solver would need more than {steps:.3e} steps to reach {} s (at most \
                      {MAX_SOLVER_STEPS:e}): spread rate {} m/s on {} m cells with cfl {}",
                     e.start_s + e.duration_s,
-                    shape.max_rate_mps(),
+                    rate,
                     grid.cell_m,
                     numerics.cfl
                 ),
