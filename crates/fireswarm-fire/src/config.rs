@@ -112,6 +112,63 @@ pub struct WindShift {
     pub head_mps: Option<f64>,
 }
 
+/// Spatially varying spread (fuels): a rate multiplier at every node (SPEC §10).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "model", rename_all = "lowercase", deny_unknown_fields)]
+pub enum FuelConfig {
+    /// Smooth random patches: `1 + Σ a_k exp(−|x − c_k|² / 2 r²)`, clamped to `[low, high]`,
+    /// with `count` centres `c_k` uniform on the grid and strengths `a_k` uniform in
+    /// `[low − 1, high − 1]`, all drawn from `seed`.
+    Patches {
+        /// Number of patches.
+        #[schemars(range(min = 1, max = MAX_PATCHES))]
+        count: usize,
+        /// Their width `r`, metres.
+        #[schemars(extend("exclusiveMinimum" = 0))]
+        radius_m: f64,
+        /// Lowest multiplier (0 does not burn).
+        #[schemars(range(min = 0, max = 1))]
+        low: f64,
+        /// Highest multiplier.
+        #[schemars(range(min = 1, max = MAX_MULTIPLIER))]
+        high: f64,
+        /// Seed of the patches' places and strengths.
+        seed: u64,
+    },
+}
+
+/// Most fuel patches.
+pub const MAX_PATCHES: usize = 1000;
+/// Largest rate multiplier of a fuel field.
+pub const MAX_MULTIPLIER: f64 = 10.0;
+
+impl FuelConfig {
+    /// The multiplier at every node of `grid`.
+    pub fn field(&self, grid: &Grid) -> Vec<f64> {
+        use rand::{RngExt, SeedableRng};
+        let FuelConfig::Patches { count, radius_m, low, high, seed } = *self;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let patches: Vec<(f64, f64, f64)> = (0..count)
+            .map(|_| {
+                let x = grid.x0_m + rng.random_range(0.0..=1.0) * grid.width_m();
+                let y = grid.y0_m + rng.random_range(0.0..=1.0) * grid.height_m();
+                (x, y, rng.random_range((low - 1.0)..=(high - 1.0)))
+            })
+            .collect();
+        let inv = 1.0 / (2.0 * radius_m * radius_m);
+        (0..grid.len())
+            .map(|k| {
+                let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+                let bumps: f64 = patches
+                    .iter()
+                    .map(|&(cx, cy, a)| a * (-((x - cx).powi(2) + (y - cy).powi(2)) * inv).exp())
+                    .sum();
+                (1.0 + bumps).clamp(low, high)
+            })
+            .collect()
+    }
+}
+
 /// Unit of the values of an arrival-time raster.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
@@ -156,6 +213,9 @@ pub struct FireConfig {
     /// Wind shifts during the fire, in time order (an elliptical spread only). Default none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub wind_shifts: Vec<WindShift>,
+    /// Spatially varying spread (fuels). Default none: the same rate everywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fuel: Option<FuelConfig>,
     /// Time-of-arrival raster to use instead of simulating: GeoTIFF (`.tif`, `.tiff`) or ESRI
     /// ASCII (any other name); relative paths are taken from the scenario file's folder.
     pub arrival: Option<PathBuf>,
@@ -184,6 +244,7 @@ impl Default for FireConfig {
             ignition: None,
             spread: None,
             wind_shifts: Vec::new(),
+            fuel: None,
             arrival: None,
             arrival_unit: TimeUnit::default(),
             snapshot_s: default_snapshot(),
@@ -203,6 +264,8 @@ pub enum FireModel {
         shape: SpreadShape,
         /// The shape after each wind shift: `(time_s, shape)`, ascending.
         shifts: Vec<(f64, SpreadShape)>,
+        /// The rate multiplier per node (fuels), if the rate varies in space.
+        rate_field: Option<std::sync::Arc<[f64]>>,
         /// Ignitions, at least one, all inside the grid.
         ignitions: Vec<Ignition>,
         /// Solver settings.
@@ -220,6 +283,15 @@ pub enum FireModel {
 }
 
 impl FireModel {
+    /// The fastest normal speed the front can have anywhere at any time, m/s (none for an
+    /// imported fire): the bound on the solver's work.
+    pub fn max_rate_mps(&self) -> Option<f64> {
+        let FireModel::Simulated { shape, shifts, rate_field, .. } = self else { return None };
+        let rate = shifts.iter().map(|(_, s)| s.max_rate_mps()).fold(shape.max_rate_mps(), f64::max);
+        let m = rate_field.as_ref().map_or(1.0, |f| f.iter().copied().fold(0.0, f64::max));
+        Some(rate * m)
+    }
+
     /// The grid of the fire.
     pub fn grid(&self) -> &Grid {
         match self {
@@ -304,6 +376,7 @@ impl FireConfig {
                 ("fire.ignition", self.ignition.is_some()),
                 ("fire.spread", self.spread.is_some()),
                 ("fire.wind_shifts", !self.wind_shifts.is_empty()),
+                ("fire.fuel", self.fuel.is_some()),
             ] {
                 if given {
                     return Err(FireError::config(
@@ -420,7 +493,29 @@ impl FireConfig {
             now = (w.head_mps.unwrap_or(now.0), w.midflame_wind_mps.unwrap_or(now.1));
             shifts.push((w.t_s, elliptical(&key, now.0, now.1, w.wind_deg)?));
         }
-        Ok(FireModel::Simulated { grid, shape, shifts, ignitions, numerics: self.numerics })
+        let rate_field = match self.fuel {
+            None => None,
+            Some(fuel @ FuelConfig::Patches { count, radius_m, low, high, .. }) => {
+                if !(1..=MAX_PATCHES).contains(&count) {
+                    return Err(FireError::config(
+                        "fire.fuel.count",
+                        format!("must be between 1 and {MAX_PATCHES}, got {count}"),
+                    ));
+                }
+                finite_positive("fire.fuel.radius_m", radius_m)?;
+                if !(low.is_finite() && (0.0..=1.0).contains(&low)) {
+                    return Err(FireError::config("fire.fuel.low", format!("must be in [0, 1], got {low}")));
+                }
+                if !(high.is_finite() && (1.0..=MAX_MULTIPLIER).contains(&high)) {
+                    return Err(FireError::config(
+                        "fire.fuel.high",
+                        format!("must be in [1, {MAX_MULTIPLIER}], got {high}"),
+                    ));
+                }
+                Some(fuel.field(&grid).into())
+            }
+        };
+        Ok(FireModel::Simulated { grid, shape, shifts, rate_field, ignitions, numerics: self.numerics })
     }
 }
 
@@ -452,6 +547,35 @@ mod tests {
         assert!(e.contains("fire.wind_shifts") && e.contains("elliptical"), "{e}");
         let e = err("wind_shifts = [{ t_s = 10.0, wind_deg = 0.0, midflame_wind_mps = -1.0 }]");
         assert!(e.contains("fire.wind_shifts[0].midflame_wind_mps"), "{e}");
+    }
+
+    #[test]
+    fn fuel_patches_are_a_seeded_field_within_their_bounds() {
+        let text = |seed: u64| {
+            format!("nx = 101\nny = 101\nfuel = {{ model = \"patches\", count = 6, radius_m = 150.0, low = 0.4, high = 1.6, seed = {seed} }}")
+        };
+        let field = |seed: u64| {
+            let FireModel::Simulated { rate_field, .. } =
+                parse(&text(seed)).unwrap().validate(Path::new(".")).unwrap()
+            else {
+                panic!()
+            };
+            rate_field.unwrap()
+        };
+        let (a, b) = (field(3), field(4));
+        assert_eq!(a, field(3), "the same seed, the same field");
+        assert_ne!(a, b);
+        assert!(a.iter().all(|m| (0.4..=1.6).contains(m)));
+        assert!(a.iter().any(|&m| m < 0.9) && a.iter().any(|&m| m > 1.1), "patches both ways");
+        let err = |text: &str| parse(text).unwrap().validate(Path::new(".")).unwrap_err().to_string();
+        let e = err(
+            "fuel = { model = \"patches\", count = 6, radius_m = 150.0, low = 1.2, high = 1.6, seed = 0 }",
+        );
+        assert!(e.contains("fire.fuel.low"), "{e}");
+        let e = err(
+            "fuel = { model = \"patches\", count = 0, radius_m = 150.0, low = 0.5, high = 1.6, seed = 0 }",
+        );
+        assert!(e.contains("fire.fuel.count"), "{e}");
     }
 
     #[test]

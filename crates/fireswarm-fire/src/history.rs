@@ -69,9 +69,12 @@ impl FireHistory {
             snapshots.push(phi.iter().map(|&v| v as f32).collect());
         };
         let reference = match model {
-            FireModel::Simulated { grid, shape, shifts, ignitions, numerics } => {
+            FireModel::Simulated { grid, shape, shifts, rate_field, ignitions, numerics } => {
                 let phi0 = initial_phi(grid, ignitions);
                 let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0).with_shifts(shifts.clone());
+                if let Some(field) = rate_field {
+                    ls = ls.with_rate_field(field.clone());
+                }
                 let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
                 let mut phi = Vec::new();
                 for &t in times_s {

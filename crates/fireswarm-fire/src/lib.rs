@@ -42,7 +42,7 @@ pub mod levelset;
 mod rate;
 pub mod spread;
 
-pub use config::{FireConfig, FireModel, Ignition, Ignitions, SpreadConfig, TimeUnit, WindShift};
+pub use config::{FireConfig, FireModel, FuelConfig, Ignition, Ignitions, SpreadConfig, TimeUnit, WindShift};
 pub use error::FireError;
 pub use grid::Grid;
 pub use history::{FireHistory, FireSample, FireStats, Reference};

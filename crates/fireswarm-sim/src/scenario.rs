@@ -648,9 +648,8 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
     // Solver steps to the end of the history: dt = cfl * cell / (|alpha_x| + |alpha_y|) <=
     // cfl * cell / max_rate (the solver's CFL step), so this is a lower bound on the work.
-    if let FireModel::Simulated { shape, shifts, numerics, .. } = fire {
-        // The fastest of the shapes the wind shifts bring (a bound on every stretch of time).
-        let rate = shifts.iter().map(|(_, s)| s.max_rate_mps()).fold(shape.max_rate_mps(), f64::max);
+    if let (FireModel::Simulated { numerics, .. }, Some(rate)) = (fire, fire.max_rate_mps()) {
+        // The fastest the front can be anywhere at any time (wind shifts and fuels included).
         let steps = (e.start_s + e.duration_s) * rate / (numerics.cfl * grid.cell_m);
         if steps > MAX_SOLVER_STEPS {
             return Err(ConfigError::key(

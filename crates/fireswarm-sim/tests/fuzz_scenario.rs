@@ -70,8 +70,8 @@ fn fly_a_little(s: &Scenario) -> Result<(), String> {
     let g = s.fire.grid();
     let snapshots = s.history_times().len();
     let solver_steps = match &s.fire {
-        fireswarm_fire::FireModel::Simulated { shape, numerics, .. } => {
-            (s.config.env.start_s + s.config.env.duration_s) * shape.max_rate_mps()
+        fireswarm_fire::FireModel::Simulated { numerics, .. } => {
+            (s.config.env.start_s + s.config.env.duration_s) * s.fire.max_rate_mps().unwrap_or(0.0)
                 / (numerics.cfl * g.cell_m)
         }
         _ => 0.0,
