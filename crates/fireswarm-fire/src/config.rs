@@ -113,7 +113,7 @@ pub struct WindShift {
 }
 
 /// Spatially varying spread (fuels): a rate multiplier at every node (SPEC §10).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "model", rename_all = "lowercase", deny_unknown_fields)]
 pub enum FuelConfig {
     /// Smooth random patches: `1 + Σ a_k exp(−|x − c_k|² / 2 r²)`, clamped to `[low, high]`,
@@ -135,6 +135,14 @@ pub enum FuelConfig {
         /// Seed of the patches' places and strengths.
         seed: u64,
     },
+    /// A raster of multipliers (GeoTIFF `.tif`/`.tiff`, or ESRI ASCII), its lower-left cell
+    /// centre placed on the fire grid's origin and sampled bilinearly at every node (the edge
+    /// value beyond it); no-data cells do not burn (0). Relative paths are taken from the
+    /// scenario file's folder.
+    Raster {
+        /// The file.
+        path: PathBuf,
+    },
 }
 
 /// Most fuel patches.
@@ -143,29 +151,77 @@ pub const MAX_PATCHES: usize = 1000;
 pub const MAX_MULTIPLIER: f64 = 10.0;
 
 impl FuelConfig {
-    /// The multiplier at every node of `grid`.
-    pub fn field(&self, grid: &Grid) -> Vec<f64> {
-        use rand::{RngExt, SeedableRng};
-        let FuelConfig::Patches { count, radius_m, low, high, seed } = *self;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let patches: Vec<(f64, f64, f64)> = (0..count)
-            .map(|_| {
-                let x = grid.x0_m + rng.random_range(0.0..=1.0) * grid.width_m();
-                let y = grid.y0_m + rng.random_range(0.0..=1.0) * grid.height_m();
-                (x, y, rng.random_range((low - 1.0)..=(high - 1.0)))
-            })
-            .collect();
-        let inv = 1.0 / (2.0 * radius_m * radius_m);
-        (0..grid.len())
-            .map(|k| {
-                let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
-                let bumps: f64 = patches
-                    .iter()
-                    .map(|&(cx, cy, a)| a * (-((x - cx).powi(2) + (y - cy).powi(2)) * inv).exp())
-                    .sum();
-                (1.0 + bumps).clamp(low, high)
-            })
-            .collect()
+    /// The multiplier at every node of `grid`; `base_dir` resolves a raster's relative path.
+    fn field(&self, grid: &Grid, base_dir: &Path) -> Result<Vec<f64>, FireError> {
+        match self {
+            FuelConfig::Patches { count, radius_m, low, high, seed } => {
+                Ok(patches(grid, *count, *radius_m, *low, *high, *seed))
+            }
+            FuelConfig::Raster { path } => {
+                let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
+                let raster = read_raster(&full)?;
+                let mut values = Vec::with_capacity(raster.values.len());
+                for v in &raster.values {
+                    match *v {
+                        None => values.push(0.0),
+                        Some(m) if m.is_finite() && (0.0..=MAX_MULTIPLIER).contains(&m) => values.push(m),
+                        Some(m) => {
+                            return Err(FireError::Raster {
+                                path: full,
+                                line: None,
+                                reason: format!("multiplier {m} outside [0, {MAX_MULTIPLIER}]"),
+                            })
+                        }
+                    }
+                }
+                let r = raster.grid;
+                Ok((0..grid.len())
+                    .map(|k| {
+                        let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+                        let (rx, ry) = (r.x0_m + (x - grid.x0_m), r.y0_m + (y - grid.y0_m));
+                        let clamp = |v: f64, lo: f64, span: f64| v.clamp(lo, lo + span);
+                        r.bilinear(&values, clamp(rx, r.x0_m, r.width_m()), clamp(ry, r.y0_m, r.height_m()))
+                    })
+                    .collect())
+            }
+        }
+    }
+}
+
+/// Smooth random patches on `grid` (see [`FuelConfig::Patches`]).
+fn patches(grid: &Grid, count: usize, radius_m: f64, low: f64, high: f64, seed: u64) -> Vec<f64> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let patches: Vec<(f64, f64, f64)> = (0..count)
+        .map(|_| {
+            let x = grid.x0_m + rng.random_range(0.0..=1.0) * grid.width_m();
+            let y = grid.y0_m + rng.random_range(0.0..=1.0) * grid.height_m();
+            (x, y, rng.random_range((low - 1.0)..=(high - 1.0)))
+        })
+        .collect();
+    let inv = 1.0 / (2.0 * radius_m * radius_m);
+    (0..grid.len())
+        .map(|k| {
+            let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+            let bumps: f64 = patches
+                .iter()
+                .map(|&(cx, cy, a)| a * (-((x - cx).powi(2) + (y - cy).powi(2)) * inv).exp())
+                .sum();
+            (1.0 + bumps).clamp(low, high)
+        })
+        .collect()
+}
+
+/// A raster by its extension: GeoTIFF (`.tif`, `.tiff`) or ESRI ASCII.
+fn read_raster(path: &Path) -> Result<crate::asc::Raster, FireError> {
+    let geotiff = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("tif") || e.eq_ignore_ascii_case("tiff"));
+    if geotiff {
+        read_geotiff(path)
+    } else {
+        read_asc(path)
     }
 }
 
@@ -386,11 +442,7 @@ impl FireConfig {
                 }
             }
             let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
-            let geotiff = full
-                .extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| e.eq_ignore_ascii_case("tif") || e.eq_ignore_ascii_case("tiff"));
-            let raster = if geotiff { read_geotiff(&full)? } else { read_asc(&full)? };
+            let raster = read_raster(&full)?;
             let unit = self.arrival_unit.seconds();
             let mut arrival_s = Vec::with_capacity(raster.values.len());
             for v in &raster.values {
@@ -493,9 +545,11 @@ impl FireConfig {
             now = (w.head_mps.unwrap_or(now.0), w.midflame_wind_mps.unwrap_or(now.1));
             shifts.push((w.t_s, elliptical(&key, now.0, now.1, w.wind_deg)?));
         }
-        let rate_field = match self.fuel {
+        let rate_field = match &self.fuel {
             None => None,
+            Some(fuel @ FuelConfig::Raster { .. }) => Some(fuel.field(&grid, base_dir)?.into()),
             Some(fuel @ FuelConfig::Patches { count, radius_m, low, high, .. }) => {
+                let (count, radius_m, low, high) = (*count, *radius_m, *low, *high);
                 if !(1..=MAX_PATCHES).contains(&count) {
                     return Err(FireError::config(
                         "fire.fuel.count",
@@ -512,7 +566,7 @@ impl FireConfig {
                         format!("must be in [1, {MAX_MULTIPLIER}], got {high}"),
                     ));
                 }
-                Some(fuel.field(&grid).into())
+                Some(fuel.field(&grid, base_dir)?.into())
             }
         };
         Ok(FireModel::Simulated { grid, shape, shifts, rate_field, ignitions, numerics: self.numerics })
@@ -576,6 +630,36 @@ mod tests {
             "fuel = { model = \"patches\", count = 0, radius_m = 150.0, low = 0.5, high = 1.6, seed = 0 }",
         );
         assert!(e.contains("fire.fuel.count"), "{e}");
+    }
+
+    #[test]
+    fn a_fuel_raster_is_placed_on_the_grid_and_no_data_does_not_burn() {
+        let dir = tempfile::tempdir().unwrap();
+        // 3 x 2 cells of 100 m, georeferenced far away: west column 0.5, then 1 and 2; one
+        // no-data cell (north-east).
+        let text =
+            "ncols 3\nnrows 2\nxllcorner 500000\nyllcorner 4000000\ncellsize 100\nNODATA_value -9999\n\
+                    0.5 1.0 -9999\n0.5 1.0 2.0\n";
+        std::fs::write(dir.path().join("fuel.asc"), text).unwrap();
+        let cfg =
+            parse("nx = 31\nny = 31\ncell_m = 10.0\nfuel = { model = \"raster\", path = \"fuel.asc\" }")
+                .unwrap();
+        let FireModel::Simulated { grid, rate_field, .. } = cfg.validate(dir.path()).unwrap() else {
+            panic!()
+        };
+        let m = rate_field.unwrap();
+        let at = |i: usize, j: usize| m[grid.index(i, j)];
+        // The raster's south-west cell centre is the grid's origin; beyond it, the edge value.
+        assert_eq!(at(0, 0), 0.5);
+        assert_eq!(at(10, 0), 1.0);
+        assert_eq!(at(20, 0), 2.0);
+        assert_eq!(at(30, 0), 2.0);
+        assert!((at(5, 0) - 0.75).abs() < 1e-12, "bilinear between the cells");
+        assert_eq!(at(20, 10), 0.0, "no-data does not burn");
+        std::fs::write(dir.path().join("bad.asc"), text.replace("2.0", "20.0")).unwrap();
+        let cfg = parse("nx = 31\nny = 31\nfuel = { model = \"raster\", path = \"bad.asc\" }").unwrap();
+        let e = cfg.validate(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("bad.asc") && e.contains("multiplier 20"), "{e}");
     }
 
     #[test]

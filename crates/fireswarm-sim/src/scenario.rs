@@ -451,6 +451,11 @@ impl Scenario {
             // The resolved file must find the raster from wherever it is written.
             config.fire.arrival = Some(std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()));
         }
+        if let Some(fireswarm_fire::FuelConfig::Raster { path }) = &mut config.fire.fuel {
+            // Likewise for a fuel raster.
+            let full = if path.is_absolute() { path.clone() } else { source.base_dir.join(&*path) };
+            *path = std::fs::canonicalize(&full).unwrap_or(full);
+        }
         validate_rest(&config, &fire).map_err(|e| e.in_file(origin))?;
         let name = config.name.clone().unwrap_or_else(|| source.default_name.clone());
         config.name = Some(name.clone());
