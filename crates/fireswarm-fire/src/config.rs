@@ -151,11 +151,28 @@ pub const MAX_PATCHES: usize = 1000;
 pub const MAX_MULTIPLIER: f64 = 10.0;
 
 impl FuelConfig {
-    /// The multiplier at every node of `grid`; `base_dir` resolves a raster's relative path.
-    fn field(&self, grid: &Grid, base_dir: &Path) -> Result<Vec<f64>, FireError> {
+    /// Checks the values and reads a raster (its own size, not the grid's); `base_dir`
+    /// resolves a raster's relative path.
+    fn load(&self, base_dir: &Path) -> Result<Fuel, FireError> {
         match self {
-            FuelConfig::Patches { count, radius_m, low, high, seed } => {
-                Ok(patches(grid, *count, *radius_m, *low, *high, *seed))
+            &FuelConfig::Patches { count, radius_m, low, high, seed } => {
+                if !(1..=MAX_PATCHES).contains(&count) {
+                    return Err(FireError::config(
+                        "fire.fuel.count",
+                        format!("must be between 1 and {MAX_PATCHES}, got {count}"),
+                    ));
+                }
+                finite_positive("fire.fuel.radius_m", radius_m)?;
+                if !(low.is_finite() && (0.0..=1.0).contains(&low)) {
+                    return Err(FireError::config("fire.fuel.low", format!("must be in [0, 1], got {low}")));
+                }
+                if !(high.is_finite() && (1.0..=MAX_MULTIPLIER).contains(&high)) {
+                    return Err(FireError::config(
+                        "fire.fuel.high",
+                        format!("must be in [1, {MAX_MULTIPLIER}], got {high}"),
+                    ));
+                }
+                Ok(Fuel::Patches { count, radius_m, low, high, seed })
             }
             FuelConfig::Raster { path } => {
                 let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
@@ -174,16 +191,62 @@ impl FuelConfig {
                         }
                     }
                 }
-                let r = raster.grid;
-                Ok((0..grid.len())
-                    .map(|k| {
-                        let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
-                        let (rx, ry) = (r.x0_m + (x - grid.x0_m), r.y0_m + (y - grid.y0_m));
-                        let clamp = |v: f64, lo: f64, span: f64| v.clamp(lo, lo + span);
-                        r.bilinear(&values, clamp(rx, r.x0_m, r.width_m()), clamp(ry, r.y0_m, r.height_m()))
-                    })
-                    .collect())
+                Ok(Fuel::Raster { grid: raster.grid, values: values.into() })
             }
+        }
+    }
+}
+
+/// A checked fuel field, not yet laid on the fire grid: that takes a value per node, and is
+/// done when the history is computed (after the scenario's memory budget has been checked).
+#[derive(Debug, Clone)]
+pub enum Fuel {
+    /// [`FuelConfig::Patches`].
+    Patches {
+        /// Number of patches.
+        count: usize,
+        /// Their width, metres.
+        radius_m: f64,
+        /// Lowest multiplier.
+        low: f64,
+        /// Highest multiplier.
+        high: f64,
+        /// Seed of their places and strengths.
+        seed: u64,
+    },
+    /// [`FuelConfig::Raster`]'s multipliers (no-data as 0) on the raster's own grid.
+    Raster {
+        /// The raster's grid, in its own coordinates.
+        grid: Grid,
+        /// One multiplier per raster node.
+        values: std::sync::Arc<[f64]>,
+    },
+}
+
+impl Fuel {
+    /// The largest multiplier the field can hold.
+    pub fn max_multiplier(&self) -> f64 {
+        match self {
+            Fuel::Patches { high, .. } => *high,
+            Fuel::Raster { values, .. } => values.iter().copied().fold(0.0, f64::max),
+        }
+    }
+
+    /// The multiplier at every node of `grid`.
+    pub fn field(&self, grid: &Grid) -> Vec<f64> {
+        match self {
+            &Fuel::Patches { count, radius_m, low, high, seed } => {
+                patches(grid, count, radius_m, low, high, seed)
+            }
+            Fuel::Raster { grid: r, values } => (0..grid.len())
+                .map(|k| {
+                    // The raster's south-west cell centre on the grid's origin; the edge value beyond it.
+                    let (x, y) = grid.node_xy(k % grid.nx, k / grid.nx);
+                    let (rx, ry) = (r.x0_m + (x - grid.x0_m), r.y0_m + (y - grid.y0_m));
+                    let clamp = |v: f64, lo: f64, span: f64| v.clamp(lo, lo + span);
+                    r.bilinear(values, clamp(rx, r.x0_m, r.width_m()), clamp(ry, r.y0_m, r.height_m()))
+                })
+                .collect(),
         }
     }
 }
@@ -320,8 +383,8 @@ pub enum FireModel {
         shape: SpreadShape,
         /// The shape after each wind shift: `(time_s, shape)`, ascending.
         shifts: Vec<(f64, SpreadShape)>,
-        /// The rate multiplier per node (fuels), if the rate varies in space.
-        rate_field: Option<std::sync::Arc<[f64]>>,
+        /// The fuel field (a rate multiplier per node), if the rate varies in space.
+        fuel: Option<Fuel>,
         /// Ignitions, at least one, all inside the grid.
         ignitions: Vec<Ignition>,
         /// Solver settings.
@@ -342,9 +405,9 @@ impl FireModel {
     /// The fastest normal speed the front can have anywhere at any time, m/s (none for an
     /// imported fire): the bound on the solver's work.
     pub fn max_rate_mps(&self) -> Option<f64> {
-        let FireModel::Simulated { shape, shifts, rate_field, .. } = self else { return None };
+        let FireModel::Simulated { shape, shifts, fuel, .. } = self else { return None };
         let rate = shifts.iter().map(|(_, s)| s.max_rate_mps()).fold(shape.max_rate_mps(), f64::max);
-        let m = rate_field.as_ref().map_or(1.0, |f| f.iter().copied().fold(0.0, f64::max));
+        let m = fuel.as_ref().map_or(1.0, Fuel::max_multiplier);
         Some(rate * m)
     }
 
@@ -545,31 +608,8 @@ impl FireConfig {
             now = (w.head_mps.unwrap_or(now.0), w.midflame_wind_mps.unwrap_or(now.1));
             shifts.push((w.t_s, elliptical(&key, now.0, now.1, w.wind_deg)?));
         }
-        let rate_field = match &self.fuel {
-            None => None,
-            Some(fuel @ FuelConfig::Raster { .. }) => Some(fuel.field(&grid, base_dir)?.into()),
-            Some(fuel @ FuelConfig::Patches { count, radius_m, low, high, .. }) => {
-                let (count, radius_m, low, high) = (*count, *radius_m, *low, *high);
-                if !(1..=MAX_PATCHES).contains(&count) {
-                    return Err(FireError::config(
-                        "fire.fuel.count",
-                        format!("must be between 1 and {MAX_PATCHES}, got {count}"),
-                    ));
-                }
-                finite_positive("fire.fuel.radius_m", radius_m)?;
-                if !(low.is_finite() && (0.0..=1.0).contains(&low)) {
-                    return Err(FireError::config("fire.fuel.low", format!("must be in [0, 1], got {low}")));
-                }
-                if !(high.is_finite() && (1.0..=MAX_MULTIPLIER).contains(&high)) {
-                    return Err(FireError::config(
-                        "fire.fuel.high",
-                        format!("must be in [1, {MAX_MULTIPLIER}], got {high}"),
-                    ));
-                }
-                Some(fuel.field(&grid, base_dir)?.into())
-            }
-        };
-        Ok(FireModel::Simulated { grid, shape, shifts, rate_field, ignitions, numerics: self.numerics })
+        let fuel = self.fuel.as_ref().map(|f| f.load(base_dir)).transpose()?;
+        Ok(FireModel::Simulated { grid, shape, shifts, fuel, ignitions, numerics: self.numerics })
     }
 }
 
@@ -609,12 +649,12 @@ mod tests {
             format!("nx = 101\nny = 101\nfuel = {{ model = \"patches\", count = 6, radius_m = 150.0, low = 0.4, high = 1.6, seed = {seed} }}")
         };
         let field = |seed: u64| {
-            let FireModel::Simulated { rate_field, .. } =
+            let FireModel::Simulated { grid, fuel, .. } =
                 parse(&text(seed)).unwrap().validate(Path::new(".")).unwrap()
             else {
                 panic!()
             };
-            rate_field.unwrap()
+            fuel.unwrap().field(&grid)
         };
         let (a, b) = (field(3), field(4));
         assert_eq!(a, field(3), "the same seed, the same field");
@@ -644,10 +684,8 @@ mod tests {
         let cfg =
             parse("nx = 31\nny = 31\ncell_m = 10.0\nfuel = { model = \"raster\", path = \"fuel.asc\" }")
                 .unwrap();
-        let FireModel::Simulated { grid, rate_field, .. } = cfg.validate(dir.path()).unwrap() else {
-            panic!()
-        };
-        let m = rate_field.unwrap();
+        let FireModel::Simulated { grid, fuel, .. } = cfg.validate(dir.path()).unwrap() else { panic!() };
+        let m = fuel.unwrap().field(&grid);
         let at = |i: usize, j: usize| m[grid.index(i, j)];
         // The raster's south-west cell centre is the grid's origin; beyond it, the edge value.
         assert_eq!(at(0, 0), 0.5);

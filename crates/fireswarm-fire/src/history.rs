@@ -69,11 +69,11 @@ impl FireHistory {
             snapshots.push(phi.iter().map(|&v| v as f32).collect());
         };
         let reference = match model {
-            FireModel::Simulated { grid, shape, shifts, rate_field, ignitions, numerics } => {
+            FireModel::Simulated { grid, shape, shifts, fuel, ignitions, numerics } => {
                 let phi0 = initial_phi(grid, ignitions);
                 let mut ls = LevelSet::new(*grid, *shape, *numerics, phi0).with_shifts(shifts.clone());
-                if let Some(field) = rate_field {
-                    ls = ls.with_rate_field(field.clone());
+                if let Some(fuel) = fuel {
+                    ls = ls.with_rate_field(fuel.field(grid).into());
                 }
                 let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
                 let mut phi = Vec::new();

@@ -42,7 +42,9 @@ pub mod levelset;
 mod rate;
 pub mod spread;
 
-pub use config::{FireConfig, FireModel, FuelConfig, Ignition, Ignitions, SpreadConfig, TimeUnit, WindShift};
+pub use config::{
+    FireConfig, FireModel, Fuel, FuelConfig, Ignition, Ignitions, SpreadConfig, TimeUnit, WindShift,
+};
 pub use error::FireError;
 pub use grid::Grid;
 pub use history::{FireHistory, FireSample, FireStats, Reference};

@@ -674,7 +674,9 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
     // arrays of the grid while it computes them.
     let snapshots = (e.duration_s / c.fire.snapshot_s).floor() + 2.0;
     let nodes = (grid.nx * grid.ny) as f64;
-    crate::budget::check(&format!("a fire grid of {} x {} nodes", grid.nx, grid.ny), nodes * 52.0)
+    // A fuel field adds one f64 per node.
+    let fuel = if matches!(fire, FireModel::Simulated { fuel: Some(_), .. }) { 8.0 } else { 0.0 };
+    crate::budget::check(&format!("a fire grid of {} x {} nodes", grid.nx, grid.ny), nodes * (52.0 + fuel))
         .map_err(|reason| ConfigError::key("fire.nx", reason))?;
     crate::budget::check(
         &format!("the fire history ({snapshots} snapshots of {} x {} nodes)", grid.nx, grid.ny),
@@ -762,6 +764,12 @@ mod tests {
         // 86 401 snapshots of 4e8 nodes: far beyond any machine's memory.
         let e = err(&["fire.nx=20000", "fire.ny=20000", "fire.snapshot_s=1", "env.duration_s=86400"]);
         assert!(e.contains("GiB") && e.contains("memory budget"), "{e}");
+        // A fuel field is laid on the grid only when the fire is computed: a grid too large for
+        // it is refused by the budget, not by running out of memory while validating.
+        let fuel =
+            "fire.fuel={ model = \"patches\", count = 4, radius_m = 100.0, low = 0.5, high = 1.5, seed = 0 }";
+        let e = err(&["fire.nx=20000", "fire.ny=20000", fuel]);
+        assert!(e.contains("memory budget"), "{e}");
     }
 
     #[test]
