@@ -216,7 +216,7 @@ struct Given {
 }
 
 /// A value as a file writes it (`"fedavg"` for `Rule::FedAvg`).
-fn toml_name<T: Serialize>(value: &T) -> String {
+pub(crate) fn toml_name<T: Serialize>(value: &T) -> String {
     serde_json::to_value(value).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
 }
 

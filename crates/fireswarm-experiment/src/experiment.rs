@@ -371,14 +371,7 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
     let mut out = Vec::new();
     if !c.env.extra_obs.is_empty() {
         // As the scenario file spells them.
-        let names: Vec<String> = c
-            .env
-            .extra_obs
-            .iter()
-            .map(|f| {
-                serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
-            })
-            .collect();
+        let names: Vec<String> = c.env.extra_obs.iter().map(crate::config::toml_name).collect();
         out.push(format!("extra observations: {}", names.join(", ")));
     }
     if c.env.shield_m > 0.0 {
