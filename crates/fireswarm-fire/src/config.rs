@@ -443,18 +443,30 @@ impl FireConfig {
         if self.arrival.is_some() {
             return self.clone();
         }
-        let (nx, ny, cell_m) = (self.nx.unwrap_or(400), self.ny.unwrap_or(400), self.cell_m.unwrap_or(10.0));
+        let grid = self.with_grid_defaults();
+        let (nx, ny, cell_m) = (grid.nx.unwrap_or(400), grid.ny.unwrap_or(400), grid.cell_m.unwrap_or(10.0));
         let centre = Ignition {
             x_m: (nx.max(1) - 1) as f64 * cell_m / 2.0,
             y_m: (ny.max(1) - 1) as f64 * cell_m / 2.0,
             radius_m: default_radius(),
         };
         FireConfig {
-            nx: Some(nx),
-            ny: Some(ny),
-            cell_m: Some(cell_m),
             ignition: Some(self.ignition.clone().unwrap_or(Ignitions::One(centre))),
             spread: Some(self.spread.unwrap_or_default()),
+            ..grid
+        }
+    }
+
+    /// The same section with the grid's defaults written out and nothing else (for a scenario
+    /// whose ignition and spread are drawn per episode).
+    pub fn with_grid_defaults(&self) -> FireConfig {
+        if self.arrival.is_some() {
+            return self.clone();
+        }
+        FireConfig {
+            nx: Some(self.nx.unwrap_or(400)),
+            ny: Some(self.ny.unwrap_or(400)),
+            cell_m: Some(self.cell_m.unwrap_or(10.0)),
             ..self.clone()
         }
     }

@@ -25,11 +25,14 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{
     avoid::{Avoidance, Horizon},
+    draw::Start,
     error::SimError,
+    fires::Fires,
     scenario::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
         Scenario, SpacingRule,
     },
+    seeds,
     shield::{shield_push_with, velocity},
     uav::{wrap_angle, Command, UavConfig, UavState},
 };
@@ -286,7 +289,13 @@ pub struct StepOutput<'a> {
 /// The wildfire-tracking environment for a fleet of UAVs.
 #[derive(Debug, Clone)]
 pub struct FireSwarmEnv {
+    /// The fire of this episode.
     fire: Arc<FireHistory>,
+    fires: Fires,
+    /// The pool's fire the next `reset` flies (once), if chosen.
+    next_fire: Option<usize>,
+    /// The pool's fire of this episode.
+    fire_index: Option<usize>,
     env: EnvConfig,
     fleet: FleetConfig,
     uav: UavConfig,
@@ -327,6 +336,13 @@ impl FireSwarmEnv {
     /// Like [`FireSwarmEnv::new`], with reward weights other than the scenario's (learners
     /// train on `train.reward_factors` times them; evaluation uses the scenario's own).
     pub fn with_reward(scenario: &Scenario, fire: Arc<FireHistory>, reward: RewardConfig) -> Self {
+        Self::on(scenario, Fires::One(fire), reward)
+    }
+
+    /// An environment whose episodes fly `fires` (one fire, or a pool of drawn ones: the
+    /// first is computed now, so that the accessors have a fire before the first `reset`).
+    pub fn on(scenario: &Scenario, fires: Fires, reward: RewardConfig) -> Self {
+        let fire = fires.first();
         let c = &scenario.config;
         let n = c.fleet.n_uavs;
         let obs_dim = observation_dim(&c.env, n);
@@ -336,6 +352,9 @@ impl FireSwarmEnv {
         };
         Self {
             fire,
+            fires,
+            next_fire: None,
+            fire_index: None,
             env: c.env.clone(),
             fleet: c.fleet,
             uav: c.uav,
@@ -376,9 +395,42 @@ impl FireSwarmEnv {
         self.obs_dim
     }
 
-    /// The fire history the environment samples.
+    /// The fire history the environment samples (this episode's).
     pub fn fire(&self) -> &FireHistory {
         &self.fire
+    }
+
+    /// This episode's fire, shared.
+    pub fn fire_arc(&self) -> Arc<FireHistory> {
+        self.fire.clone()
+    }
+
+    /// Where the episodes' fires come from.
+    pub fn fires(&self) -> &Fires {
+        &self.fires
+    }
+
+    /// Makes the next `reset` fly fire `k` of the pool (without it, `reset(seed)` picks one
+    /// from the seed stream `fire` of its seed). Refused for an environment on one fire, or
+    /// `k` outside the pool.
+    pub fn select_fire(&mut self, k: usize) -> Result<(), SimError> {
+        match &self.fires {
+            Fires::Pool(p) if k < p.len() => {
+                self.next_fire = Some(k);
+                Ok(())
+            }
+            Fires::Pool(p) => {
+                Err(SimError::NoSuchFire(format!("fire {k} is outside the pool of {}", p.len())))
+            }
+            Fires::One(_) => Err(SimError::NoSuchFire(
+                "this environment flies one fire (its scenario has no [draw])".into(),
+            )),
+        }
+    }
+
+    /// The pool's fire of this episode (`None` on one fire).
+    pub fn fire_index(&self) -> Option<usize> {
+        self.fire_index
     }
 
     /// UAV states.
@@ -446,7 +498,25 @@ impl FireSwarmEnv {
     pub fn reset(&mut self, seed: u64) -> &[f32] {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let f = &self.fleet;
-        let heading = wrap_angle(f.heading_deg.to_radians());
+        let mut start =
+            Start { x_m: f.start_x_m, y_m: f.start_y_m, heading_rad: wrap_angle(f.heading_deg.to_radians()) };
+        if let Fires::Pool(pool) = &self.fires {
+            let k = self
+                .next_fire
+                .take()
+                .unwrap_or_else(|| (seeds::derive(seed, "fire") % pool.len() as u64) as usize);
+            let fire = pool.fire(k);
+            if !Arc::ptr_eq(&fire, &self.fire) {
+                if matches!(self.env.d_des, DesiredSpacing::Rule(SpacingRule::Chord)) {
+                    self.chord_d_des_m = chord_spacings(&fire, self.n).into();
+                }
+                self.fire = fire;
+            }
+            self.fire_index = Some(k);
+            start = pool.draw().start(&self.fire, self.env.start_s, seeds::derive(seed, "start"));
+        }
+        let f = &self.fleet;
+        let heading = start.heading_rad;
         let (sx, sy) = (-heading.sin(), heading.cos());
         for (i, u) in self.uavs.iter_mut().enumerate() {
             let offset = (i as f64 - 0.5 * (self.n as f64 - 1.0)) * f.spacing_m;
@@ -456,8 +526,8 @@ impl FireSwarmEnv {
                 (0.0, 0.0)
             };
             *u = UavState {
-                x_m: f.start_x_m + offset * sx + jx,
-                y_m: f.start_y_m + offset * sy + jy,
+                x_m: start.x_m + offset * sx + jx,
+                y_m: start.y_m + offset * sy + jy,
                 heading_rad: heading,
                 speed_mps: f.speed_mps,
             };

@@ -71,6 +71,9 @@ pub enum SimError {
         /// Number of actions given.
         got: usize,
     },
+    /// `select_fire` asked for a fire the environment does not have.
+    #[error("{0}")]
+    NoSuchFire(String),
     /// `step` was called after the episode ended, or before `reset`.
     #[error("the episode is over: call reset first")]
     EpisodeOver,

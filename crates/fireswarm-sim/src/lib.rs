@@ -25,9 +25,11 @@
 
 pub mod avoid;
 pub mod budget;
+pub mod draw;
 pub mod env;
 pub mod error;
 pub mod expected;
+pub mod fires;
 pub mod metrics;
 pub mod policy;
 pub mod rollout;
@@ -41,5 +43,6 @@ pub use env::{
     Action, ActionHead, AgentInfo, Event, FireSwarmEnv, InfoValue, StepOutput, ACTION_DIM, ACTION_HEADS,
 };
 pub use error::{ConfigError, SimError};
+pub use fires::{FirePool, Fires};
 pub use metrics::{EpisodeMetrics, EpisodeRecorder};
 pub use scenario::Scenario;

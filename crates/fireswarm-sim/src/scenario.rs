@@ -8,6 +8,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{
+    draw::DrawConfig,
     error::{ConfigError, SimError},
     uav::UavConfig,
 };
@@ -19,6 +20,8 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("paper-5uav", include_str!("../../../scenarios/paper-5uav.toml")),
     ("scale-10uav", include_str!("../../../scenarios/scale-10uav.toml")),
     ("scale-20uav", include_str!("../../../scenarios/scale-20uav.toml")),
+    ("wildfires-5uav", include_str!("../../../scenarios/wildfires-5uav.toml")),
+    ("wildfires-10uav", include_str!("../../../scenarios/wildfires-10uav.toml")),
 ];
 
 /// Where the fleet starts at `reset`.
@@ -217,6 +220,11 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
+    /// The times an episode covers, seconds of fire time: `(start, end)`.
+    pub fn window(&self) -> crate::draw::Window {
+        (self.start_s, self.start_s + self.duration_s)
+    }
+
     /// Steps in an episode.
     pub fn max_steps(&self) -> usize {
         (self.duration_s / self.dt_s).round() as usize
@@ -326,6 +334,11 @@ pub struct ScenarioConfig {
     /// Geometric controller.
     #[serde(default)]
     pub geometric: GeometricConfig,
+    /// A distribution of fires and fleet starts, one drawn per episode on the grid, numerics
+    /// and fuel of `[fire]` (which then gives no `spread`, `ignition` or `wind_shifts`: they
+    /// are drawn). Default none: every episode flies the `[fire]` above.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draw: Option<DrawConfig>,
 }
 
 /// A validated scenario, ready to build a fire history and environments from.
@@ -446,7 +459,12 @@ impl Scenario {
             fireswarm_fire::FireError::Config { key, reason } => ConfigError::new(origin, key, reason),
             other => ConfigError::new(origin, "fire.arrival", other.to_string()),
         })?;
-        config.fire = config.fire.with_defaults();
+        // With [draw], the grid's defaults only: [draw] refuses the keys it draws.
+        config.fire = if config.draw.is_none() {
+            config.fire.with_defaults()
+        } else {
+            config.fire.with_grid_defaults()
+        };
         if let FireModel::Arrival { path, .. } = &fire {
             // The resolved file must find the raster from wherever it is written.
             config.fire.arrival = Some(std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()));
@@ -457,9 +475,23 @@ impl Scenario {
             *path = std::fs::canonicalize(&full).unwrap_or(full);
         }
         validate_rest(&config, &fire).map_err(|e| e.in_file(origin))?;
+        if let Some(draw) = &config.draw {
+            draw.validate(&config.fire, &fire, config.env.window(), line_half_m(&config.fleet))
+                .map_err(|e| e.in_file(origin))?;
+        }
         let name = config.name.clone().unwrap_or_else(|| source.default_name.clone());
         config.name = Some(name.clone());
         Ok(Self { name, origin: origin.to_string(), config, fire })
+    }
+
+    /// The times an episode covers, seconds of fire time: `(start, end)`.
+    pub fn window(&self) -> crate::draw::Window {
+        self.config.env.window()
+    }
+
+    /// Whether every episode draws its own fire (`[draw]`).
+    pub fn draws_fires(&self) -> bool {
+        self.config.draw.is_some()
     }
 
     /// Snapshot times the environment needs: from the episode start to its end.
@@ -653,7 +685,11 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
     positive("fire.snapshot_s", c.fire.snapshot_s)?;
     // Solver steps to the end of the history: dt = cfl * cell / (|alpha_x| + |alpha_y|) <=
     // cfl * cell / max_rate (the solver's CFL step), so this is a lower bound on the work.
-    if let (FireModel::Simulated { numerics, .. }, Some(rate)) = (fire, fire.max_rate_mps()) {
+    let rate = match (&c.draw, fire) {
+        (Some(draw), FireModel::Simulated { fuel, .. }) => Some(draw.max_rate_mps(fuel.as_ref())),
+        _ => fire.max_rate_mps(),
+    };
+    if let (FireModel::Simulated { numerics, .. }, Some(rate)) = (fire, rate) {
         // The fastest the front can be anywhere at any time (wind shifts and fuels included).
         let steps = (e.start_s + e.duration_s) * rate / (numerics.cfl * grid.cell_m);
         if steps > MAX_SOLVER_STEPS {
@@ -683,7 +719,23 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
         nodes * (4.0 * snapshots + 48.0),
     )
     .map_err(|reason| ConfigError::key("fire.snapshot_s", reason))?;
+    if let Some(draw) = &c.draw {
+        crate::budget::check(
+            &format!(
+                "a pool of {} fires ({snapshots} snapshots of {} x {} nodes each)",
+                draw.pool, grid.nx, grid.ny
+            ),
+            draw.pool as f64 * nodes * 4.0 * snapshots,
+        )
+        .map_err(|reason| ConfigError::key("draw.pool", reason))?;
+    }
     Ok(())
+}
+
+/// Half the fleet's starting line with its jitter, metres: how far a UAV starts from the
+/// line's centre at most.
+fn line_half_m(f: &FleetConfig) -> f64 {
+    0.5 * f.n_uavs.saturating_sub(1) as f64 * f.spacing_m + f.jitter_m * std::f64::consts::SQRT_2
 }
 
 /// A value as a scenario file writes it (`"front_heading"` for `ObsFeature::FrontHeading`).
