@@ -1,8 +1,8 @@
 //! Evaluation episodes (no exploration) and their summary, shared by `run` and `eval`.
 
 use fireswarm_sim::{
-    metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow, seeds, Event,
-    FireSwarmEnv, Scenario,
+    fires::stream, metrics::EpisodeMetrics, policy::Policy, rollout::play_episode, rollout::TrajectoryRow,
+    seeds, Event, FirePool, FireSwarmEnv, Fires, Scenario,
 };
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,57 @@ pub fn fire_history(scenario: &Scenario, quiet: bool) -> Arc<FireHistory> {
     let fire = scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64));
     bar.finish_and_clear();
     Arc::new(fire)
+}
+
+/// A run's fires: one history for every episode, computed once (a scenario without
+/// `[draw]`), or a pool per seed stream of drawn fires (training, validation, evaluation).
+pub struct RunFires<'a> {
+    scenario: &'a Scenario,
+    seed: u64,
+    one: Option<Arc<FireHistory>>,
+    training: std::sync::OnceLock<Fires>,
+}
+
+impl<'a> RunFires<'a> {
+    /// The fires of run `seed` on `scenario` (its one fire computed now, with a progress bar).
+    pub fn new(scenario: &'a Scenario, seed: u64, quiet: bool) -> Self {
+        let one = (!scenario.draws_fires()).then(|| fire_history(scenario, quiet));
+        Self { scenario, seed, one, training: std::sync::OnceLock::new() }
+    }
+
+    /// Fires of seed stream `name` (see [`stream`]): the one fire, or a pool of `size`.
+    pub fn stream(&self, name: &str, size: usize) -> Fires {
+        match &self.one {
+            Some(fire) => Fires::One(fire.clone()),
+            None => Fires::Pool(Arc::new(
+                FirePool::new(self.scenario, self.seed, name, size).expect("a scenario with [draw]"),
+            )),
+        }
+    }
+
+    /// Training's fires: the pool of `draw.pool` (one pool however often it is asked for,
+    /// so that its cost is the run's).
+    pub fn training(&self) -> Fires {
+        self.training
+            .get_or_init(|| {
+                self.stream(stream::TRAIN, self.scenario.config.draw.as_ref().map_or(1, |d| d.pool))
+            })
+            .clone()
+    }
+
+    /// Evaluation's fires: one per evaluation episode.
+    pub fn evaluation(&self) -> Fires {
+        self.stream(stream::EVAL, self.scenario.config.eval.episodes)
+    }
+}
+
+/// The fire `fireswarm fire` shows: the scenario's one, or (with `[draw]`) fire `k` of the
+/// training pool of run seed `seed`.
+pub fn shown_fire(scenario: &Scenario, seed: u64, k: usize) -> fireswarm_fire::FireModel {
+    match FirePool::new(scenario, seed, stream::TRAIN, k + 1) {
+        Some(pool) => pool.model(k).clone(),
+        None => scenario.fire.clone(),
+    }
 }
 
 /// Means over evaluation episodes (SPEC §4 metrics; see docs/environment.md, "Metrics").
@@ -75,7 +126,8 @@ pub fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
 }
 
 /// Plays `eval.episodes` episodes with `policy`, episode `k` from the seed stream `eval/k` of
-/// `seed`, calling `on_row` for every agent and step.
+/// `seed` (and on fire `k` of `env`'s pool, when it draws its fires), calling `on_row` for
+/// every agent and step.
 pub fn evaluate(
     env: &mut FireSwarmEnv,
     policy: &mut dyn Policy,
@@ -88,6 +140,9 @@ pub fn evaluate(
     let bar = progress::bar(eval.episodes as u64, "evaluating", quiet);
     let mut episodes = Vec::with_capacity(eval.episodes);
     for k in 0..eval.episodes {
+        if let Fires::Pool(pool) = env.fires() {
+            env.select_fire(k % pool.len())?;
+        }
         let m = play_episode(env, policy, seeds::derive(seed, &format!("eval/{k}")), eval, k, on_row)?;
         episodes.push(m);
         bar.inc(1);

@@ -10,6 +10,7 @@ use std::{
 use fireswarm_fire::export::fronts_geojson;
 use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal};
 use fireswarm_sim::{
+    fires::PoolCost,
     scenario::{CollisionRule, DesiredSpacing, ShieldRule, SpacingRule},
     FireSwarmEnv, Scenario,
 };
@@ -17,12 +18,13 @@ use fireswarm_sim::{
 use crate::{
     backend::{self, Learner},
     config::{LearnConfig, RunConfig},
-    evaluation::{evaluate, fire_history, summarise},
+    evaluation::{evaluate, summarise, RunFires},
     files,
     input::bad,
     policy, progress,
     records::{write_atomic, EvalRecord, Summary, Timing},
     rundir::Staging,
+    suite::{Suite, SuiteRecord},
     train, Method,
 };
 
@@ -156,16 +158,18 @@ impl Experiment {
         }
 
         let started = Instant::now();
-        let fire = fire_history(scenario, quiet);
+        let fires = RunFires::new(scenario, self.seed, quiet);
         let fire_s = started.elapsed().as_secs_f64();
 
         let train_started = Instant::now();
         let train_cpu = cpu_time::ProcessTime::now();
         let mut training_env_steps = 0;
+        let mut pool = PoolCost::default();
         let learner = match &self.learn {
             Some(cfg) => {
-                let (learner, steps) = self.train(cfg, fire.clone(), &dir, resume_from, quiet)?;
+                let (learner, steps) = self.train(cfg, &fires, &dir, resume_from, quiet)?;
                 training_env_steps = steps;
+                pool = fires.training().cost();
                 Some(learner)
             }
             None => None,
@@ -175,9 +179,11 @@ impl Experiment {
             training_s: train_started.elapsed().as_secs_f64(),
             training_cpu_s: train_cpu.elapsed().as_secs_f64(),
             training_env_steps,
+            training_fires: pool.fires,
+            training_fires_s: pool.seconds,
             ..Timing::default()
         };
-        self.evaluate_into(staging, &fire, learner.as_ref(), training, quiet)
+        self.evaluate_into(staging, &fires, learner.as_ref(), training, quiet)
     }
 
     /// Evaluates `learner` — trained elsewhere, e.g. one UAV per process and assembled here —
@@ -194,9 +200,9 @@ impl Experiment {
         std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;
         checkpoint::save(&dir.join(files::CHECKPOINT), &learner.state()?)?;
         let started = Instant::now();
-        let fire = fire_history(&self.scenario, quiet);
+        let fires = RunFires::new(&self.scenario, self.seed, quiet);
         let training = Timing { fire_history_s: started.elapsed().as_secs_f64(), ..Timing::default() };
-        self.evaluate_into(staging, &fire, Some(learner), training, quiet)
+        self.evaluate_into(staging, &fires, Some(learner), training, quiet)
     }
 
     /// Refuses to resume the interrupted run in `dir` unless it was started with this
@@ -224,7 +230,7 @@ impl Experiment {
     fn evaluate_into(
         &self,
         staging: Staging,
-        fire: &std::sync::Arc<fireswarm_fire::FireHistory>,
+        fires: &RunFires,
         learner: Option<&Learner>,
         training: Timing,
         quiet: bool,
@@ -232,7 +238,8 @@ impl Experiment {
         let (scenario, method, seed) = (&self.scenario, self.method, self.seed);
         let dir = staging.path().to_path_buf();
         let n = scenario.config.fleet.n_uavs;
-        let mut env = FireSwarmEnv::new(scenario, fire.clone());
+        let evaluation = fires.evaluation();
+        let mut env = FireSwarmEnv::on(scenario, evaluation.clone(), scenario.config.reward);
         let mut policy = policy::policy(scenario, learner);
         let mut writer = csv::Writer::from_path(dir.join(files::TRAJECTORIES))?;
         let mut csv_error = None;
@@ -248,14 +255,16 @@ impl Experiment {
         writer.flush()?;
         let evaluation_s = eval_started.elapsed().as_secs_f64();
 
-        // Fronts at six times across the episode, for the pictures.
+        // Fronts at six times across the episode, for the pictures: of the first evaluation
+        // episode's fire (the one the pictures' trajectories fly).
+        let fire = evaluation.first();
         let times = fire.times_s();
         let which: Vec<usize> = (0..6)
             .map(|i| i * (times.len() - 1) / 5)
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
-        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(fire, &which))?)?;
+        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
 
         let summary = Summary {
             format: crate::config::FORMAT,
@@ -291,14 +300,14 @@ impl Experiment {
     fn train(
         &self,
         cfg: &LearnConfig,
-        fire: std::sync::Arc<fireswarm_fire::FireHistory>,
+        fires: &RunFires,
         dir: &Path,
         resume_from: Option<Vec<NamedTensor>>,
         quiet: bool,
     ) -> anyhow::Result<(Learner, usize)> {
         let n = self.scenario.config.fleet.n_uavs;
         let bar = progress::bar(cfg.train.episodes as u64, "training", quiet);
-        let trained = train::train(&self.scenario, fire, cfg, self.seed, dir, resume_from, &mut |log| {
+        let trained = train::train(&self.scenario, fires, cfg, self.seed, dir, resume_from, &mut |log| {
             bar.set_message(format!("return {:.0}", log.returns.iter().sum::<f64>() / n as f64));
             bar.set_position(log.episode as u64 + 1);
         })?;
@@ -307,59 +316,179 @@ impl Experiment {
     }
 }
 
-/// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, the checkpoint
-/// its run evaluated, or with `last` the learners as training left them) with `seed` (default
-/// the run's) over `episodes` (default the run's), and writes `eval.json` next to its summary.
-/// Everything is checked before the fire is computed.
-pub fn reevaluate(
-    dir: &Path,
-    seed: Option<u64>,
-    episodes: Option<usize>,
-    last: bool,
-    quiet: bool,
-) -> anyhow::Result<EvalRecord> {
-    let config = dir.join(files::CONFIG);
-    if !config.is_file() || !dir.join(files::SUMMARY).is_file() {
-        return Err(bad(format!("{}: not a run folder (needs config.toml and summary.json)", dir.display())));
-    }
-    let summary = Summary::read(dir)?;
-    summary.check_format(dir)?;
-    let seed = seed.unwrap_or(summary.seed);
-    let run = RunConfig::load(&config.display().to_string(), &[])?;
-    let mut scenario = run.scenario.clone();
-    if let Some(k) = episodes {
-        if k == 0 {
-            return Err(bad("--eval-episodes: must be >= 1"));
+/// What `fireswarm eval` changes of a run's evaluation (all optional).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EvalOptions {
+    /// The evaluation seed (default the run's).
+    pub seed: Option<u64>,
+    /// Evaluation episodes (default the run's `eval.episodes`).
+    pub episodes: Option<usize>,
+    /// Fly the learners as training left them, not those `train.select` kept.
+    pub last: bool,
+    /// `KEY=VALUE` overrides of the run's configuration: the fire, the fleet's start and the
+    /// evaluation only (see [`check_eval_override`]).
+    pub set: Vec<String>,
+}
+
+/// Refuses an `eval --set` key that would change the learners or the world they were trained
+/// for, naming why; the fire (`fire.*`, `draw.*`), the fleet's start (`fleet.*` but its
+/// size), the episode's window (`env.start_s`, `env.duration_s`), `eval.*` and `geometric.*`
+/// may change.
+pub fn check_eval_override(assignment: &str) -> Result<(), String> {
+    let key = assignment.split_once('=').map_or(assignment, |(k, _)| k).trim();
+    let section = key.split('.').next().unwrap_or(key);
+    let why = match (section, key) {
+        (_, "fleet.n_uavs") => {
+            "changes the learners' shapes: each observation holds the distance to every other UAV, \
+             so learners fly the fleet size they were trained with"
         }
-        scenario.config.eval.episodes = k;
-    }
-    let n = scenario.config.fleet.n_uavs;
-    if last && !summary.method.learns() {
-        return Err(bad(format!(
-            "{}: --last: a {} run has no learners",
-            dir.display(),
-            summary.method.name()
-        )));
-    }
-    let (learner, learners) = if let Some(cfg) = run.learn(summary.method)? {
-        let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
-        let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
-        // The learners the run evaluated: those `train.select` kept, else the last.
-        let file =
-            if !last && dir.join(files::SELECTED).is_file() { files::SELECTED } else { files::CHECKPOINT };
-        let path = dir.join(file);
-        let state = checkpoint::load(&path).map_err(bad)?;
-        learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-        (Some(learner), Some(file.to_string()))
-    } else {
-        (None, None)
+        (_, "env.extra_obs") => "changes the learners' shapes: the length of the observation they read",
+        ("ddpg" | "train" | "federation", _) => {
+            "is a learner setting: eval flies the learners the run trained, as they are"
+        }
+        (_, "env.start_s" | "env.duration_s")
+        | ("fire" | "draw" | "fleet" | "eval" | "geometric" | "name", _) => return Ok(()),
+        _ => {
+            "changes the world the learners were trained for (their UAVs, actions, observations \
+             or reward); eval takes the fire, the fleet's start and the evaluation (fire.*, \
+             draw.*, fleet.*, env.start_s, env.duration_s, eval.*); to fly them elsewhere anyway, \
+             copy the run folder and edit its config.toml"
+        }
     };
-    let mut env = FireSwarmEnv::new(&scenario, fire_history(&scenario, quiet));
-    let mut policy = policy::policy(&scenario, learner.as_ref());
-    let episodes = evaluate(&mut env, policy.as_mut(), &scenario, seed, quiet, &mut |_| {})?;
-    let record =
-        EvalRecord { method: summary.method, seed, eval: summarise(&episodes, n), episodes, learners };
+    Err(format!("--set {key}: {why}"))
+}
+
+/// A run folder read back for evaluation: its scenario (with `--set` and the episode count
+/// applied), method, evaluation seed and learners.
+struct SavedRun {
+    scenario: Scenario,
+    method: Method,
+    seed: u64,
+    learner: Option<Learner>,
+    learners: Option<String>,
+}
+
+impl SavedRun {
+    /// Reads `dir` as `opts` says; everything is checked before any fire is computed.
+    fn read(dir: &Path, opts: &EvalOptions) -> anyhow::Result<Self> {
+        let config = dir.join(files::CONFIG);
+        if !config.is_file() || !dir.join(files::SUMMARY).is_file() {
+            return Err(bad(format!(
+                "{}: not a run folder (needs config.toml and summary.json)",
+                dir.display()
+            )));
+        }
+        let summary = Summary::read(dir)?;
+        summary.check_format(dir)?;
+        for o in &opts.set {
+            check_eval_override(o).map_err(bad)?;
+        }
+        let run = RunConfig::load(&config.display().to_string(), &opts.set)?;
+        let mut scenario = run.scenario.clone();
+        if let Some(k) = opts.episodes {
+            if k == 0 {
+                return Err(bad("--eval-episodes: must be >= 1"));
+            }
+            scenario.config.eval.episodes = k;
+        }
+        let n = scenario.config.fleet.n_uavs;
+        if opts.last && !summary.method.learns() {
+            return Err(bad(format!(
+                "{}: --last: a {} run has no learners",
+                dir.display(),
+                summary.method.name()
+            )));
+        }
+        let (learner, learners) = if let Some(cfg) = run.learn(summary.method)? {
+            let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
+            let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
+            // The learners the run evaluated: those `train.select` kept, else the last.
+            let file = if !opts.last && dir.join(files::SELECTED).is_file() {
+                files::SELECTED
+            } else {
+                files::CHECKPOINT
+            };
+            let path = dir.join(file);
+            let state = checkpoint::load(&path).map_err(bad)?;
+            learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+            (Some(learner), Some(file.to_string()))
+        } else {
+            (None, None)
+        };
+        Ok(Self {
+            scenario,
+            method: summary.method,
+            seed: opts.seed.unwrap_or(summary.seed),
+            learner,
+            learners,
+        })
+    }
+}
+
+/// Re-evaluates run folder `dir` (its resolved scenario and, for a learner, the checkpoint
+/// its run evaluated, or with `last` the learners as training left them) as `opts` says
+/// (seed, episodes, the fire and fleet start of `--set`), and writes `eval.json` next to its
+/// summary. Everything is checked before the fire is computed.
+pub fn reevaluate(dir: &Path, opts: &EvalOptions, quiet: bool) -> anyhow::Result<EvalRecord> {
+    let run = SavedRun::read(dir, opts)?;
+    let (scenario, seed) = (&run.scenario, run.seed);
+    let fires = RunFires::new(scenario, seed, quiet);
+    let mut env = FireSwarmEnv::on(scenario, fires.evaluation(), scenario.config.reward);
+    let mut policy = policy::policy(scenario, run.learner.as_ref());
+    let episodes = evaluate(&mut env, policy.as_mut(), scenario, seed, quiet, &mut |_| {})?;
+    let record = EvalRecord {
+        method: run.method,
+        seed,
+        eval: summarise(&episodes, scenario.config.fleet.n_uavs),
+        episodes,
+        learners: run.learners,
+        set: opts.set.clone(),
+    };
     record.write(dir)?;
+    Ok(record)
+}
+
+/// Flies run folder `dir`'s learners (as [`reevaluate`] reads them) and the geometric
+/// controller on every fire of `suite`, and writes `eval-NAME.json` next to its summary and
+/// the page of every fire's first episode, `eval-NAME/compare_trajectories.png` (each fire's
+/// files in `eval-NAME/FIRE/`).
+pub fn evaluate_suite(
+    dir: &Path,
+    suite: &Suite,
+    opts: &EvalOptions,
+    quiet: bool,
+) -> anyhow::Result<SuiteRecord> {
+    let run = SavedRun::read(dir, opts)?;
+    let name = &suite.file.name;
+    // The page's files are made in a staging folder and put in place whole.
+    let staging = dir.join(format!(".eval-{name}.partial"));
+    let _ = std::fs::remove_dir_all(&staging);
+    std::fs::create_dir_all(&staging)?;
+    let record = crate::suite::fly_suite(
+        suite,
+        &run.scenario,
+        run.seed,
+        run.method,
+        run.learners.clone(),
+        run.learner.as_ref(),
+        Some(&staging),
+        quiet,
+    )?;
+    #[cfg(feature = "pictures")]
+    {
+        let panels: Vec<(String, fireswarm_viz::plots::RunFiles)> = suite
+            .file
+            .fires
+            .iter()
+            .map(|f| (f.name.clone(), crate::files::pictures_of(&staging.join(&f.name))))
+            .collect();
+        let title = format!("{} v{}, {} seed {}", name, suite.file.version, run.method.name(), run.seed);
+        fireswarm_viz::plots::draw_comparison(&staging, &panels, &title)?;
+    }
+    let pictures = dir.join(format!("eval-{name}"));
+    let _ = std::fs::remove_dir_all(&pictures);
+    std::fs::rename(&staging, &pictures)?;
+    write_atomic(&dir.join(format!("eval-{name}.json")), serde_json::to_string_pretty(&record)?.as_bytes())?;
     Ok(record)
 }
 

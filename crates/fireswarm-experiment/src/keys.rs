@@ -71,7 +71,7 @@ pub fn sections() -> anyhow::Result<Vec<SectionDoc>> {
         }
     }
     out.push(SectionDoc { name: String::new(), about: "Top-level keys.".into(), keys: top_keys });
-    for name in ["fire", "fleet", "uav", "env", "reward", "eval", "geometric"] {
+    for name in ["fire", "draw", "fleet", "uav", "env", "reward", "eval", "geometric"] {
         let prop = &props[name];
         let mut keys = Vec::new();
         top.table(name, top.resolve(prop), &mut keys, "");
@@ -177,6 +177,8 @@ fn resolved_defaults() -> anyhow::Result<toml::Value> {
     let mut table: toml::Table = RunConfig::from_source(&source, &[])?.resolved().parse()?;
     // The file's format is not a scenario key (docs/getting-started.md, "The run folder").
     table.remove("format");
+    // A scenario has no [draw] unless it says so; its keys' defaults are those of one.
+    table.insert("draw".into(), toml::Value::try_from(fireswarm_sim::draw::DrawConfig::default())?);
     Ok(toml::Value::Table(table))
 }
 

@@ -42,6 +42,7 @@ pub mod records;
 pub mod replay;
 pub mod rundir;
 pub mod selection;
+pub mod suite;
 pub mod tensorboard;
 pub mod train;
 pub mod training_log;

@@ -69,6 +69,13 @@ pub struct Timing {
     pub training_env_steps: usize,
     /// Training.
     pub training_s: f64,
+    /// Distinct fires training flew (computed when first flown; 0 on a scenario's one fire,
+    /// whose cost is `fire_history_s`).
+    #[serde(default)]
+    pub training_fires: usize,
+    /// Seconds spent computing them, inside `training_s`.
+    #[serde(default)]
+    pub training_fires_s: f64,
 }
 
 /// `eval.json`: `fireswarm eval`'s re-evaluation of a saved run.
@@ -87,6 +94,9 @@ pub struct EvalRecord {
     /// geometric controller).
     #[serde(default)]
     pub learners: Option<String>,
+    /// The `--set` overrides flown (the fire, the fleet's start), if any.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<String>,
 }
 
 /// One line of `federation.jsonl`, as far as the tables read it.

@@ -250,7 +250,17 @@ pub fn write(r: &ReplayRequest, quiet: bool) -> anyhow::Result<Vec<(PathBuf, usi
             return Err(bad(format!("{}: its folder does not exist", p.display())));
         }
     }
-    let fire = crate::evaluation::fire_history(&runs[0].scenario, quiet);
+    // The episode's fire: the scenario's one, or that evaluation episode's drawn fire.
+    let (first, episode) = (&runs[0], runs[0].episode);
+    let fire = match fireswarm_sim::FirePool::new(
+        &first.scenario,
+        first.summary.seed,
+        fireswarm_sim::fires::stream::EVAL,
+        episode + 1,
+    ) {
+        Some(pool) => pool.fire(episode),
+        None => crate::evaluation::fire_history(&first.scenario, quiet),
+    };
     let panels = runs.iter().map(RunEpisode::panel).collect();
     let replay = Replay::new(title, panels, &fire, runs[0].scenario.config.env.d_collision_m);
     let mut written = Vec::new();

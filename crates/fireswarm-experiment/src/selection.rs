@@ -10,7 +10,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use fireswarm_learn::{DdpgLearner, NamedTensor};
-use fireswarm_sim::{rollout::play_episode, seeds, Event, FireSwarmEnv, Scenario};
+use fireswarm_sim::{rollout::play_episode, seeds, Event, FireSwarmEnv, Fires, Scenario};
 
 use crate::{backend::Learner, config::TrainConfig, files, policy::LearnedPolicy};
 
@@ -102,6 +102,9 @@ impl Selection {
         let mut metrics = Vec::with_capacity(self.scenario_eval.episodes);
         for k in 0..self.scenario_eval.episodes {
             let seed = seeds::derive(self.seed, &format!("validate/{k}"));
+            if let Fires::Pool(pool) = self.env.fires() {
+                self.env.select_fire(k % pool.len())?;
+            }
             metrics.push(play_episode(&mut self.env, &mut policy, seed, self.scenario_eval, k, &mut |_| {})?);
         }
         let count = metrics.len() as f64;

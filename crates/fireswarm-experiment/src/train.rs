@@ -1,18 +1,18 @@
 //! The training loop: episodes of a `Trainer` on the environment, writing `metrics.csv`, the
 //! TensorBoard event file, `federation.jsonl` and checkpoints into a run folder.
 
-use std::{io::Write, path::Path, sync::Arc, time::Instant};
+use std::{io::Write, path::Path, time::Instant};
 
 use anyhow::Context;
-use fireswarm_fire::FireHistory;
 use fireswarm_learn::{
     candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, EpisodeLog, NamedTensor, Trainer,
 };
-use fireswarm_sim::{seeds, FireSwarmEnv, Scenario};
+use fireswarm_sim::{fires::stream, seeds, FireSwarmEnv, Fires, Scenario};
 
 use crate::{
     backend::{self, Learner},
     config::{LearnConfig, Select},
+    evaluation::RunFires,
     files,
     fleet_env::FleetEnv,
     selection::Selection,
@@ -76,10 +76,11 @@ pub fn uav_trainer(
 /// round) where rounds are held, and `checkpoints/latest.safetensors` into `dir` (with
 /// `train.select = "validation"` also `validation.csv` and `checkpoints/selected.safetensors`);
 /// returns the learners to evaluate (the last or the selected ones) and the number of
-/// environment steps trained.
+/// environment steps trained. Training episode `e` flies fire `e mod pool` of the run's
+/// training fires when the scenario draws its fires (`[draw]`), validation its own stream's.
 pub fn train(
     scenario: &Scenario,
-    fire: Arc<FireHistory>,
+    fires: &RunFires,
     cfg: &LearnConfig,
     seed: u64,
     dir: &Path,
@@ -87,7 +88,7 @@ pub fn train(
     on_episode: &mut dyn FnMut(&EpisodeLog),
 ) -> anyhow::Result<(Learner, usize)> {
     let reward = cfg.train.reward_factors.over(scenario.config.reward);
-    let env = FireSwarmEnv::with_reward(scenario, fire.clone(), reward);
+    let env = FireSwarmEnv::on(scenario, fires.training(), reward);
     let n = env.n_agents();
     let obs_dim = env.obs_dim();
     let spec = backend::action_spec();
@@ -128,7 +129,11 @@ pub fn train(
         Select::Last => None,
         Select::Validation => Some(Selection::new(
             scenario,
-            FireSwarmEnv::new(scenario, fire),
+            FireSwarmEnv::on(
+                scenario,
+                fires.stream(stream::VALIDATE, cfg.train.validate_episodes),
+                scenario.config.reward,
+            ),
             &cfg.train,
             seed,
             dir,
@@ -148,6 +153,9 @@ pub fn train(
     };
     let started = Instant::now();
     for episode in trainer.episodes()..cfg.train.episodes {
+        if let Fires::Pool(pool) = fleet.env.fires() {
+            fleet.env.select_fire(episode % pool.len())?;
+        }
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
         let m = fleet.last.take().context("the episode ended without metrics")?;
         let values = row(&log, &m, &uav, started.elapsed().as_secs_f64());

@@ -1,7 +1,9 @@
 //! The library alone, without the command line: a request becomes a run folder whose typed
 //! records read back, the same seed gives the same run, and bad input writes nothing.
 
-use fireswarm_experiment::{files, Experiment, InputError, Method, RunRequest, Summary, Timing};
+use fireswarm_experiment::{
+    experiment::EvalOptions, files, Experiment, InputError, Method, RunRequest, Summary, Timing,
+};
 
 /// A short weighted FL-DDPG run on the 3-UAV built-in: two 60-step training episodes.
 fn tiny(seed: u64) -> RunRequest {
@@ -68,14 +70,20 @@ fn validation_keeps_the_best_learners_and_eval_flies_them() {
         outcome.summary.departures_from_paper
     );
     // `fireswarm eval` flies the learners the run evaluated: the selected ones.
-    let record = fireswarm_experiment::experiment::reevaluate(&out, None, None, false, true).unwrap();
+    let record = fireswarm_experiment::experiment::reevaluate(&out, &EvalOptions::default(), true).unwrap();
     assert_eq!(record.eval, outcome.summary.eval);
     assert_eq!(record.learners.as_deref(), Some(files::SELECTED));
     // `--last` flies the last learners: what the run flies without its selection.
-    let last = fireswarm_experiment::experiment::reevaluate(&out, None, None, true, true).unwrap();
+    let last = fireswarm_experiment::experiment::reevaluate(
+        &out,
+        &EvalOptions { last: true, ..EvalOptions::default() },
+        true,
+    )
+    .unwrap();
     assert_eq!(last.learners.as_deref(), Some(files::CHECKPOINT));
     std::fs::remove_file(out.join(files::SELECTED)).unwrap();
-    let unselected = fireswarm_experiment::experiment::reevaluate(&out, None, None, false, true).unwrap();
+    let unselected =
+        fireswarm_experiment::experiment::reevaluate(&out, &EvalOptions::default(), true).unwrap();
     assert_eq!(last.episodes, unselected.episodes);
     // Bad values name their key.
     let mut bad = tiny(5);
@@ -125,6 +133,7 @@ fn a_comparison_runs_in_process_and_tabulates_over_seeds() {
         out: Some(root.path().join("cmp")),
         resume: false,
         quiet: true,
+        suite: None,
     };
     // The runner a Python front end would give: the library's own run, in this process.
     let runner = |job: &Job| {
@@ -146,4 +155,170 @@ fn a_comparison_runs_in_process_and_tabulates_over_seeds() {
     let ddpg = Summary::read(&out.join(files::RUNS).join("ddpg-seed6")).unwrap();
     assert_eq!((ddpg.method, ddpg.seed), (Method::Ddpg, 6));
     assert!(std::fs::read_to_string(out.join(files::RESULTS_MD)).unwrap().contains("| ddpg |"));
+}
+
+/// A short weighted run on `wildfires-5uav` (a coarse grid, one-minute episodes) whose
+/// training pool holds three fires.
+fn drawn(seed: u64) -> RunRequest {
+    RunRequest {
+        set: [
+            "fire.nx=200",
+            "fire.ny=200",
+            "fire.cell_m=20.0",
+            "env.duration_s=60",
+            "draw.pool=3",
+            "ddpg.warmup_steps=50",
+        ]
+        .map(String::from)
+        .to_vec(),
+        seed,
+        episodes: Some(4),
+        eval_episodes: Some(2),
+        ..RunRequest::new("wildfires-5uav", Method::Weighted)
+    }
+}
+
+#[test]
+fn training_on_drawn_fires_flies_the_whole_pool_and_repeats_itself() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("run");
+    let outcome = Experiment::load(&drawn(2)).unwrap().run(&out, false, true).unwrap();
+    let timing = Timing::read(&out).unwrap();
+    assert_eq!(timing.training_fires, 3, "four episodes on a pool of three fires");
+    assert!(timing.training_fires_s > 0.0);
+    // Each evaluation episode on its own fire: the fronts differ, so the spacings do.
+    let d: Vec<f64> = outcome.summary.episodes.iter().map(|m| m.d_des_m).collect();
+    assert_ne!(d[0], d[1]);
+    let again = Experiment::load(&drawn(2)).unwrap().run(&root.path().join("again"), false, true).unwrap();
+    assert_eq!(again.summary, outcome.summary, "the same seed, the same fires and run");
+    let other = Experiment::load(&drawn(3)).unwrap().run(&root.path().join("other"), false, true).unwrap();
+    assert_ne!(other.summary.episodes[0].d_des_m, d[0], "another seed, other fires");
+}
+
+#[test]
+fn eval_set_flies_another_fire_and_refuses_what_would_change_the_learners() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("run");
+    let outcome = Experiment::load(&tiny(4)).unwrap().run(&out, false, true).unwrap();
+    let eval = |set: &[&str]| {
+        let opts = EvalOptions { set: set.iter().map(|s| s.to_string()).collect(), ..EvalOptions::default() };
+        fireswarm_experiment::experiment::reevaluate(&out, &opts, true)
+    };
+    // Its own fire again: the run's evaluation.
+    assert_eq!(eval(&[]).unwrap().episodes, outcome.summary.episodes);
+    // The same learners on another fire and start.
+    let other = eval(&["fire.spread.wind_deg=200.0", "fleet.start_y_m=1600.0"]).unwrap();
+    assert_ne!(other.episodes, outcome.summary.episodes);
+    assert_eq!(other.set.len(), 2, "eval.json names what it changed");
+    for (key, why) in [
+        ("fleet.n_uavs=5", "learners' shapes"),
+        ("env.extra_obs=[]", "learners' shapes"),
+        ("ddpg.tau=0.1", "learner setting"),
+        ("uav.v_max_mps=30.0", "copy the run folder"),
+    ] {
+        let e = eval(&[key]).unwrap_err().to_string();
+        assert!(e.contains(key.split('=').next().unwrap()) && e.contains(why), "{key}: {e}");
+    }
+}
+
+#[test]
+fn a_drawn_suite_is_flown_fire_by_fire_beside_the_geometric_controller() {
+    use fireswarm_experiment::{experiment::evaluate_suite, suite};
+    let root = tempfile::tempdir().unwrap();
+    let file = root.path().join("held-out.toml");
+    let set: Vec<String> = drawn(0).set;
+    // A suite of the coarse wildfires-5uav: its grid written into each fire.
+    let scenario = root.path().join("wildfires.toml");
+    let base = fireswarm_sim::Scenario::load("wildfires-5uav", &set[..5]).unwrap();
+    std::fs::write(&scenario, base.to_toml()).unwrap();
+    let drawn_suite = suite::write_drawn(scenario.to_str().unwrap(), 9000, 2, "held-out", &file).unwrap();
+    let again =
+        suite::write_drawn(scenario.to_str().unwrap(), 9000, 2, "held-out", &root.path().join("b.toml"))
+            .unwrap();
+    assert_eq!(drawn_suite, again, "a suite is its seed's");
+    let read = suite::Suite::find(file.to_str().unwrap()).unwrap();
+    assert_eq!(read.file, drawn_suite, "a suite file reads back as written");
+
+    let out = root.path().join("run");
+    Experiment::load(&drawn(1)).unwrap().run(&out, false, true).unwrap();
+    let record = evaluate_suite(&out, &read, &EvalOptions::default(), true).unwrap();
+    assert_eq!(record.fires.len(), 2);
+    assert!(out.join("eval-held-out.json").is_file());
+    // Every fire's first episode on one page.
+    assert!(out.join("eval-held-out").join("compare_trajectories.png").is_file());
+    assert!(out.join("eval-held-out").join("drawn-1").join(files::TRAJECTORIES).is_file());
+    for f in &record.fires {
+        assert_eq!(f.policy.episodes, 2);
+        assert!(f.geometric.tracking_error_m.is_finite());
+    }
+    assert_ne!(record.fires[0].geometric, record.fires[1].geometric, "two fires, two results");
+    let e = suite::Suite::find("no-such-suite").unwrap_err().to_string();
+    assert!(e.contains("no-such-suite"), "{e}");
+}
+
+#[test]
+fn a_comparison_on_a_suite_tables_every_method_beside_the_geometric_controller() {
+    use fireswarm_experiment::{
+        comparison::{compare, CompareRequest, Job},
+        suite,
+    };
+    let root = tempfile::tempdir().unwrap();
+    let set: Vec<String> = drawn(0).set;
+    let scenario = root.path().join("wildfires.toml");
+    std::fs::write(&scenario, fireswarm_sim::Scenario::load("wildfires-5uav", &set[..5]).unwrap().to_toml())
+        .unwrap();
+    let file = root.path().join("tiny-suite.toml");
+    suite::write_drawn(scenario.to_str().unwrap(), 9001, 2, "tiny", &file).unwrap();
+    let request = CompareRequest {
+        scenario: scenario.display().to_string(),
+        set: vec!["eval.episodes=1".into(), "ddpg.warmup_steps=50".into()],
+        methods: vec![Method::Geometric, Method::Ddpg],
+        seeds: 1,
+        first_seed: 0,
+        episodes: Some(1),
+        jobs: Some(2),
+        variants: Vec::new(),
+        out: Some(root.path().join("cmp")),
+        resume: false,
+        quiet: true,
+        suite: Some(file.display().to_string()),
+    };
+    let runner = |job: &Job| {
+        Experiment::load(&job.run)
+            .and_then(|e| e.run(&job.dir, job.resume, true))
+            .map(|_| ())
+            .map_err(|e| format!("{e:#}"))
+    };
+    let out = compare(&request, &runner).unwrap();
+    let table = std::fs::read_to_string(out.join("suite-tiny.md")).unwrap();
+    assert!(table.contains("| geometric |") && table.contains("| ddpg |"), "{table}");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap()).unwrap();
+    let rows = results["suite"]["runs"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    // The geometric run flies what the geometric controller beside it flies.
+    let geometric = rows.iter().find(|r| r["method"] == "geometric").unwrap();
+    assert_eq!(geometric["tracking_error_m"], geometric["geometric_tracking_error_m"]);
+    assert_eq!(geometric["reward_at_least_geometric"], 1.0);
+    // A suite that does not exist is refused before any run.
+    let bad =
+        CompareRequest { suite: Some("no-such-suite".into()), out: Some(root.path().join("bad")), ..request };
+    assert!(compare(&bad, &runner).is_err());
+    assert!(!root.path().join("bad").exists());
+}
+
+/// The suites that ship under scenarios/suites/ read, and every fire of them flies with
+/// `wildfires-5uav`'s fleet (a raster is found beside its suite, starts lie on the grid).
+#[test]
+fn every_shipped_suite_loads_and_its_fires_validate() {
+    use fireswarm_experiment::suite::Suite;
+    let base = fireswarm_sim::Scenario::builtin("wildfires-5uav").unwrap();
+    for (name, fires) in [("wildfires-tuning-v1", 10), ("wildfires-heldout-v1", 23)] {
+        let suite = Suite::find(name).unwrap();
+        assert_eq!((suite.file.name.as_str(), suite.file.fires.len()), (name, fires));
+        for k in 0..fires {
+            let s = suite.scenario(k, &base).unwrap_or_else(|e| panic!("{name} fire {k}: {e:#}"));
+            assert!(s.config.draw.is_none());
+        }
+    }
 }

@@ -6,7 +6,9 @@
 use std::path::Path;
 
 use fireswarm_experiment::{
-    config::FORMAT, experiment::reevaluate, files, Experiment, Method, RunRequest, Summary,
+    config::FORMAT,
+    experiment::{reevaluate, EvalOptions},
+    files, Experiment, Method, RunRequest, Summary,
 };
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/before-format-version");
@@ -50,7 +52,7 @@ fn an_old_run_folder_re_evaluates_to_its_summary() {
     let run = root.path().join("run");
     copy_dir(&Path::new(FIXTURES).join("run"), &run);
     let summary = Summary::read(&run).unwrap();
-    let record = reevaluate(&run, None, None, false, true).unwrap();
+    let record = reevaluate(&run, &EvalOptions::default(), true).unwrap();
     assert_eq!(record.eval, summary.eval);
     assert_eq!(record.episodes, summary.episodes);
 }
@@ -87,6 +89,6 @@ fn a_folder_of_a_newer_format_is_refused_naming_both() {
     copy_dir(&Path::new(FIXTURES).join("run"), &run);
     let config = std::fs::read_to_string(run.join(files::CONFIG)).unwrap();
     std::fs::write(run.join(files::CONFIG), format!("format = {}\n{config}", FORMAT + 1)).unwrap();
-    let e = reevaluate(&run, None, None, false, true).unwrap_err().to_string();
+    let e = reevaluate(&run, &EvalOptions::default(), true).unwrap_err().to_string();
     assert!(e.contains("newer") && e.contains(&format!("up to {FORMAT}")), "{e}");
 }

@@ -13,7 +13,7 @@ use std::{
 
 use anyhow::Context;
 use fireswarm_experiment::{config::RunConfig, Method};
-use fireswarm_sim::{env::ACTION_NAMES, seeds, Action, FireSwarmEnv, ACTION_DIM, ACTION_HEADS};
+use fireswarm_sim::{env::ACTION_NAMES, seeds, Action, FireSwarmEnv, Fires, ACTION_DIM, ACTION_HEADS};
 use serde::Serialize;
 use tokio::{sync::watch, time::Instant};
 
@@ -204,8 +204,9 @@ impl Lockstep {
         let learn = config.learn(cfg.method)?.expect("a learning method");
         let scenario = config.scenario;
         let reward = learn.train.reward_factors.over(scenario.config.reward);
-        let fire = Arc::new(scenario.fire_history(&mut |_| {}));
-        let env = FireSwarmEnv::with_reward(&scenario, fire, reward);
+        // The fires `fireswarm run` trains on: the scenario's one, or its pool for this seed.
+        let training = fireswarm_experiment::evaluation::RunFires::new(&scenario, cfg.seed, true).training();
+        let env = FireSwarmEnv::on(&scenario, training, reward);
         let n = env.n_agents();
         let episodes = cfg.episodes.unwrap_or(learn.train.episodes);
         let log = match log {
@@ -544,6 +545,10 @@ pub struct Position {
 impl State {
     fn start_episode(&mut self) {
         let seed = seeds::derive(self.seed, &format!("train/{}", self.episode));
+        if let Fires::Pool(pool) = self.env.fires() {
+            let k = self.episode % pool.len();
+            self.env.select_fire(k).expect("a fire of the pool");
+        }
         self.start_obs = self.env.reset(seed).to_vec();
         self.flying = true;
         self.first_join = None;
