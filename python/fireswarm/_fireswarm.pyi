@@ -22,7 +22,11 @@ class Env:
     """One environment, one episode at a time, arrays per agent."""
 
     def __new__(
-        cls, scenario: str = "paper-5uav", overrides: list[str] = ..., training_for: str | None = None
+        cls,
+        scenario: str = "paper-5uav",
+        overrides: list[str] = ...,
+        training_for: str | None = None,
+        fire_seed: int = 0,
     ) -> Self: ...
     @property
     def name(self) -> str: ...
@@ -57,7 +61,8 @@ class VectorEnv:
     """`num_envs` copies of one scenario stepped as one array, with auto-reset."""
 
     def __new__(
-        cls, scenario: str = "paper-5uav", num_envs: int = 16, overrides: list[str] = ...) -> Self: ...
+        cls, scenario: str = "paper-5uav", num_envs: int = 16, overrides: list[str] = ..., fire_seed: int = 0
+    ) -> Self: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -97,6 +102,7 @@ def compare(
     resume: bool = False,
     quiet: bool = True,
     runner: Callable[[dict[str, Any]], None] | None = None,
+    suite: str | None = None,
 ) -> str: ...
 def builtin_scenarios() -> list[str]: ...
 def derive_seed(seed: int, name: str) -> int: ...

@@ -38,11 +38,14 @@ class ParallelEnv(_PettingZooParallelEnv):
         overrides: Overrides = None,
         render_mode: str | None = None,
         render_width: int = 400,
+        fire_seed: int = 0,
     ):
+        """``fire_seed``: on a scenario with ``[draw]``, the run seed whose training fires the
+        episodes fly (``fireswarm run --seed fire_seed``'s pool); ``reset(seed)`` picks one."""
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: `{render_mode}`: expected None or 'rgb_array'")
-        self._args = (scenario, as_overrides(overrides), render_mode, render_width)
-        self._env = Env(scenario, self._args[1])
+        self._args = (scenario, as_overrides(overrides), render_mode, render_width, fire_seed)
+        self._env = Env(scenario, self._args[1], fire_seed=fire_seed)
         self.render_mode = render_mode
         self.render_width = render_width
         self.possible_agents = [f"uav_{i}" for i in range(self._env.n_agents)]

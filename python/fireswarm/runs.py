@@ -211,13 +211,15 @@ def compare(
     engine: str = "local",
     address: str | None = None,
     runner: Callable[[dict[str, Any]], None] | None = None,
+    suite: str | None = None,
 ) -> Comparison:
     """Every method on every seed (and variant), then the table over seeds, as
     ``fireswarm compare`` does. ``engine="local"`` flies the runs in this process, ``jobs``
     at a time (default: one per core); ``engine="ray"`` sends each run to a Ray cluster
     (``address``, e.g. ``"auto"`` or ``"HOST:6379"``) and tabulates what comes back, the same
     ``results.json`` for the same seeds (timings aside). A ``runner(job)`` of your own may
-    stand in for either."""
+    stand in for either. ``suite`` (a file or a name under ``scenarios/suites/``) also flies every
+    run on that fire suite beside the geometric controller (``suite-NAME.md``)."""
     if isinstance(methods, str):
         methods = [m.strip() for m in methods.split(",") if m.strip()]
     if runner is None and engine == "ray":
@@ -242,5 +244,6 @@ def compare(
         resume=resume,
         quiet=quiet,
         runner=runner,
+        suite=suite,
     )
     return load_comparison(path)

@@ -57,6 +57,14 @@ def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     assert all(r["events"] == [] for r in lines(tmp_path / "work" / "world.jsonl"))
 
 
+def test_a_flower_run_on_drawn_fires_equals_the_in_process_run(tmp_path):
+    drawn = str(Path(__file__).parent / "small_drawn.toml")
+    s = settings(drawn, "weighted", tmp_path / "flower", episodes=2)
+    out = launch(s, N, 2, tmp_path / "work")
+    ref = fireswarm.run(drawn, method="weighted", seed=SEED, episodes=2, out=tmp_path / "ref", overrides=list(s.overrides))
+    assert (out / "summary.json").read_bytes() == (ref.path / "summary.json").read_bytes()
+
+
 def test_a_node_whose_key_is_not_registered_is_refused(tmp_path):
     fed = Federation(tmp_path / "work")
     try:

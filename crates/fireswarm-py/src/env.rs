@@ -24,7 +24,7 @@ use crate::{
 pub const MAX_RENDER_WIDTH: usize = 20_000;
 
 /// A scenario and its overrides: what an [`Env`] is made from.
-type Spec = (String, Vec<String>, Option<String>);
+type Spec = (String, Vec<String>, Option<String>, u64);
 
 /// One fireswarm environment (SPEC §4): `reset(seed)` then `step(actions)` until the episode
 /// is terminated or truncated.
@@ -45,15 +45,18 @@ impl Env {
     /// Loads `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
     /// With `training_for` a learning method, the rewards are the ones that method trains on
     /// (`[reward]` times `train.reward_factors`), as in `fireswarm run`'s training episodes.
+    /// A scenario with `[draw]` flies the training fires of run seed `fire_seed`
+    /// (`fireswarm run --seed fire_seed`'s pool): `reset(seed)` picks one from `seed`.
     #[new]
-    #[pyo3(signature = (scenario = "paper-5uav", overrides = Vec::new(), training_for = None))]
+    #[pyo3(signature = (scenario = "paper-5uav", overrides = Vec::new(), training_for = None, fire_seed = 0))]
     fn new(
         py: Python<'_>,
         scenario: &str,
         overrides: Vec<String>,
         training_for: Option<&str>,
+        fire_seed: u64,
     ) -> PyResult<Self> {
-        let world = World::load(py, scenario, &overrides)?;
+        let world = World::load(py, scenario, &overrides, fire_seed)?;
         let reward = match training_for {
             None => world.config.scenario.config.reward,
             Some(name) => {
@@ -65,10 +68,10 @@ impl Env {
                 factors.over(world.config.scenario.config.reward)
             }
         };
-        let env = FireSwarmEnv::with_reward(&world.config.scenario, world.fire.clone(), reward);
+        let env = FireSwarmEnv::on(&world.config.scenario, world.fires.clone(), reward);
         let geometric = Geometric::new(world.config.scenario.config.geometric);
         let n = env.n_agents();
-        let spec = (scenario.to_string(), overrides, training_for.map(String::from));
+        let spec = (scenario.to_string(), overrides, training_for.map(String::from), fire_seed);
         Ok(Self { spec, world, env, geometric, actions: vec![[0.0; ACTION_DIM]; n], recorder: None })
     }
 

@@ -79,7 +79,7 @@ pub fn replay(
 /// at once, with `job` a dict (`scenario`, `set`, `method`, `seed`, `dir`, `resume`), and must
 /// leave a finished run folder at `job["dir"]` or raise.
 #[pyfunction]
-#[pyo3(signature = (scenario, methods, seeds, first_seed, overrides, variants, out = None, episodes = None, jobs = None, resume = false, quiet = true, runner = None))]
+#[pyo3(signature = (scenario, methods, seeds, first_seed, overrides, variants, out = None, episodes = None, jobs = None, resume = false, quiet = true, runner = None, suite = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare(
     py: Python<'_>,
@@ -95,6 +95,7 @@ pub fn compare(
     resume: bool,
     quiet: bool,
     runner: Option<Py<PyAny>>,
+    suite: Option<String>,
 ) -> PyResult<String> {
     let methods = methods.iter().map(|m| method(m)).collect::<PyResult<Vec<_>>>()?;
     let request = CompareRequest {
@@ -109,6 +110,7 @@ pub fn compare(
         out,
         resume,
         quiet,
+        suite,
     };
     let local = |job: &Job| -> Result<(), String> {
         Experiment::load(&job.run)

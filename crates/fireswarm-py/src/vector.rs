@@ -3,8 +3,6 @@
 //! episode ends is reset in the same call; the observation it returns is its new episode's
 //! first, and the last one of the ended episode is kept in `final_observations`.
 
-use std::sync::Arc;
-
 use fireswarm_sim::{seeds, Action, FireSwarmEnv, ACTION_DIM};
 use numpy::{
     ndarray::{Array2, Array3},
@@ -59,14 +57,26 @@ fn copy_bytes(n_agents: usize, obs_dim: usize) -> f64 {
 #[pymethods]
 impl VectorEnv {
     /// `num_envs` copies of `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
+    /// A scenario with `[draw]` flies the training fires of run seed `fire_seed`, each copy's
+    /// episode picking one from its own seed.
     #[new]
-    #[pyo3(signature = (scenario = "paper-5uav", num_envs = 16, overrides = Vec::new()))]
-    fn new(py: Python<'_>, scenario: &str, num_envs: usize, overrides: Vec<String>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario = "paper-5uav", num_envs = 16, overrides = Vec::new(), fire_seed = 0))]
+    fn new(
+        py: Python<'_>,
+        scenario: &str,
+        num_envs: usize,
+        overrides: Vec<String>,
+        fire_seed: u64,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs: must be >= 1"));
         }
-        let world = World::load(py, scenario, &overrides)?;
-        let env = FireSwarmEnv::new(&world.config.scenario, Arc::clone(&world.fire));
+        let world = World::load(py, scenario, &overrides, fire_seed)?;
+        let env = FireSwarmEnv::on(
+            &world.config.scenario,
+            world.fires.clone(),
+            world.config.scenario.config.reward,
+        );
         let (n, obs_dim) = (env.n_agents(), env.obs_dim());
         fireswarm_sim::budget::check(
             &format!("{num_envs} environment copies of {n} UAVs"),

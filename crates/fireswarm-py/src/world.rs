@@ -9,18 +9,41 @@ use std::{
 
 use fireswarm_experiment::config::RunConfig;
 use fireswarm_fire::FireHistory;
-use fireswarm_sim::{env::observation_bounds, seeds, ACTION_HEADS};
+use fireswarm_sim::{env::observation_bounds, fires::stream, seeds, FirePool, Fires, ACTION_HEADS};
 use pyo3::prelude::*;
 
 use crate::errors::from_anyhow;
 
-/// A run configuration (the scenario and its learner sections) and its fire.
+/// A run configuration (the scenario and its learner sections) and its fires: the one fire,
+/// or (a scenario with `[draw]`) the training pool that `fireswarm run --seed fire_seed`
+/// trains on.
 pub struct World {
     pub config: RunConfig,
-    pub fire: Arc<FireHistory>,
+    pub fires: Fires,
 }
 
-type Cache = Mutex<HashMap<String, Weak<FireHistory>>>;
+enum Cached {
+    One(Weak<FireHistory>),
+    Pool(Weak<FirePool>),
+}
+
+impl Cached {
+    fn upgrade(&self) -> Option<Fires> {
+        match self {
+            Cached::One(w) => w.upgrade().map(Fires::One),
+            Cached::Pool(w) => w.upgrade().map(Fires::Pool),
+        }
+    }
+
+    fn of(fires: &Fires) -> Self {
+        match fires {
+            Fires::One(f) => Cached::One(Arc::downgrade(f)),
+            Fires::Pool(p) => Cached::Pool(Arc::downgrade(p)),
+        }
+    }
+}
+
+type Cache = Mutex<HashMap<String, Cached>>;
 
 fn cache() -> &'static Cache {
     static CACHE: OnceLock<Cache> = OnceLock::new();
@@ -29,28 +52,37 @@ fn cache() -> &'static Cache {
 
 impl World {
     /// Loads `scenario` (file or built-in name) with `key=value` overrides; the fire is
-    /// computed without the GIL, or taken from a live environment of the same fire.
-    pub fn load(py: Python<'_>, scenario: &str, overrides: &[String]) -> PyResult<Self> {
+    /// computed without the GIL, or taken from a live environment of the same fire. A scenario
+    /// with `[draw]` gets the training pool of run seed `fire_seed` (its fires computed when
+    /// first flown).
+    pub fn load(py: Python<'_>, scenario: &str, overrides: &[String], fire_seed: u64) -> PyResult<Self> {
         // The learner sections are read and checked too, as every command of the CLI does
         // whatever the method: a bad `[ddpg]` key given to an environment is refused here, not
         // when a learner reads it.
         let config = RunConfig::load(scenario, overrides).map_err(from_anyhow)?;
         let scenario = &config.scenario;
-        // The fire depends on its section and the snapshot times alone.
+        // The fire depends on its section and the snapshot times alone; drawn fires on the
+        // distribution and the seed too.
         let key = format!(
-            "{}\n{:?}",
+            "{}\n{:?}\n{}",
             toml_of(&scenario.config.fire),
-            scenario.history_times().iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+            scenario.history_times().iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
+            scenario.config.draw.as_ref().map_or(String::new(), |d| format!("{}\n{fire_seed}", toml_of(d))),
         );
-        if let Some(fire) = cache().lock().expect("cache lock").get(&key).and_then(Weak::upgrade) {
-            return Ok(Self { config, fire });
+        if let Some(fires) = cache().lock().expect("cache lock").get(&key).and_then(Cached::upgrade) {
+            return Ok(Self { config, fires });
         }
-        let fire = py.detach(|| Arc::new(scenario.fire_history(&mut |_| {})));
+        let fires = py.detach(|| {
+            let size = scenario.config.draw.as_ref().map_or(1, |d| d.pool);
+            Fires::of(scenario, fire_seed, stream::TRAIN, size, || {
+                Arc::new(scenario.fire_history(&mut |_| {}))
+            })
+        });
         let mut c = cache().lock().expect("cache lock");
-        c.retain(|_, w| w.strong_count() > 0);
-        c.insert(key, Arc::downgrade(&fire));
+        c.retain(|_, w| w.upgrade().is_some());
+        c.insert(key, Cached::of(&fires));
         drop(c);
-        Ok(Self { config, fire })
+        Ok(Self { config, fires })
     }
 
     /// Per observation component `(low, high)`.

@@ -35,13 +35,15 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Run every method on every seed (one run per core) and tabulate them over seeds.
     Compare(CompareArgs),
+    /// Draw a held-out fire suite from a scenario's `[draw]` and write it as a suite file.
+    Suite(SuiteArgs),
 }
 
 /// Options shared by commands that read a scenario.
 #[derive(Debug, Args)]
 pub struct ScenarioArgs {
     /// A scenario file (TOML) or a built-in name: paper-3uav, paper-3uav-100m, paper-5uav,
-    /// scale-10uav, scale-20uav.
+    /// scale-10uav, scale-20uav, wildfires-5uav, wildfires-10uav.
     #[arg(default_value = "paper-5uav")]
     pub scenario: String,
     /// Override a scenario key, e.g. `--set fleet.n_uavs=4` (repeatable).
@@ -137,6 +139,10 @@ pub struct CompareArgs {
     /// seeds): finished runs are kept, unfinished ones resume from their last checkpoint.
     #[arg(long)]
     pub resume: bool,
+    /// Also fly every run on this fire suite (a file, or a name under scenarios/suites/),
+    /// beside the geometric controller; tabulated in OUT/suite-NAME.md.
+    #[arg(long)]
+    pub suite: Option<String>,
 }
 
 /// `fireswarm fire`.
@@ -154,6 +160,12 @@ pub struct FireArgs {
     /// Also write the fronts (GeoJSON), their statistics (JSON) and a picture (PNG, SVG) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// For a scenario with `[draw]`: show fire K of the training pool (of `--seed`).
+    #[arg(long, default_value_t = 0)]
+    pub drawn: usize,
+    /// For a scenario with `[draw]`: the run seed whose training pool the fire is of.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
 }
 
 /// `fireswarm check`.
@@ -184,9 +196,37 @@ pub struct EvalArgs {
     /// those the run kept (`train.select`).
     #[arg(long)]
     pub last: bool,
+    /// Fly another fire or start: `KEY=VALUE` of `fire.*`, `draw.*`, `fleet.*` (not
+    /// `n_uavs`), `env.start_s`, `env.duration_s`, `eval.*` (repeatable; other keys are
+    /// refused, naming why).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Fly the learners and the geometric controller on every fire of this suite (a file, or
+    /// a name under scenarios/suites/) instead; writes DIR/eval-NAME.json.
+    #[arg(long)]
+    pub suite: Option<String>,
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `fireswarm suite`.
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    /// A scenario with `[draw]` (a file or a built-in name).
+    pub scenario: String,
+    /// The seed the fires are drawn on: one no run trains or tunes on.
+    #[arg(long)]
+    pub seed: u64,
+    /// How many fires.
+    #[arg(long, default_value_t = 20)]
+    pub fires: usize,
+    /// The suite's name (`eval --suite NAME` writes eval-NAME.json).
+    #[arg(long)]
+    pub name: String,
+    /// The suite file to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `fireswarm replay`.

@@ -22,6 +22,28 @@ d_des = "coverage"
 episodes = 2
 "#;
 
+/// `SMALL` on fires drawn per episode (`[draw]`): three training fires flown in turn.
+const SMALL_DRAWN: &str = r#"
+name = "small"
+[fire]
+nx = 101
+ny = 101
+cell_m = 20.0
+[draw]
+pool = 3
+head_mps = [0.5, 1.0]
+start_distance_m = [100.0, 200.0]
+margin_m = 350.0
+[fleet]
+n_uavs = 4
+[env]
+start_s = 100.0
+duration_s = 200.0
+d_des = "coverage"
+[eval]
+episodes = 2
+"#;
+
 fn fireswarm<S: AsRef<std::ffi::OsStr>>(args: &[S], cwd: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_fireswarm")).args(args).current_dir(cwd).output().unwrap()
 }
@@ -366,8 +388,17 @@ fn ddpg_trains_checkpoints_evaluates_and_is_reproducible() {
 
 #[test]
 fn a_killed_training_run_resumes_to_the_same_result() {
+    killed_training_run_resumes(SMALL);
+}
+
+#[test]
+fn a_killed_training_run_on_drawn_fires_resumes_to_the_same_result() {
+    killed_training_run_resumes(SMALL_DRAWN);
+}
+
+fn killed_training_run_resumes(scenario: &str) {
     let tmp = tempfile::tempdir().unwrap();
-    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    std::fs::write(tmp.path().join("small.toml"), scenario).unwrap();
     let args = |out: &str, resume: bool| {
         let mut a: Vec<String> = [
             "run",
@@ -690,4 +721,25 @@ fn the_runs_of_a_killed_comparison_stop_with_it() {
         .flatten()
         .any(|e| e.file_name().to_string_lossy().starts_with(needle));
     assert!(staged, "the staging folder is kept for `--resume`");
+}
+
+#[test]
+fn fire_drawn_shows_a_pool_fire_and_is_refused_without_draw() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("drawn.toml"), SMALL_DRAWN).unwrap();
+    std::fs::write(tmp.path().join("small.toml"), SMALL).unwrap();
+    let fire = |extra: &[&str]| {
+        let mut a = vec!["fire", "--times", "100,200", "--json", "--quiet"];
+        a.extend_from_slice(extra);
+        fireswarm(&a, tmp.path())
+    };
+    let a = fire(&["drawn.toml", "--drawn", "1"]);
+    assert!(a.status.success(), "{}", text(&a));
+    let b = fire(&["drawn.toml", "--drawn", "2"]);
+    assert_ne!(a.stdout, b.stdout, "two fires of the pool");
+    for bad in [&["drawn.toml", "--drawn", "3"][..], &["small.toml", "--drawn", "1"]] {
+        let o = fire(bad);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--drawn"), "{}", text(&o));
+    }
 }

@@ -50,6 +50,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         out: args.out,
         resume: args.resume,
         quiet: args.scenario.quiet,
+        suite: args.suite,
     };
     let exe = std::env::current_exe()?;
     // Each run in its own process: one core each, and a crash stays in its run.

@@ -9,6 +9,17 @@ use crate::cli::FireArgs;
 
 pub fn run(args: FireArgs) -> anyhow::Result<()> {
     let s = RunConfig::load(&args.scenario.scenario, &args.scenario.set)?.scenario;
+    if !s.draws_fires() && (args.drawn != 0 || args.seed != 0) {
+        return Err(input::bad(format!("--drawn, --seed: {} draws no fires (it has no [draw])", s.name)));
+    }
+    if args.drawn >= s.config.draw.as_ref().map_or(1, |d| d.pool) {
+        return Err(input::bad(format!(
+            "--drawn {}: the training pool holds fires 0 to {}",
+            args.drawn,
+            s.config.draw.as_ref().map_or(0, |d| d.pool - 1)
+        )));
+    }
+    let model = fireswarm_experiment::evaluation::shown_fire(&s, args.seed, args.drawn);
     let mut times = args.times.clone();
     if times.is_empty() {
         return Err(input::bad("--times: give at least one time"));
@@ -21,7 +32,7 @@ pub fn run(args: FireArgs) -> anyhow::Result<()> {
     let staging = args.out.as_deref().map(|d| Staging::begin(d, "fire")).transpose()?;
 
     let bar = progress::bar(1000, "fire", args.scenario.quiet);
-    let history = FireHistory::compute(&s.fire, &times, &mut |f| bar.set_position((f * 1000.0) as u64));
+    let history = FireHistory::compute(&model, &times, &mut |f| bar.set_position((f * 1000.0) as u64));
     bar.finish_and_clear();
     let stats: Vec<_> = (0..times.len()).map(|k| history.stats(k)).collect();
 

@@ -8,6 +8,7 @@ mod keys;
 mod plot;
 mod replay;
 mod run;
+mod suite;
 
 use std::process::ExitCode;
 
@@ -24,6 +25,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Eval(a) => eval::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Replay(a) => replay::run(a),
+        Command::Suite(a) => suite::run(a),
     }?;
     Ok(ExitCode::SUCCESS)
 }
