@@ -14,32 +14,15 @@ import time
 
 import numpy as np
 import pyretechnics.eulerian_level_set as els
-from pyretechnics.space_time_cube import SpaceTimeCube
+
+import pyre_cubes  # bench/, beside this script
 
 N, CELL, MINUTES = 400, 10.0, 15.0
 SHAPE = (2, N, N)
 
 
 def run(adjust):
-    const = lambda v: SpaceTimeCube(SHAPE, np.float32(v))
-    cubes = {
-        "slope": const(0.0),
-        "aspect": const(0.0),
-        "fuel_model": const(1),
-        "canopy_cover": const(0.0),
-        "canopy_height": const(0.0),
-        "canopy_base_height": const(0.0),
-        "canopy_bulk_density": const(0.0),
-        "wind_speed_10m": const(20.0),  # km/h
-        "upwind_direction": const(225.0),  # from the south-west: the fire runs toward 45 deg
-        "fuel_moisture_dead_1hr": const(0.05),
-        "fuel_moisture_dead_10hr": const(0.07),
-        "fuel_moisture_dead_100hr": const(0.09),
-        "fuel_moisture_live_herbaceous": const(0.6),
-        "fuel_moisture_live_woody": const(0.9),
-        "foliar_moisture": const(0.9),
-        "weather_spread_adjustment": const(adjust),
-    }
+    cubes = pyre_cubes.cubes(SHAPE, adjust)
     state = els.SpreadState(SHAPE).ignite_cell((N // 2, N // 2))
     t0 = time.perf_counter()
     els.spread_fire_with_phi_field(cubes, state, (60.0, CELL, CELL), 0.0, MINUTES)

@@ -24,32 +24,16 @@ import numpy as np
 import pyretechnics.eulerian_level_set as els
 from pyretechnics.space_time_cube import SpaceTimeCube
 
+import pyre_cubes  # bench/, beside this script
+
 # Grown for 16 minutes, so that the front at the episode's end (15 minutes) is inside the raster.
 N, CELL, MINUTES, BAND = 400, 10.0, 16.0, 4.0
 SHAPE = (4, N, N)  # four 4-minute bands
 rng = np.random.default_rng(25)
 
 
-def cubes(adjust, fuel=1, upwind=225.0, slope=0.0, aspect=0.0):
-    const = lambda v: SpaceTimeCube(SHAPE, v if isinstance(v, np.ndarray) else np.float32(v))
-    return {
-        "slope": const(slope),
-        "aspect": const(aspect),
-        "fuel_model": const(fuel),
-        "canopy_cover": const(0.0),
-        "canopy_height": const(0.0),
-        "canopy_base_height": const(0.0),
-        "canopy_bulk_density": const(0.0),
-        "wind_speed_10m": const(20.0),  # km/h
-        "upwind_direction": const(upwind),
-        "fuel_moisture_dead_1hr": const(0.05),
-        "fuel_moisture_dead_10hr": const(0.07),
-        "fuel_moisture_dead_100hr": const(0.09),
-        "fuel_moisture_live_herbaceous": const(0.6),
-        "fuel_moisture_live_woody": const(0.9),
-        "foliar_moisture": const(0.9),
-        "weather_spread_adjustment": const(adjust),
-    }
+def cubes(adjust, **kw):
+    return pyre_cubes.cubes(SHAPE, adjust, **kw)
 
 
 def arrival(c):

@@ -14,6 +14,10 @@ use serde_json::Value;
 
 use fireswarm_sim::stats::{mean_ci95, MeanCi};
 
+mod suite_page;
+
+use suite_page::suite_file;
+
 use crate::{
     config::RunConfig,
     experiment::{evaluate_suite, EvalOptions},
@@ -293,32 +297,12 @@ pub fn compare(args: &CompareRequest, runner: &Runner) -> anyhow::Result<PathBuf
         variants.iter().flat_map(|v| methods.iter().map(|&m| over_seeds(&v.name, m, &rows))).collect();
     let on_suite = match &suite {
         Some(suite) => {
-            let per_run: Vec<SuiteRow> = jobs
+            let flown: Vec<_> = jobs
                 .iter()
-                .map(|&(v, m, s)| {
-                    read_suite_row(
-                        &dir.join(files::RUNS).join(run_name(v, m, s)).join(suite_file(suite)),
-                        &v.name,
-                        m,
-                        s,
-                    )
-                })
-                .collect::<Result<_, _>>()?;
-            let table: Vec<SuiteResult> = variants
-                .iter()
-                .flat_map(|v| methods.iter().map(|&m| suite_over_seeds(&v.name, m, &per_run)))
+                .map(|&(v, m, s)| (v.name.clone(), m, s, dir.join(files::RUNS).join(run_name(v, m, s))))
                 .collect();
-            std::fs::write(
-                dir.join(format!("suite-{}.md", suite.file.name)),
-                suite_markdown(&scenario.name, suite, &table, &seeds),
-            )?;
-            Some(serde_json::json!({
-                "suite": suite.file.name,
-                "version": suite.file.version,
-                "fires": suite.file.fires.len(),
-                "methods": table,
-                "runs": per_run,
-            }))
+            let names: Vec<String> = variants.iter().map(|v| v.name.clone()).collect();
+            Some(suite_page::write(&dir, &scenario.name, suite, &flown, &names, &methods, &seeds)?)
         }
         None => None,
     };
@@ -472,147 +456,6 @@ fn over_seeds(variant: &str, method: Method, rows: &[SeedRow]) -> MethodResult {
         cpu_s_per_env_step: (!cpu.is_empty()).then(|| mean_ci95(&cpu)),
         bytes_per_round: stat(&|r| r.bytes_per_round),
     }
-}
-
-/// `eval-NAME.json`, the file a run's flights on `suite` are written to.
-fn suite_file(suite: &Suite) -> String {
-    format!("eval-{}.json", suite.file.name)
-}
-
-/// One run's means over a suite's fires, and the geometric controller's on the same episodes.
-#[derive(Debug, Clone, Serialize)]
-struct SuiteRow {
-    variant: String,
-    method: &'static str,
-    seed: u64,
-    tracking_error_m: f64,
-    worst_tracking_error_m: f64,
-    spacing_cv: f64,
-    burned_fraction: f64,
-    avg_episode_reward: f64,
-    /// Fraction of the fires on which the run's reward is at least the geometric controller's.
-    reward_at_least_geometric: f64,
-    near_misses: f64,
-    left_domain: f64,
-    geometric_tracking_error_m: f64,
-    geometric_spacing_cv: f64,
-    geometric_burned_fraction: f64,
-    geometric_avg_episode_reward: f64,
-}
-
-fn read_suite_row(path: &Path, variant: &str, method: Method, seed: u64) -> anyhow::Result<SuiteRow> {
-    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-    let v: Value = serde_json::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-    let fires = v["fires"]
-        .as_array()
-        .filter(|f| !f.is_empty())
-        .ok_or_else(|| bad(format!("{}: no fires", path.display())))?;
-    let get = |f: &Value, who: &str, key: &str| f[who][key].as_f64().unwrap_or(f64::NAN);
-    let mean =
-        |who: &str, key: &str| fires.iter().map(|f| get(f, who, key)).sum::<f64>() / fires.len() as f64;
-    let wins = fires
-        .iter()
-        .filter(|f| get(f, "policy", "avg_episode_reward") >= get(f, "geometric", "avg_episode_reward"))
-        .count();
-    Ok(SuiteRow {
-        variant: variant.to_string(),
-        method: method.name(),
-        seed,
-        tracking_error_m: mean("policy", "tracking_error_m"),
-        worst_tracking_error_m: fires
-            .iter()
-            .map(|f| get(f, "policy", "tracking_error_m"))
-            .fold(f64::MIN, f64::max),
-        spacing_cv: mean("policy", "spacing_cv"),
-        burned_fraction: mean("policy", "burned_fraction"),
-        avg_episode_reward: mean("policy", "avg_episode_reward"),
-        reward_at_least_geometric: wins as f64 / fires.len() as f64,
-        near_misses: fires.iter().map(|f| get(f, "policy", "near_misses")).sum(),
-        left_domain: fires.iter().map(|f| get(f, "policy", "left_domain")).sum(),
-        geometric_tracking_error_m: mean("geometric", "tracking_error_m"),
-        geometric_spacing_cv: mean("geometric", "spacing_cv"),
-        geometric_burned_fraction: mean("geometric", "burned_fraction"),
-        geometric_avg_episode_reward: mean("geometric", "avg_episode_reward"),
-    })
-}
-
-/// A method's suite figures over seeds.
-#[derive(Debug, Clone, Serialize)]
-struct SuiteResult {
-    variant: String,
-    method: &'static str,
-    seeds: usize,
-    tracking_error_m: MeanCi,
-    worst_tracking_error_m: f64,
-    spacing_cv: MeanCi,
-    burned_fraction: MeanCi,
-    avg_episode_reward: MeanCi,
-    reward_at_least_geometric: MeanCi,
-    /// Seeds with a near miss or a departure on any fire.
-    unsafe_seeds: usize,
-    geometric_tracking_error_m: MeanCi,
-    geometric_spacing_cv: MeanCi,
-    geometric_burned_fraction: MeanCi,
-    geometric_avg_episode_reward: MeanCi,
-}
-
-fn suite_over_seeds(variant: &str, method: Method, rows: &[SuiteRow]) -> SuiteResult {
-    let mine: Vec<&SuiteRow> =
-        rows.iter().filter(|r| r.method == method.name() && r.variant == variant).collect();
-    let stat = |f: &dyn Fn(&SuiteRow) -> f64| mean_ci95(&mine.iter().map(|r| f(r)).collect::<Vec<_>>());
-    SuiteResult {
-        variant: variant.to_string(),
-        method: method.name(),
-        seeds: mine.len(),
-        tracking_error_m: stat(&|r| r.tracking_error_m),
-        worst_tracking_error_m: mine.iter().map(|r| r.worst_tracking_error_m).fold(f64::MIN, f64::max),
-        spacing_cv: stat(&|r| r.spacing_cv),
-        burned_fraction: stat(&|r| r.burned_fraction),
-        avg_episode_reward: stat(&|r| r.avg_episode_reward),
-        reward_at_least_geometric: stat(&|r| r.reward_at_least_geometric),
-        unsafe_seeds: mine.iter().filter(|r| r.near_misses > 0.0 || r.left_domain > 0.0).count(),
-        geometric_tracking_error_m: stat(&|r| r.geometric_tracking_error_m),
-        geometric_spacing_cv: stat(&|r| r.geometric_spacing_cv),
-        geometric_burned_fraction: stat(&|r| r.geometric_burned_fraction),
-        geometric_avg_episode_reward: stat(&|r| r.geometric_avg_episode_reward),
-    }
-}
-
-fn suite_markdown(scenario: &str, suite: &Suite, results: &[SuiteResult], seeds: &[u64]) -> String {
-    let mut s = format!(
-        "# {scenario} on the suite {} v{} ({} fires): methods over {} seeds ({}–{})\n\n\
-         Each run's learners flown on every fire of the suite; per run the mean over fires, then the \
-         mean ± half-width of the 95 % interval over seeds. The geometric controller flew the same \
-         episodes beside every run; \"reward ≥ geometric\" is the fraction of fires on which the run's \
-         mean paper reward is at least its.\n\n",
-        suite.file.name,
-        suite.file.version,
-        suite.file.fires.len(),
-        seeds.len(),
-        seeds[0],
-        seeds[seeds.len() - 1]
-    );
-    s.push_str("| method | tracking error (m) | worst fire's (m) | spacing CV | burned fraction | avg episode reward | reward ≥ geometric | seeds with a near miss or departure | geometric: tracking, CV, burned, reward |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
-    for r in results {
-        s.push_str(&format!(
-            "| {} | {} | {:.1} | {} | {} | {} | {} | {} / {} | {}, {}, {}, {} |\n",
-            label(&r.variant, r.method),
-            r.tracking_error_m.show(1),
-            r.worst_tracking_error_m,
-            r.spacing_cv.show(3),
-            r.burned_fraction.show(3),
-            r.avg_episode_reward.show(0),
-            r.reward_at_least_geometric.show(2),
-            r.unsafe_seeds,
-            r.seeds,
-            r.geometric_tracking_error_m.show(1),
-            r.geometric_spacing_cv.show(3),
-            r.geometric_burned_fraction.show(3),
-            r.geometric_avg_episode_reward.show(0),
-        ));
-    }
-    s
 }
 
 /// The paper's single-run figures (SPEC §8) for a fleet of `n`, per method.

@@ -7,7 +7,7 @@ use std::{
     time::Instant,
 };
 
-use fireswarm_fire::export::fronts_geojson;
+use fireswarm_fire::export::spread_fronts_geojson;
 use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal};
 use fireswarm_sim::{
     fires::PoolCost,
@@ -258,13 +258,7 @@ impl Experiment {
         // Fronts at six times across the episode, for the pictures: of the first evaluation
         // episode's fire (the one the pictures' trajectories fly).
         let fire = evaluation.first();
-        let times = fire.times_s();
-        let which: Vec<usize> = (0..6)
-            .map(|i| i * (times.len() - 1) / 5)
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
-            .collect();
-        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&fronts_geojson(&fire, &which))?)?;
+        std::fs::write(dir.join(files::FRONTS), serde_json::to_vec(&spread_fronts_geojson(&fire, 6))?)?;
 
         let summary = Summary {
             format: crate::config::FORMAT,

@@ -233,17 +233,6 @@ pub struct SuiteRecord {
     pub pooled: Pooled,
 }
 
-/// The fronts at six times across the episode (the pictures' fronts, as a run draws them).
-fn six_fronts(fire: &FireHistory) -> serde_json::Value {
-    let times = fire.times_s();
-    let which: Vec<usize> = (0..6)
-        .map(|i| i * (times.len() - 1) / 5)
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .collect();
-    fireswarm_fire::export::fronts_geojson(fire, &which)
-}
-
 /// Flies `learner` (the geometric controller when `None`) and the geometric controller on
 /// every fire of `suite`, `eval.episodes` episodes each. With `pictures`, each fire's first
 /// episode of `learner` is written there (`FIRE/trajectories.csv`, `FIRE/fronts.geojson`) for
@@ -282,7 +271,10 @@ pub fn fly_suite(
                 writer.serialize(row)?;
             }
             writer.flush()?;
-            std::fs::write(folder.join(crate::files::FRONTS), serde_json::to_vec(&six_fronts(env.fire()))?)?;
+            std::fs::write(
+                folder.join(crate::files::FRONTS),
+                serde_json::to_vec(&fireswarm_fire::export::spread_fronts_geojson(env.fire(), 6))?,
+            )?;
         }
         let mut geometric = policy::policy(scenario, None);
         let reference = evaluate(&mut env, geometric.as_mut(), scenario, seed, quiet, &mut |_| {})?;

@@ -292,6 +292,19 @@ fn a_comparison_on_a_suite_tables_every_method_beside_the_geometric_controller()
     let out = compare(&request, &runner).unwrap();
     let table = std::fs::read_to_string(out.join("suite-tiny.md")).unwrap();
     assert!(table.contains("| geometric |") && table.contains("| ddpg |"), "{table}");
+    // Per fire: the geometric run's column is the geometric controller's beside it, and it
+    // ties the geometric controller's reward on its one seed.
+    let per_fire = &table[table.find("## Per fire").expect("a per-fire section")..];
+    let tracking =
+        &per_fire[per_fire.find("### Tracking error").unwrap()..per_fire.find("### Spacing CV").unwrap()];
+    assert!(tracking.contains("| fire | geometric | ddpg | geometric |"), "{tracking}");
+    for fire in ["drawn-0", "drawn-1"] {
+        let row = tracking.lines().find(|l| l.starts_with(&format!("| {fire} |"))).expect("a row per fire");
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert_eq!(cells[2], cells[4], "{row}");
+    }
+    let wins = &per_fire[per_fire.find("### Seeds with").unwrap()..];
+    assert!(wins.lines().any(|l| l.starts_with("| drawn-1 | 1 / 1 |")), "{wins}");
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join(files::RESULTS_JSON)).unwrap()).unwrap();
     let rows = results["suite"]["runs"].as_array().unwrap();

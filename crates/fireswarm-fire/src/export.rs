@@ -29,6 +29,16 @@ pub fn fronts_geojson(history: &FireHistory, which: &[usize]) -> Value {
     json!({ "type": "FeatureCollection", "features": features })
 }
 
+/// [`fronts_geojson`] of `count` snapshots spread evenly from the first to the last (fewer
+/// where the history holds fewer): the fronts a run's pictures draw.
+pub fn spread_fronts_geojson(history: &FireHistory, count: usize) -> Value {
+    let last = history.times_s().len().saturating_sub(1);
+    let steps = count.saturating_sub(1).max(1);
+    let mut which: Vec<usize> = (0..count).map(|i| i * last / steps).collect();
+    which.dedup();
+    fronts_geojson(history, &which)
+}
+
 fn round_mm(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }

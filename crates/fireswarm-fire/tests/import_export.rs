@@ -2,7 +2,10 @@
 
 use std::{f64::consts::PI, io::Write};
 
-use fireswarm_fire::{export::fronts_geojson, FireConfig, FireHistory};
+use fireswarm_fire::{
+    export::{fronts_geojson, spread_fronts_geojson},
+    FireConfig, FireHistory,
+};
 
 /// An `.asc` raster of a circular fire spreading at 1 m/s from (x0, y0) with r0 = 50 m, in
 /// minutes, georeferenced at (500000, 4000000), cells of 10 m, with NODATA far out.
@@ -60,6 +63,15 @@ fn arrival_raster_gives_fronts_at_the_arrival_times_in_raster_coordinates() {
     let p = &ring[0];
     let r = (p[0].as_f64().unwrap() - cx).hypot(p[1].as_f64().unwrap() - cy);
     assert!((r - 650.0).abs() < 1.0, "GeoJSON in the raster's coordinates: r = {r}");
+
+    // Six fronts spread over two snapshots are the two, each once.
+    let times = |g: &serde_json::Value| -> Vec<f64> {
+        g["features"].as_array().unwrap().iter().map(|f| f["properties"]["t_s"].as_f64().unwrap()).collect()
+    };
+    assert_eq!(times(&spread_fronts_geojson(&history, 6)), [300.0, 600.0]);
+    let many =
+        FireHistory::compute(&model, &(0..11).map(|k| 60.0 * k as f64).collect::<Vec<_>>(), &mut |_| {});
+    assert_eq!(times(&spread_fronts_geojson(&many, 6)), [0.0, 120.0, 240.0, 360.0, 480.0, 600.0]);
 }
 
 #[test]
