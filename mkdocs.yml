@@ -36,6 +36,7 @@ nav:
       - API documentation: api.md
   - Results:
       - Results: results.md
+      - Fires never seen: results-wildfires.md
       - Tuning log: tuning-log.md
       - Earlier recipes: results-history.md
   - Performance:
