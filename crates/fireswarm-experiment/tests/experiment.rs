@@ -297,7 +297,7 @@ fn a_comparison_on_a_suite_tables_every_method_beside_the_geometric_controller()
     let per_fire = &table[table.find("## Per fire").expect("a per-fire section")..];
     let tracking =
         &per_fire[per_fire.find("### Tracking error").unwrap()..per_fire.find("### Spacing CV").unwrap()];
-    assert!(tracking.contains("| fire | geometric | ddpg | geometric |"), "{tracking}");
+    assert!(tracking.contains("| fire | geometric | ddpg | geometric beside |"), "{tracking}");
     for fire in ["drawn-0", "drawn-1"] {
         let row = tracking.lines().find(|l| l.starts_with(&format!("| {fire} |"))).expect("a row per fire");
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();

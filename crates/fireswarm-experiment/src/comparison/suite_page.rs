@@ -241,7 +241,8 @@ fn per_fire_markdown(suite: &Suite, runs: &[SuiteRow], variants: &[String], meth
     };
     let mut s = String::from(
         "\n## Per fire\n\nEach cell is the mean over seeds of the runs' means over their episodes on that fire; \
-         the geometric controller's column is its own (the same episodes in every run).\n",
+         \"geometric beside\" is the geometric controller flown beside every run (the same episodes in \
+         each; for a comparison's own geometric runs the two columns agree).\n",
     );
     // (title, digits, the run's figure, the geometric controller's)
     type Of = fn(&FireRow) -> f64;
@@ -251,7 +252,7 @@ fn per_fire_markdown(suite: &Suite, runs: &[SuiteRow], variants: &[String], meth
         ("Burned fraction", 3, |f| f.burned_fraction, |f| f.geometric_burned_fraction),
     ];
     for (title, digits, mine, geometric) in figures {
-        s.push_str(&format!("\n### {title}\n\n{}", header("geometric")));
+        s.push_str(&format!("\n### {title}\n\n{}", header("geometric beside")));
         for (k, fire) in suite.file.fires.iter().enumerate() {
             let cells: Vec<String> =
                 columns.iter().map(|(_, rows)| format!("{:.*}", digits, mean(rows, k, &mine))).collect();
