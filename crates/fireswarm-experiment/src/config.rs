@@ -1,7 +1,7 @@
 //! The learner sections of a scenario, `[ddpg]`, `[train]` and `[federation]`, typed and
 //! checked for one method: what `fireswarm check`, `run` and `compare` all read.
 
-use fireswarm_learn::{DdpgConfig, FederationConfig, LearnError, Mixer, OnTerminal, Rule};
+use fireswarm_learn::{DdpgConfig, FederationConfig, LearnError, Mixer, OnTerminal, Rule, Sharing};
 use fireswarm_sim::{
     scenario::{RewardConfig, ScenarioConfig, Source},
     ConfigError, Scenario,
@@ -210,6 +210,7 @@ struct Given {
     /// `ddpg.mixer` and `federation.rule`: the method sets both; a different value written by
     /// hand is refused, not silently replaced.
     mixer: Option<Mixer>,
+    sharing: Option<Sharing>,
     rule: Option<Rule>,
     /// `train.select`: learners trained apart keep their last parameters unless it is given.
     select: bool,
@@ -289,14 +290,15 @@ impl RunConfig {
         };
         let [ddpg, train, federation] = SECTIONS.map(|name| table.remove(name));
         let has = |t: &Option<toml::Value>, key: &str| t.as_ref().and_then(|t| t.get(key)).is_some();
-        let (has_mixer, has_rule, has_select) =
-            (has(&ddpg, "mixer"), has(&federation, "rule"), has(&train, "select"));
+        let (has_mixer, has_sharing, has_rule, has_select) =
+            (has(&ddpg, "mixer"), has(&ddpg, "sharing"), has(&federation, "rule"), has(&train, "select"));
         let scenario = Scenario::from_table(table, source).map_err(crate::input::invalid)?;
         let ddpg = section(file, "ddpg", fireswarm_ddpg_defaults(), ddpg)?;
         let train = section(file, "train", TrainConfig::default(), train)?;
         let federation = section(file, "federation", FederationConfig::default(), federation)?;
         let given = Given {
             mixer: has_mixer.then_some(ddpg.mixer),
+            sharing: has_sharing.then_some(ddpg.sharing),
             rule: has_rule.then_some(federation.rule),
             select: has_select,
         };
@@ -367,7 +369,8 @@ impl RunConfig {
     }
 
     /// The learner settings for `method` (`None` for the geometric controller). The method
-    /// decides `ddpg.mixer` (`vdn` for `vdn`, `none` otherwise) and `federation.rule`
+    /// decides `ddpg.mixer` (`vdn` for `vdn`, `none` otherwise), `ddpg.sharing` (`all` for
+    /// `shared`, `none` otherwise) and `federation.rule`
     /// (`fedavg` or `weighted`): a file value for either that differs is refused
     /// (`--method fedavg` with `federation.rule = "weighted"` would otherwise silently train
     /// FedAvg).
@@ -376,6 +379,7 @@ impl RunConfig {
             return Ok(None);
         }
         let mixer = if method == Method::Vdn { Mixer::Vdn } else { Mixer::None };
+        let sharing = if method == Method::Shared { Sharing::All } else { Sharing::None };
         let rule = match method {
             Method::Fedavg => Some(Rule::FedAvg),
             Method::Weighted => Some(Rule::Weighted),
@@ -395,6 +399,13 @@ impl RunConfig {
                 "the method sets it: `vdn` for vdn, `none` otherwise",
             ));
         }
+        if let Some(s) = self.given.sharing.filter(|&s| s != sharing) {
+            return Err(conflict(
+                "ddpg.sharing",
+                toml_name(&s),
+                "the method sets it: `all` for shared, `none` otherwise",
+            ));
+        }
         if let (Some(r), Some(wanted)) = (self.given.rule, rule) {
             if r != wanted {
                 return Err(conflict(
@@ -405,7 +416,7 @@ impl RunConfig {
             }
         }
         let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });
-        Ok(Some(LearnConfig { ddpg: DdpgConfig { mixer, ..self.ddpg }, train: self.train, federation }))
+        Ok(Some(LearnConfig { ddpg: DdpgConfig { mixer, sharing, ..self.ddpg }, train: self.train, federation }))
     }
 
     /// The whole configuration as read, every default written out and every learner section

@@ -8,7 +8,7 @@ use std::{
 };
 
 use fireswarm_fire::export::spread_fronts_geojson;
-use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal};
+use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal, Sharing};
 use fireswarm_sim::{
     fires::PoolCost,
     scenario::{CollisionRule, DesiredSpacing, ShieldRule, SpacingRule},
@@ -16,6 +16,7 @@ use fireswarm_sim::{
 };
 
 use crate::{
+    assign,
     backend::{self, Learner},
     config::{LearnConfig, RunConfig},
     evaluation::{evaluate, summarise, RunFires},
@@ -240,7 +241,13 @@ impl Experiment {
         let n = scenario.config.fleet.n_uavs;
         let evaluation = fires.evaluation();
         let mut env = FireSwarmEnv::on(scenario, evaluation.clone(), scenario.config.reward);
-        let mut policy = policy::policy(scenario, learner);
+        let assigned = match (learner, &self.learn) {
+            (Some(l), Some(cfg)) => {
+                assign::for_fleet(l, n, scenario.config.eval.assign, env.obs_dim(), cfg.ddpg)?
+            }
+            _ => None,
+        };
+        let mut policy = policy::policy(scenario, assigned.as_ref().or(learner));
         let mut writer = csv::Writer::from_path(dir.join(files::TRAJECTORIES))?;
         let mut csv_error = None;
         let eval_started = Instant::now();
@@ -325,18 +332,16 @@ pub struct EvalOptions {
 }
 
 /// Refuses an `eval --set` key that would change the learners or the world they were trained
-/// for, naming why; the fire (`fire.*`, `draw.*`), the fleet's start (`fleet.*` but its
-/// size), the episode's window (`env.start_s`, `env.duration_s`), `eval.*` and `geometric.*`
+/// for, naming why; the fire (`fire.*`, `draw.*`), the fleet (`fleet.*`: its size too, where
+/// the observation does not depend on it, checked when the learners are read), the episode's window (`env.start_s`, `env.duration_s`), `eval.*` and `geometric.*`
 /// may change.
 pub fn check_eval_override(assignment: &str) -> Result<(), String> {
     let key = assignment.split_once('=').map_or(assignment, |(k, _)| k).trim();
     let section = key.split('.').next().unwrap_or(key);
     let why = match (section, key) {
-        (_, "fleet.n_uavs") => {
-            "changes the learners' shapes: each observation holds the distance to every other UAV, \
-             so learners fly the fleet size they were trained with"
+        (_, "env.extra_obs" | "env.neighbour_obs") => {
+            "changes the learners' shapes: the length of the observation they read"
         }
-        (_, "env.extra_obs") => "changes the learners' shapes: the length of the observation they read",
         ("ddpg" | "train" | "federation", _) => {
             "is a learner setting: eval flies the learners the run trained, as they are"
         }
@@ -394,8 +399,8 @@ impl SavedRun {
             )));
         }
         let (learner, learners) = if let Some(cfg) = run.learn(summary.method)? {
-            let obs_dim = fireswarm_sim::env::observation_dim(&scenario.config.env, n);
-            let mut learner = backend::new_learner(n, obs_dim, cfg.ddpg, 0)?;
+            let env = &scenario.config.env;
+            let obs_dim = fireswarm_sim::env::observation_dim(env, n);
             // The learners the run evaluated: those `train.select` kept, else the last.
             let file = if !opts.last && dir.join(files::SELECTED).is_file() {
                 files::SELECTED
@@ -404,7 +409,24 @@ impl SavedRun {
             };
             let path = dir.join(file);
             let state = checkpoint::load(&path).map_err(bad)?;
-            learner.load_state(&state).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+            let at = |e: &dyn std::fmt::Display| bad(format!("{}: {e}", path.display()));
+            let trained = match cfg.ddpg.sharing {
+                Sharing::All => n,
+                Sharing::None => assign::trained_agents(&state).map_err(|e| at(&e))?,
+            };
+            if trained != n && fireswarm_sim::env::observation_depends_on_n(env) {
+                return Err(bad(format!(
+                    "{}: fleet.n_uavs = {n}: the learners were trained with {trained} UAVs: each \
+                     observation holds the distance to every other UAV (env.neighbour_obs = \"all\"), \
+                     so they fly the fleet size they were trained with; train with \
+                     env.neighbour_obs = \"ring\" to fly other sizes",
+                    dir.display()
+                )));
+            }
+            let mut learner = backend::new_learner(trained, obs_dim, cfg.ddpg, 0)?;
+            learner.load_state(&state).map_err(|e| at(&e))?;
+            let learner =
+                assign::for_fleet(&learner, n, scenario.config.eval.assign, obs_dim, cfg.ddpg)?.unwrap_or(learner);
             (Some(learner), Some(file.to_string()))
         } else {
             (None, None)

@@ -25,6 +25,7 @@
 //! The learner backend is chosen in [`backend`] alone. Bad input is an [`InputError`]
 //! (the command line's exit code 2), naming the file or flag, the key and the reason.
 
+pub mod assign;
 pub mod backend;
 pub mod comparison;
 pub mod config;

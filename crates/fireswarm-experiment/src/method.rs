@@ -16,11 +16,13 @@ pub enum Method {
     Weighted,
     /// `vdn`.
     Vdn,
+    /// `shared`.
+    Shared,
 }
 
 /// Every method with its name (files, the command line, Python) and its one-line summary
 /// (`--help`), in the order tables list them: the one place the list is written.
-const METHODS: [(Method, &str, &str); 5] = [
+const METHODS: [(Method, &str, &str); 6] = [
     (
         Method::Geometric,
         "geometric",
@@ -37,6 +39,11 @@ const METHODS: [(Method, &str, &str); 5] = [
         Method::Vdn,
         "vdn",
         "Value decomposition: per-UAV critics summed into a team critic, decentralised actors",
+    ),
+    (
+        Method::Shared,
+        "shared",
+        "Parameter sharing: one actor and one critic trained on every UAV's transitions",
     ),
 ];
 
@@ -69,6 +76,13 @@ impl Method {
     /// Whether it trains (every method but the geometric controller).
     pub fn learns(self) -> bool {
         self != Method::Geometric
+    }
+
+    /// Whether each UAV can learn on its own, in its own process (a federated client): not
+    /// the geometric controller, and not the methods whose UAVs learn through one thing
+    /// (VDN's summed critic, the shared networks).
+    pub fn learns_apart(self) -> bool {
+        !matches!(self, Method::Geometric | Method::Vdn | Method::Shared)
     }
 }
 

@@ -211,13 +211,43 @@ fn eval_set_flies_another_fire_and_refuses_what_would_change_the_learners() {
     assert_ne!(other.episodes, outcome.summary.episodes);
     assert_eq!(other.set.len(), 2, "eval.json names what it changed");
     for (key, why) in [
-        ("fleet.n_uavs=5", "learners' shapes"),
+        ("fleet.n_uavs=5", "trained with 3 UAVs"),
         ("env.extra_obs=[]", "learners' shapes"),
+        ("env.neighbour_obs=\"ring\"", "learners' shapes"),
         ("ddpg.tau=0.1", "learner setting"),
         ("uav.v_max_mps=30.0", "copy the run folder"),
     ] {
         let e = eval(&[key]).unwrap_err().to_string();
         assert!(e.contains(key.split('=').next().unwrap()) && e.contains(why), "{key}: {e}");
+    }
+}
+
+#[test]
+fn learners_that_observe_their_ring_neighbours_fly_any_fleet_size() {
+    let root = tempfile::tempdir().unwrap();
+    let eval = |dir: &std::path::Path, set: &[&str]| {
+        let opts = EvalOptions { set: set.iter().map(|s| s.to_string()).collect(), ..EvalOptions::default() };
+        fireswarm_experiment::experiment::reevaluate(dir, &opts, true).unwrap()
+    };
+    for method in [Method::Ddpg, Method::Shared] {
+        let mut request = RunRequest { method, ..tiny(6) };
+        request.set.push("env.neighbour_obs=\"ring\"".into());
+        let out = root.path().join(method.name());
+        let outcome = Experiment::load(&request).unwrap().run(&out, false, true).unwrap();
+        // Its own fleet: the run's evaluation; each UAV its own learner whatever the rule.
+        assert_eq!(eval(&out, &[]).episodes, outcome.summary.episodes);
+        for m in [1, 2, 5] {
+            let r = eval(&out, &[&format!("fleet.n_uavs={m}")]);
+            assert_eq!(r.episodes[0].returns.len(), m, "{method}: {m} UAVs flown");
+            assert!(r.eval.tracking_error_m.is_finite());
+        }
+        let cyclic = eval(&out, &["fleet.n_uavs=5"]);
+        let mean = eval(&out, &["fleet.n_uavs=5", "eval.assign=\"mean\""]);
+        if method == Method::Shared {
+            assert_eq!(mean.episodes, cyclic.episodes, "one shared network: the mean is itself");
+        } else {
+            assert_ne!(mean.episodes, cyclic.episodes, "the mean of three networks is another one");
+        }
     }
 }
 

@@ -12,7 +12,7 @@ use fireswarm_experiment::{config::FORMAT, files, Experiment, Method, RunRequest
 use sha2::{Digest, Sha256};
 
 /// `(method, summary.json, trajectories.csv, metrics.csv)`.
-const PINNED: [(Method, &str, &str, &str); 5] = [
+const PINNED: [(Method, &str, &str, &str); 6] = [
     (
         Method::Geometric,
         "c2b840fcf5fc23b82e2073c666a4a7d5be5e525f73b69144b470ebd681811d20",
@@ -42,6 +42,12 @@ const PINNED: [(Method, &str, &str, &str); 5] = [
         "ae075d1d47a699d0dddc7ba46e35900de3ea3d6189816e7dbab7b2c05ce2489b",
         "9ef8d2eb8103b8d15178d90ff47a77cc13088e5cf3217afabea71e051f243f0e",
         "15e687d8994135c38c9092cb7efdc3158880d87d197c2885ed063a05dbeb04b4",
+    ),
+    (
+        Method::Shared,
+        "a0a274281fa4bf8d0305bc5250f25af4cad721a6f7f67356e94abdfa11ab95e2",
+        "d57fc92011d01f0c6a660aa74ce81f39e0b81c66e35f160a80dfb378cb511d59",
+        "eca7166f86fc353868b0a1ad0c6565fbd9b63ba1607056e9823e9711d4a9867c",
     ),
 ];
 

@@ -67,6 +67,19 @@ pub enum Mixer {
     Vdn,
 }
 
+/// Which agents share one actor and one critic (parameter sharing: Terry et al. 2020;
+/// Christianos et al. 2021 for sharing within groups).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Sharing {
+    /// Each agent has its own networks.
+    None,
+    /// One actor and one critic for every agent, trained on all of their transitions: each
+    /// update's minibatch is every agent's `batch` samples pooled, `N x batch` rows (the same
+    /// samples per step as N learners apart, so the two compare at equal gradient work).
+    All,
+}
+
 /// DDPG hyper-parameters. Paper values (§4): gamma 0.99, tau 0.01, learning rates 3e-4,
 /// replay 1e5, batch 64; the rest are ours (docs/training.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -126,6 +139,8 @@ pub struct DdpgConfig {
     /// Default `false`: each agent draws its own (the paper
     /// does not say; issue 8's tables were run so).
     pub shared_init: bool,
+    /// Parameter sharing: `none` (default) or `all` (`--method shared` sets `all`).
+    pub sharing: Sharing,
 }
 
 impl Default for DdpgConfig {
@@ -147,6 +162,7 @@ impl Default for DdpgConfig {
             noise: NoiseConfig::default(),
             mixer: Mixer::None,
             shared_init: false,
+            sharing: Sharing::None,
         }
     }
 }
@@ -192,6 +208,9 @@ impl DdpgConfig {
             if v == 0 {
                 return Err(bad(k, "must be >= 1".into()));
             }
+        }
+        if self.sharing == Sharing::All && self.mixer == Mixer::Vdn {
+            return Err(bad("sharing", "`all` with mixer `vdn`: one shared critic has no agents to sum".into()));
         }
         if self.batch > self.buffer {
             return Err(bad("batch", format!("must not exceed buffer = {}", self.buffer)));

@@ -8,7 +8,7 @@
 //! of an update (docs/performance.md).
 
 use crate::{
-    config::{DdpgConfig, Mixer},
+    config::{DdpgConfig, Mixer, Sharing},
     error::LearnError,
     host_mlp::{self, Scratch, Trace},
     learner::{Batch, DdpgLearner, Losses, NamedTensor},
@@ -17,10 +17,14 @@ use crate::{
     spec::ActionSpec,
 };
 
-/// N DDPG agents with stacked parameters, on host buffers.
+/// N DDPG agents with stacked parameters, on host buffers; under `ddpg.sharing = "all"` one
+/// actor and one critic that every agent's rows go through (the agents' rows of a step, or of a
+/// minibatch, are one matrix: `[1, N x rows, dim]` is `[N, rows, dim]` flattened).
 #[derive(Debug)]
 pub struct GemmDdpg {
     n: usize,
+    /// Networks stored: `n`, or 1 when every agent shares them.
+    groups: usize,
     obs_dim: usize,
     spec: ActionSpec,
     cfg: DdpgConfig,
@@ -78,16 +82,40 @@ impl GemmDdpg {
         cfg: DdpgConfig,
         seed: u64,
     ) -> Result<Self, LearnError> {
-        let nets = nets::init_groups(n, obs_dim, &spec, &cfg, seed)?;
+        if cfg.sharing == Sharing::All && cfg.mixer == Mixer::Vdn {
+            return Err(LearnError::Config {
+                key: "sharing".into(),
+                reason: "`all` with mixer `vdn`: one shared critic has no agents to sum".into(),
+            });
+        }
+        let groups = match cfg.sharing {
+            Sharing::None => n,
+            Sharing::All => 1,
+        };
+        let nets = nets::init_groups(groups, obs_dim, &spec, &cfg, seed)?;
         let (actor_dims, critic_dims) =
             (host_mlp::dims(nets.actor.shapes()), host_mlp::dims(nets.critic.shapes()));
         let squash = Squashes::new(&spec);
-        Ok(Self { n, obs_dim, spec, cfg, nets, actor_dims, critic_dims, squash, work: Work::default() })
+        Ok(Self { n, groups, obs_dim, spec, cfg, nets, actor_dims, critic_dims, squash, work: Work::default() })
+    }
+
+    /// The networks' rows for `b` rows per agent: `b`, or `n * b` through shared networks.
+    fn rows(&self, b: usize) -> usize {
+        b * (self.n / self.groups)
+    }
+
+    /// Per-agent values from one per network: each shared value repeated for every agent.
+    fn per_agent(&self, v: Vec<f32>) -> Vec<f32> {
+        if self.groups == self.n {
+            v
+        } else {
+            v.repeat(self.n / self.groups)
+        }
     }
 
     /// The actor (`params`, online or target) on `obs`, `b` rows per agent, into `pass`.
     fn actor_forward(&self, params: &[Vec<f32>], obs: &[f32], b: usize, pass: &mut ActorPass) {
-        host_mlp::forward(params, &self.actor_dims, self.n, b, obs, &mut pass.trace);
+        host_mlp::forward(params, &self.actor_dims, self.groups, self.rows(b), obs, &mut pass.trace);
         let s = &self.squash;
         let a = self.spec.dim();
         pass.tanh.resize(pass.trace.out.len(), 0.0);
@@ -105,9 +133,9 @@ impl GemmDdpg {
     /// `work.critic_grads` and the errors `Q - y` into `work.error` (see
     /// `CandleDdpg::critic_gradients`, whose operations these are, in its order).
     fn critic_gradients(&self, batch: &Batch, work: &mut Work) {
-        let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
+        let (n, b, o, a) = (self.groups, self.rows(batch.size), self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.target_actor);
-        self.actor_forward(&self.nets.actor.target, &batch.next_obs, b, &mut pass);
+        self.actor_forward(&self.nets.actor.target, &batch.next_obs, batch.size, &mut pass);
         cat_columns(&batch.next_obs, o, &pass.actions, a, &mut work.next_input);
         work.target_actor = pass;
         host_mlp::forward(
@@ -160,9 +188,9 @@ impl GemmDdpg {
     /// The actor step's gradients of `sum over agents of mean(-Q(s, mu(s)) + preact_l2 |z|^2)`
     /// into `work.actor_grads`, with `Q(s, mu(s))` in `work.critic_of_actor.out`.
     fn actor_gradients(&self, batch: &Batch, work: &mut Work) {
-        let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
+        let (n, b, o, a) = (self.groups, self.rows(batch.size), self.obs_dim, self.spec.dim());
         let mut pass = std::mem::take(&mut work.actor);
-        self.actor_forward(&self.nets.actor.theta, &batch.obs, b, &mut pass);
+        self.actor_forward(&self.nets.actor.theta, &batch.obs, batch.size, &mut pass);
         cat_columns(&batch.obs, o, &pass.actions, a, &mut work.input);
         host_mlp::forward(
             &self.nets.critic.theta,
@@ -240,24 +268,25 @@ impl DdpgLearner for GemmDdpg {
         let mut input = Vec::new();
         cat_columns(obs, o, actions, a, &mut input);
         let mut trace = Trace::default();
-        host_mlp::forward(&self.nets.critic.theta, &self.critic_dims, self.n, 1, &input, &mut trace);
+        host_mlp::forward(&self.nets.critic.theta, &self.critic_dims, self.groups, self.rows(1), &input, &mut trace);
         out.copy_from_slice(&trace.out);
         Ok(())
     }
 
     fn update(&mut self, batch: &Batch) -> Result<Losses, LearnError> {
-        let (n, b, o, a) = (self.n, batch.size, self.obs_dim, self.spec.dim());
+        let (n, o, a) = (self.n, self.obs_dim, self.spec.dim());
         nets::check_batch(batch, n, o, a)?;
+        let b = self.rows(batch.size);
         let mut work = std::mem::take(&mut self.work);
         work.ones.resize(b, 1.0);
 
         self.critic_gradients(batch, &mut work);
         self.nets.critic.adam_step(&work.critic_grads);
-        let critic_loss = per_agent_mean(&work.error, b, |e| e * e);
+        let critic_loss = self.per_agent(per_agent_mean(&work.error, b, |e| e * e));
         // The actor learns through the critic just updated.
         self.actor_gradients(batch, &mut work);
         self.nets.actor.adam_step(&work.actor_grads);
-        let actor_loss = per_agent_mean(&work.critic_of_actor.out, b, |q| -q);
+        let actor_loss = self.per_agent(per_agent_mean(&work.critic_of_actor.out, b, |q| -q));
 
         self.nets.actor.soft_update(self.cfg.tau);
         self.nets.critic.soft_update(self.cfg.tau);

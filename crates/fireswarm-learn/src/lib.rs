@@ -32,7 +32,7 @@ pub mod trainer;
 
 pub use candle_ddpg::CandleDdpg;
 pub use client::ClientTrainer;
-pub use config::{DdpgConfig, Mixer, NoiseConfig, OnTerminal};
+pub use config::{DdpgConfig, Mixer, NoiseConfig, OnTerminal, Sharing};
 pub use env::{MultiAgentEnv, Transition};
 pub use error::LearnError;
 pub use federation::{FederationConfig, Rule, Scope};

@@ -3,7 +3,7 @@
 
 use fireswarm_learn::{
     candle_ddpg::agent_slice, pendulum::Pendulum, ActionSpec, Batch, CandleDdpg, DdpgConfig, DdpgLearner,
-    GemmDdpg, NamedTensor, NoiseConfig, OnTerminal, Trainer,
+    GemmDdpg, NamedTensor, NoiseConfig, OnTerminal, Sharing, Trainer,
 };
 use rand::{RngExt, SeedableRng};
 
@@ -322,4 +322,39 @@ fn shared_init_starts_every_agent_from_one_draw() {
     };
     assert!(alike(&agents(true)), "shared: every agent has agent 0's parameters");
     assert!(!agents(false).iter().any(|t| alike(std::slice::from_ref(t))), "apart: no tensor is shared");
+}
+
+#[test]
+fn a_shared_learner_is_one_agent_learning_from_every_agents_rows() {
+    let n = 3;
+    let spec = ActionSpec::example();
+    let shared_cfg = DdpgConfig { sharing: Sharing::All, ..cfg() };
+    let mut shared = GemmDdpg::new(n, OBS, spec.clone(), shared_cfg, 5).unwrap();
+    // One agent drawn from the same seed: the shared networks, and the rows of all three
+    // agents' minibatches pooled into one of 3 x 8.
+    let mut one = GemmDdpg::new(1, OBS, spec.clone(), cfg(), 5).unwrap();
+    assert_eq!(shared.state().unwrap(), one.state().unwrap());
+    for step in 0..4 {
+        let batch = random_batch(n, 8, step);
+        let pooled = Batch { size: n * 8, ..batch.clone() };
+        let losses = shared.update(&batch).unwrap();
+        let own = one.update(&pooled).unwrap();
+        assert_eq!(losses.critic, vec![own.critic[0]; n]);
+        assert_eq!(losses.actor, vec![own.actor[0]; n]);
+    }
+    assert_eq!(shared.state().unwrap(), one.state().unwrap());
+    // Acting: every agent's observation through the one actor.
+    let obs = random_batch(n, 1, 9).obs;
+    let a = spec.dim();
+    let mut together = vec![0.0; n * a];
+    shared.act(&obs, &mut together).unwrap();
+    for i in 0..n {
+        let mut alone = vec![0.0; a];
+        one.act(&obs[i * OBS..(i + 1) * OBS], &mut alone).unwrap();
+        assert_eq!(together[i * a..(i + 1) * a], alone[..]);
+    }
+    // The parameters are one network's, whatever the fleet.
+    assert!(shared.parameters().iter().all(|t| t.shape[0] == 1));
+    let vdn = DdpgConfig { mixer: fireswarm_learn::Mixer::Vdn, ..shared_cfg };
+    assert!(GemmDdpg::new(n, OBS, spec, vdn, 5).unwrap_err().to_string().contains("sharing"));
 }

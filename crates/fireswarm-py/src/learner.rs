@@ -71,7 +71,7 @@ impl UavLearner {
     ) -> PyResult<Self> {
         let method: Method =
             method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
-        if !method.learns() || method == Method::Vdn {
+        if !method.learns_apart() {
             return Err(PyValueError::new_err(format!(
                 "method: `{}` has no per-UAV learner (ddpg, fedavg or weighted)",
                 method.name()

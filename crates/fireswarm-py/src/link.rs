@@ -48,7 +48,7 @@ impl WorldServer {
     ) -> PyResult<Self> {
         let method: Method =
             method.parse().map_err(|e: String| PyValueError::new_err(format!("method: {e}")))?;
-        if !method.learns() || method == Method::Vdn {
+        if !method.learns_apart() {
             return Err(PyValueError::new_err(format!(
                 "method: `{}`: the world serves UAVs that learn on their own (ddpg, fedavg, weighted)",
                 method.name()

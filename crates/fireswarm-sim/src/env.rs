@@ -29,8 +29,8 @@ use crate::{
     error::SimError,
     fires::Fires,
     scenario::{
-        ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, ObsFeature, RewardConfig,
-        Scenario, SpacingRule,
+        ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, NeighbourObs, ObsFeature,
+        RewardConfig, Scenario, SpacingRule,
     },
     seeds,
     shield::{shield_push_with, velocity},
@@ -101,21 +101,47 @@ pub fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
         .map(|(_, j)| j)
 }
 
-/// Length of one agent's observation for `n` agents: `x, y, v, Phi_x, Phi_y`, the `n - 1`
-/// distances, and the opt-in extras.
+/// The other UAVs an observation describes (`env.neighbour_obs`), in order: every other one
+/// `i+1, ..., i-1`, or the ring neighbours `i-1, i+1` (both `i` itself for one UAV, each
+/// other's twice for two: the size stays two).
+fn observed(rule: NeighbourObs, i: usize, n: usize) -> impl Iterator<Item = usize> {
+    let (all, ring) = match rule {
+        NeighbourObs::All => (1..n, 0..0),
+        NeighbourObs::Ring => (0..0, 0..2),
+    };
+    all.map(move |m| (i + m) % n).chain(ring.map(move |k| if k == 0 { (i + n - 1) % n } else { (i + 1) % n }))
+}
+
+/// How many other UAVs an observation describes for `n` agents (`env.neighbour_obs`).
+pub fn observed_count(env: &EnvConfig, n: usize) -> usize {
+    match env.neighbour_obs {
+        NeighbourObs::All => n - 1,
+        NeighbourObs::Ring => 2,
+    }
+}
+
+/// Length of one agent's observation for `n` agents: `x, y, v, Phi_x, Phi_y`, the distances
+/// to the observed UAVs (`n - 1`, or 2 under `neighbour_obs = "ring"`), and the opt-in extras.
 pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
+    let k = observed_count(env, n);
     let extra: usize = env
         .extra_obs
         .iter()
         .map(|f| match f {
             ObsFeature::Phi => 1,
             ObsFeature::Heading => 2,
-            ObsFeature::Bearings => 2 * (n - 1),
+            ObsFeature::Bearings => 2 * k,
             ObsFeature::Gaps => 2,
             ObsFeature::FrontHeading => 2,
         })
         .sum();
-    5 + (n - 1) + extra
+    5 + k + extra
+}
+
+/// Whether the observation's length depends on the fleet size (so that learners trained with
+/// one fleet cannot fly another).
+pub fn observation_depends_on_n(env: &EnvConfig) -> bool {
+    env.neighbour_obs == NeighbourObs::All
 }
 
 /// The range of each observation component for `n` agents, in [`observation_dim`] order:
@@ -125,13 +151,14 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
 pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f32, f32)> {
     let free = (f32::NEG_INFINITY, f32::INFINITY);
     let unit = (-1.0, 1.0);
+    let k = observed_count(env, n);
     let mut b = vec![free, free, ((uav.v_min_mps / uav.v_max_mps) as f32, 1.0), free, free];
-    b.extend(std::iter::repeat_n((0.0, f32::INFINITY), n - 1));
+    b.extend(std::iter::repeat_n((0.0, f32::INFINITY), k));
     for f in &env.extra_obs {
         match f {
             ObsFeature::Phi => b.push(free),
             ObsFeature::Heading | ObsFeature::FrontHeading => b.extend([unit, unit]),
-            ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * (n - 1))),
+            ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * k)),
             ObsFeature::Gaps => b.extend([free, free]),
         }
     }
@@ -390,7 +417,8 @@ impl FireSwarmEnv {
     }
 
     /// Length of one agent's observation: `x, y, v, Phi_x, Phi_y` and `d_ij / d_des` for the
-    /// other agents in cyclic order `i+1, i+2, ..., i-1`, then any extra features.
+    /// observed agents (cyclic order `i+1, i+2, ..., i-1`, or the ring neighbours `i-1, i+1`),
+    /// then any extra features.
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
     }
@@ -737,8 +765,9 @@ impl FireSwarmEnv {
             o[3] = s.grad.0 as f32;
             o[4] = s.grad.1 as f32;
             let mut k = 5;
-            for m in 1..n {
-                o[k] = (self.distances[i * n + (i + m) % n] * inv_d) as f32;
+            let rule = self.env.neighbour_obs;
+            for j in observed(rule, i, n) {
+                o[k] = (self.distances[i * n + j] * inv_d) as f32;
                 k += 1;
             }
             for feature in &self.env.extra_obs {
@@ -767,8 +796,8 @@ impl FireSwarmEnv {
                         }
                     }
                     ObsFeature::Bearings => {
-                        for m in 1..n {
-                            let v = self.uavs[(i + m) % n];
+                        for j in observed(rule, i, n) {
+                            let v = self.uavs[j];
                             let b = (v.y_m - u.y_m).atan2(v.x_m - u.x_m) - u.heading_rad;
                             o[k] = b.cos() as f32;
                             o[k + 1] = b.sin() as f32;
@@ -834,5 +863,39 @@ mod tests {
                 break;
             }
         }
+    }
+
+    #[test]
+    fn ring_observations_have_one_size_at_every_fleet_size() {
+        let mut dims = Vec::new();
+        for n in [1, 2, 3, 5, 10] {
+            let set = [
+                format!("fleet.n_uavs={n}"),
+                "env.neighbour_obs='ring'".into(),
+                "env.extra_obs=['phi','gaps','bearings']".into(),
+                "fire.nx=100".into(),
+                "fire.ny=100".into(),
+                "fire.cell_m=40.0".into(),
+            ];
+            let scenario = Scenario::load("paper-5uav", &set).unwrap();
+            let fire = Arc::new(scenario.fire_history(&mut |_| {}));
+            let mut env = FireSwarmEnv::new(&scenario, fire);
+            let d = env.obs_dim();
+            dims.push(d);
+            let obs = env.reset(1).to_vec();
+            let inv = 1.0 / env.d_des_m();
+            for i in 0..n {
+                // The distances to i-1 and i+1, in that order (to itself for one UAV).
+                let want = [(i + n - 1) % n, (i + 1) % n].map(|j| (env.distance(i, j) * inv) as f32);
+                assert_eq!(obs[i * d + 5..i * d + 7], want, "n = {n}, agent {i}");
+            }
+            if n == 5 {
+                let paper: Vec<String> = set.iter().filter(|s| !s.starts_with("env.neighbour_obs")).cloned().collect();
+                let all = Scenario::load("paper-5uav", &paper).unwrap();
+                // The paper's: distances and bearings to every other UAV.
+                assert_eq!(observation_dim(&all.config.env, n), 5 + 4 + 1 + 2 + 8);
+            }
+        }
+        assert!(dims.iter().all(|&d| d == 5 + 2 + 1 + 2 + 4), "{dims:?}");
     }
 }

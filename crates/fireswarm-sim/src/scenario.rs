@@ -107,6 +107,18 @@ pub enum ObsFeature {
     Gaps,
 }
 
+/// Which other UAVs an observation's distances (and `bearings`) describe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum NeighbourObs {
+    /// Every other UAV, in cyclic order `i+1, ..., i-1` (the paper's `d_ij`): `N - 1` values,
+    /// so a learner is tied to the fleet size it trained with.
+    All,
+    /// The ring neighbours `i-1` and `i+1` only (the reward's `N_i`): two values at any fleet
+    /// size, so a learner trained with N UAVs flies M (`fireswarm eval --set fleet.n_uavs=M`).
+    Ring,
+}
+
 /// The frame of the heading correction `(a0, a1)` of the action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
@@ -196,6 +208,9 @@ pub struct EnvConfig {
     pub avoid_floor_m: f64,
     /// Extra observation features. Default none.
     pub extra_obs: Vec<ObsFeature>,
+    /// Which other UAVs the observation's distances and `bearings` describe: `"all"`
+    /// (default, the paper's) or `"ring"` (the two ring neighbours: a size independent of N).
+    pub neighbour_obs: NeighbourObs,
 }
 
 impl Default for EnvConfig {
@@ -215,6 +230,7 @@ impl Default for EnvConfig {
             avoid_horizon_s: 0.0,
             avoid_floor_m: 15.0,
             extra_obs: Vec::new(),
+            neighbour_obs: NeighbourObs::All,
         }
     }
 }
@@ -260,6 +276,20 @@ impl Default for RewardConfig {
     }
 }
 
+/// How the M UAVs of an evaluation get networks from a run's learners (trained with N UAVs;
+/// M may differ when the observation does not depend on the fleet size, `env.neighbour_obs =
+/// "ring"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Assign {
+    /// UAV `k` flies learner `k mod N` (at M = N every UAV its own).
+    Cyclic,
+    /// Every UAV flies the mean of the learners' parameters: the global model of federated
+    /// learners whose every tensor is averaged (`federation.scope = "all"`); for learners that
+    /// share only some heads, or none, the mean of networks trained apart, which need not fly.
+    Mean,
+}
+
 /// Evaluation episodes and their metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -274,11 +304,14 @@ pub struct EvalConfig {
     /// A front point counts as covered when a UAV is this close, metres. Default 100.
     #[schemars(range(min = 0))]
     pub coverage_radius_m: f64,
+    /// How the evaluated UAVs get networks from the run's learners: `"cyclic"` (default) or
+    /// `"mean"` (`Assign`). A shared learner (`--method shared`) is one network for all.
+    pub assign: Assign,
 }
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self { episodes: 5, window_fraction: 0.1, coverage_radius_m: 100.0 }
+        Self { episodes: 5, window_fraction: 0.1, coverage_radius_m: 100.0, assign: Assign::Cyclic }
     }
 }
 

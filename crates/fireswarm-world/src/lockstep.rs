@@ -191,7 +191,7 @@ impl Lockstep {
     /// `cfg.method` (the rewards `fireswarm run` trains on); writes `world.jsonl` to `log`
     /// if given, one line per episode.
     pub fn new(cfg: &WorldConfig, log: Option<&Path>) -> anyhow::Result<Arc<Self>> {
-        if !cfg.method.learns() || cfg.method == Method::Vdn {
+        if !cfg.method.learns_apart() {
             anyhow::bail!(
                 "method {}: the world serves UAVs that learn on their own (ddpg, fedavg, weighted)",
                 cfg.method
