@@ -11,7 +11,7 @@ use fireswarm_fire::export::spread_fronts_geojson;
 use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal, Sharing};
 use fireswarm_sim::{
     fires::PoolCost,
-    scenario::{CollisionRule, DesiredSpacing, ShieldRule, SpacingRule},
+    scenario::{CollisionRule, DesiredSpacing, NeighbourObs, ShieldRule, Source, SpacingRule},
     FireSwarmEnv, Scenario,
 };
 
@@ -365,11 +365,17 @@ struct SavedRun {
     seed: u64,
     learner: Option<Learner>,
     learners: Option<String>,
+    /// The fleet size the run's learners were trained with (its own for the geometric
+    /// controller and a shared learner).
+    trained_uavs: usize,
 }
 
 impl SavedRun {
-    /// Reads `dir` as `opts` says; everything is checked before any fire is computed.
-    fn read(dir: &Path, opts: &EvalOptions) -> anyhow::Result<Self> {
+    /// Reads `dir` as `opts` says; everything is checked before any fire is computed. For a
+    /// suite (`on_suite`), whose fires and starts replace the run's, its `[draw]` is left out:
+    /// its ranges' checks against the fleet would otherwise refuse a fleet that no drawn fire
+    /// will carry.
+    fn read(dir: &Path, opts: &EvalOptions, on_suite: bool) -> anyhow::Result<Self> {
         let config = dir.join(files::CONFIG);
         if !config.is_file() || !dir.join(files::SUMMARY).is_file() {
             return Err(bad(format!(
@@ -382,7 +388,13 @@ impl SavedRun {
         for o in &opts.set {
             check_eval_override(o).map_err(bad)?;
         }
-        let run = RunConfig::load(&config.display().to_string(), &opts.set)?;
+        let mut source = Source::find(&config.display().to_string()).map_err(bad)?;
+        if on_suite {
+            let mut table: toml::Table = source.text.parse().map_err(bad)?;
+            table.remove("draw");
+            source.text = toml::to_string(&table)?;
+        }
+        let run = RunConfig::from_source(&source, &opts.set)?;
         let mut scenario = run.scenario.clone();
         if let Some(k) = opts.episodes {
             if k == 0 {
@@ -398,6 +410,7 @@ impl SavedRun {
                 summary.method.name()
             )));
         }
+        let mut trained_uavs = summary.n_uavs;
         let (learner, learners) = if let Some(cfg) = run.learn(summary.method)? {
             let env = &scenario.config.env;
             let obs_dim = fireswarm_sim::env::observation_dim(env, n);
@@ -423,6 +436,9 @@ impl SavedRun {
                     dir.display()
                 )));
             }
+            if cfg.ddpg.sharing == Sharing::None {
+                trained_uavs = trained;
+            }
             let mut learner = backend::new_learner(trained, obs_dim, cfg.ddpg, 0)?;
             learner.load_state(&state).map_err(|e| at(&e))?;
             let learner =
@@ -437,6 +453,7 @@ impl SavedRun {
             seed: opts.seed.unwrap_or(summary.seed),
             learner,
             learners,
+            trained_uavs,
         })
     }
 }
@@ -446,7 +463,7 @@ impl SavedRun {
 /// (seed, episodes, the fire and fleet start of `--set`), and writes `eval.json` next to its
 /// summary. Everything is checked before the fire is computed.
 pub fn reevaluate(dir: &Path, opts: &EvalOptions, quiet: bool) -> anyhow::Result<EvalRecord> {
-    let run = SavedRun::read(dir, opts)?;
+    let run = SavedRun::read(dir, opts, false)?;
     let (scenario, seed) = (&run.scenario, run.seed);
     let fires = RunFires::new(scenario, seed, quiet);
     let mut env = FireSwarmEnv::on(scenario, fires.evaluation(), scenario.config.reward);
@@ -467,20 +484,23 @@ pub fn reevaluate(dir: &Path, opts: &EvalOptions, quiet: bool) -> anyhow::Result
 /// Flies run folder `dir`'s learners (as [`reevaluate`] reads them) and the geometric
 /// controller on every fire of `suite`, and writes `eval-NAME.json` next to its summary and
 /// the page of every fire's first episode, `eval-NAME/compare_trajectories.png` (each fire's
-/// files in `eval-NAME/FIRE/`).
+/// files in `eval-NAME/FIRE/`); on a fleet of another size M than the run's, the name is
+/// `NAME-Muav` (so that the sizes' results stand side by side).
 pub fn evaluate_suite(
     dir: &Path,
     suite: &Suite,
     opts: &EvalOptions,
     quiet: bool,
 ) -> anyhow::Result<SuiteRecord> {
-    let run = SavedRun::read(dir, opts)?;
-    let name = &suite.file.name;
+    let run = SavedRun::read(dir, opts, true)?;
+    let m = run.scenario.config.fleet.n_uavs;
+    let name =
+        &if m == run.trained_uavs { suite.file.name.clone() } else { format!("{}-{m}uav", suite.file.name) };
     // The page's files are made in a staging folder and put in place whole.
     let staging = dir.join(format!(".eval-{name}.partial"));
     let _ = std::fs::remove_dir_all(&staging);
     std::fs::create_dir_all(&staging)?;
-    let record = crate::suite::fly_suite(
+    let mut record = crate::suite::fly_suite(
         suite,
         &run.scenario,
         run.seed,
@@ -504,7 +524,8 @@ pub fn evaluate_suite(
     let pictures = dir.join(format!("eval-{name}"));
     let _ = std::fs::remove_dir_all(&pictures);
     std::fs::rename(&staging, &pictures)?;
-    write_atomic(&dir.join(format!("eval-{name}.json")), serde_json::to_string_pretty(&record)?.as_bytes())?;
+    record.file = format!("eval-{name}.json");
+    write_atomic(&dir.join(&record.file), serde_json::to_string_pretty(&record)?.as_bytes())?;
     Ok(record)
 }
 
@@ -518,6 +539,9 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
         // As the scenario file spells them.
         let names: Vec<String> = c.env.extra_obs.iter().map(crate::config::toml_name).collect();
         out.push(format!("extra observations: {}", names.join(", ")));
+    }
+    if c.env.neighbour_obs == NeighbourObs::Ring {
+        out.push("observations of the two ring neighbours only (i-1, i+1), not of every other UAV".into());
     }
     if c.env.shield_m > 0.0 {
         let firm = if c.env.shield_rule == ShieldRule::Firm {

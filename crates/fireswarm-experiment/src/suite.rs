@@ -227,6 +227,10 @@ pub struct SuiteRecord {
     pub seed: u64,
     /// The learners flown (none for a geometric run).
     pub learners: Option<String>,
+    /// The fleet flown (that of the run, or of `--set fleet.n_uavs`).
+    pub n_uavs: usize,
+    /// The file it is written to, next to the run's summary.
+    pub file: String,
     /// Per fire.
     pub fires: Vec<FireResult>,
     /// Over fires.
@@ -308,6 +312,8 @@ pub fn fly_suite(
         method,
         seed,
         learners,
+        n_uavs: n,
+        file: format!("eval-{}.json", suite.file.name),
         fires,
         pooled,
     })

@@ -196,9 +196,9 @@ pub struct EvalArgs {
     /// those the run kept (`train.select`).
     #[arg(long)]
     pub last: bool,
-    /// Fly another fire or start: `KEY=VALUE` of `fire.*`, `draw.*`, `fleet.*` (not
-    /// `n_uavs`), `env.start_s`, `env.duration_s`, `eval.*` (repeatable; other keys are
-    /// refused, naming why).
+    /// Fly another fire, start or fleet: `KEY=VALUE` of `fire.*`, `draw.*`, `fleet.*`
+    /// (`n_uavs` where the learners observe their ring neighbours only), `env.start_s`,
+    /// `env.duration_s`, `eval.*` (repeatable; other keys are refused, naming why).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Fly the learners and the geometric controller on every fire of this suite (a file, or

@@ -45,7 +45,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             record.fires.len(),
             p.near_misses
         );
-        println!("wrote {}", args.dir.join(format!("eval-{}.json", record.suite)).display());
+        println!("wrote {}", args.dir.join(&record.file).display());
         return Ok(());
     }
     let record = fireswarm_experiment::experiment::reevaluate(&args.dir, &options, args.quiet)?;
