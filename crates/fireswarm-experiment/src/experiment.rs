@@ -346,7 +346,7 @@ pub fn check_eval_override(assignment: &str) -> Result<(), String> {
             "is a learner setting: eval flies the learners the run trained, as they are"
         }
         (_, "env.start_s" | "env.duration_s")
-        | ("fire" | "draw" | "fleet" | "eval" | "geometric" | "name", _) => return Ok(()),
+        | ("fire" | "draw" | "fleet" | "roster" | "eval" | "geometric" | "name", _) => return Ok(()),
         _ => {
             "changes the world the learners were trained for (their UAVs, actions, observations \
              or reward); eval takes the fire, the fleet's start and the evaluation (fire.*, \

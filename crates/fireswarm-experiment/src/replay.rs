@@ -7,7 +7,11 @@
 
 use std::path::{Path, PathBuf};
 
-use fireswarm_sim::{rollout::TrajectoryRow, Scenario};
+use fireswarm_sim::{
+    rollout::TrajectoryRow,
+    roster::{in_flight, Ring},
+    Scenario,
+};
 
 use fireswarm_viz::{
     animation::{self, GifOptions},
@@ -116,26 +120,37 @@ impl RunEpisode {
             terms: Default::default(),
             d_des: Vec::with_capacity(steps),
             events: Vec::new(),
+            next: Vec::with_capacity(steps * n),
             colours: (0..n).map(colour_hex).collect(),
         };
         let mut close = vec![false; n * n];
+        // Who flies after each step (`[[roster]]`), as the environment had it.
+        let mut active = Vec::new();
+        let mut before = Vec::new();
+        in_flight(&c.roster, n, 0.0, &mut before);
         for s in 0..steps {
+            in_flight(&c.roster, n, (s + 1) as f64 * c.env.dt_s, &mut active);
+            let ring = Ring::of(&active);
+            for i in (0..n).filter(|&i| active[i] != before[i]) {
+                let what = if active[i] { "joins" } else { "leaves" };
+                p.events.push((s, format!("UAV {i} {what} the fleet ({} in flight)", ring.count)));
+            }
+            before.clone_from(&active);
             let step = &self.rows[s * n..(s + 1) * n];
             p.t.push(round(step[0].t_s, 100.0));
             p.d_des.push(round(step[0].d_des_m, 100.0));
             for (i, u) in step.iter().enumerate() {
-                let spacing: f64 = fireswarm_sim::env::ring_neighbours(i, n)
-                    .map(|j| (distance(u, &step[j]) - u.d_des_m).abs())
-                    .sum();
+                p.next.push(if active[i] { ring.next[i] as i64 } else { -1 });
+                let spacing: f64 =
+                    ring.neighbours(i).map(|j| (distance(u, &step[j]) - u.d_des_m).abs()).sum();
                 let tracking = fireswarm_sim::uav::wrap_angle(u.heading_setpoint_rad - u.heading_rad).abs()
                     / std::f64::consts::PI
                     + (u.speed_setpoint_mps - u.speed_mps).abs() / v_max;
-                let terms = [
-                    r.g1 * u.phi_m.abs(),
-                    r.g2 * tracking,
-                    r.g3 * spacing,
-                    if u.phi_m < 0.0 { r.c_burned } else { 0.0 },
-                ];
+                let terms = if active[i] {
+                    [r.g1 * u.phi_m.abs(), r.g2 * tracking, r.g3 * spacing, if u.phi_m < 0.0 { r.c_burned } else { 0.0 }]
+                } else {
+                    [0.0; 4]
+                };
                 for (dst, v) in p.terms.iter_mut().zip(terms) {
                     dst.push(round(v, 100.0));
                 }
@@ -146,7 +161,7 @@ impl RunEpisode {
                 p.phi.push(round(u.phi_m, 100.0));
                 p.reward.push(round(u.reward, 100.0));
                 for (j, w) in step.iter().enumerate().skip(i + 1) {
-                    let d = distance(u, w);
+                    let d = if active[i] && active[j] { distance(u, w) } else { f64::INFINITY };
                     let now = d < c.env.d_collision_m;
                     if now && !close[i * n + j] {
                         p.events.push((s, format!("near miss: UAVs {i} and {j} at {d:.1} m")));

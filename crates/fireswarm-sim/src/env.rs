@@ -28,6 +28,7 @@ use crate::{
     draw::Start,
     error::SimError,
     fires::Fires,
+    roster::{in_flight, RosterEntry, Ring},
     scenario::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, NeighbourObs, ObsFeature,
         RewardConfig, Scenario, SpacingRule,
@@ -104,12 +105,13 @@ pub fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
 /// The other UAVs an observation describes (`env.neighbour_obs`), in order: every other one
 /// `i+1, ..., i-1`, or the ring neighbours `i-1, i+1` (both `i` itself for one UAV, each
 /// other's twice for two: the size stays two).
-fn observed(rule: NeighbourObs, i: usize, n: usize) -> impl Iterator<Item = usize> {
-    let (all, ring) = match rule {
+fn observed(rule: NeighbourObs, ring: &Ring, i: usize) -> impl Iterator<Item = usize> + '_ {
+    let n = ring.prev.len();
+    let (all, pair) = match rule {
         NeighbourObs::All => (1..n, 0..0),
         NeighbourObs::Ring => (0..0, 0..2),
     };
-    all.map(move |m| (i + m) % n).chain(ring.map(move |k| if k == 0 { (i + n - 1) % n } else { (i + 1) % n }))
+    all.map(move |m| (i + m) % n).chain(pair.map(move |k| if k == 0 { ring.prev[i] } else { ring.next[i] }))
 }
 
 /// How many other UAVs an observation describes for `n` agents (`env.neighbour_obs`).
@@ -349,8 +351,15 @@ pub struct FireSwarmEnv {
     min_separation_m: f64,
     step: usize,
     d_des_m: f64,
-    /// `d_des` at every snapshot under the `chord` rule (empty under the others).
+    /// `d_des` at every snapshot under the `chord` rule for the UAVs in flight (empty under
+    /// the others), and those computed for other counts on this episode's fire.
     chord_d_des_m: Arc<[f64]>,
+    chords: Vec<(usize, Arc<[f64]>)>,
+    /// Who joins and leaves when (`[[roster]]`; empty: the whole fleet flies throughout),
+    /// who flies now, and their ring.
+    roster: Arc<[RosterEntry]>,
+    active: Vec<bool>,
+    ring: Ring,
     done: bool,
 }
 
@@ -377,6 +386,7 @@ impl FireSwarmEnv {
             DesiredSpacing::Rule(SpacingRule::Chord) => chord_spacings(&fire, n).into(),
             _ => Arc::from(Vec::new()),
         };
+        let chords = vec![(n, chord_d_des_m.clone())];
         Self {
             fire,
             fires,
@@ -407,6 +417,10 @@ impl FireSwarmEnv {
             step: 0,
             d_des_m: 1.0,
             chord_d_des_m,
+            chords,
+            roster: c.roster.clone().into(),
+            active: vec![true; n],
+            ring: Ring::of(&vec![true; n]),
             done: true,
         }
     }
@@ -511,9 +525,44 @@ impl FireSwarmEnv {
         &self.uav
     }
 
-    /// The neighbours `N_i = {i-1, i+1}` (cyclic by index, as a set without `i`).
-    pub fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> {
-        ring_neighbours(i, self.n)
+    /// The neighbours `N_i = {i-1, i+1}` among the UAVs in flight (cyclic by index, as a set
+    /// without `i`).
+    pub fn neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+        self.ring.neighbours(i)
+    }
+
+    /// Whether each UAV flies now (`[[roster]]`; all of them without one).
+    pub fn in_flight(&self) -> &[bool] {
+        &self.active
+    }
+
+    /// The ring of the UAVs in flight.
+    pub fn ring(&self) -> &Ring {
+        &self.ring
+    }
+
+    /// Who flies at the current step, from the roster; on a change, the ring re-links and the
+    /// `chord` spacing is that of the new count.
+    fn update_roster(&mut self) {
+        if self.roster.is_empty() {
+            return;
+        }
+        let t = self.step as f64 * self.env.dt_s;
+        let before = std::mem::take(&mut self.active);
+        in_flight(&self.roster, self.n, t, &mut self.active);
+        if before == self.active {
+            return;
+        }
+        self.ring = Ring::of(&self.active);
+        if matches!(self.env.d_des, DesiredSpacing::Rule(SpacingRule::Chord)) {
+            let count = self.ring.count.max(1);
+            let known = self.chords.iter().find(|(k, _)| *k == count).map(|(_, c)| c.clone());
+            self.chord_d_des_m = known.unwrap_or_else(|| {
+                let c: Arc<[f64]> = chord_spacings(&self.fire, count).into();
+                self.chords.push((count, c.clone()));
+                c
+            });
+        }
     }
 
     /// Observations of the current state, `n_agents * obs_dim`.
@@ -537,6 +586,7 @@ impl FireSwarmEnv {
             if !Arc::ptr_eq(&fire, &self.fire) {
                 if matches!(self.env.d_des, DesiredSpacing::Rule(SpacingRule::Chord)) {
                     self.chord_d_des_m = chord_spacings(&fire, self.n).into();
+                    self.chords = vec![(self.n, self.chord_d_des_m.clone())];
                 }
                 self.fire = fire;
             }
@@ -561,6 +611,15 @@ impl FireSwarmEnv {
             };
         }
         self.step = 0;
+        if !self.roster.is_empty() {
+            // The whole fleet first, so that the roster's change (if any) is seen.
+            self.active.iter_mut().for_each(|a| *a = true);
+            self.ring = Ring::of(&self.active);
+            if let Some((_, c)) = self.chords.iter().find(|(k, _)| *k == self.n) {
+                self.chord_d_des_m = c.clone();
+            }
+            self.update_roster();
+        }
         self.done = false;
         self.event = None;
         self.terminated.fill(false);
@@ -599,6 +658,9 @@ impl FireSwarmEnv {
             self.velocities.extend(self.uavs.iter().map(velocity));
         }
         for (i, a) in actions.iter().enumerate() {
+            if !self.active[i] {
+                continue;
+            }
             let t = self.samples[i].tangent;
             let push = shield_push_with(
                 &self.uavs,
@@ -627,9 +689,27 @@ impl FireSwarmEnv {
         if self.env.avoid_horizon_s > 0.0 {
             let horizon =
                 Horizon { steps: self.env.avoid_substeps(), h_s: h, floor_m: self.env.avoid_floor_m };
-            self.avoidance.apply(&self.uavs, &mut self.commands, &u, horizon, &mut self.avoided);
+            if self.ring.count == self.n {
+                self.avoidance.apply(&self.uavs, &mut self.commands, &u, horizon, &mut self.avoided);
+            } else {
+                // Those in flight only: a UAV that left is no obstacle.
+                let flying: Vec<usize> = (0..self.n).filter(|&i| self.active[i]).collect();
+                let uavs: Vec<UavState> = flying.iter().map(|&i| self.uavs[i]).collect();
+                let mut commands: Vec<Command> = flying.iter().map(|&i| self.commands[i]).collect();
+                let mut avoided = vec![false; flying.len()];
+                self.avoidance.apply(&uavs, &mut commands, &u, horizon, &mut avoided);
+                self.avoided.fill(false);
+                for (k, &i) in flying.iter().enumerate() {
+                    self.commands[i] = commands[k];
+                    self.avoided[i] = avoided[k];
+                }
+            }
         }
         for (i, cmd) in self.commands.iter().enumerate() {
+            if !self.active[i] {
+                self.infos[i] = AgentInfo::default();
+                continue;
+            }
             self.infos[i].avoided = self.avoided[i];
             let mut sc = self.uavs[i].heading_rad.sin_cos();
             for _ in 0..self.env.substeps {
@@ -639,11 +719,17 @@ impl FireSwarmEnv {
             self.infos[i].speed_setpoint_mps = cmd.speed_mps;
         }
         self.step += 1;
+        self.update_roster();
         self.refresh();
 
         let r = self.reward;
         let d_des = self.d_des_m;
         for i in 0..self.n {
+            if !self.active[i] {
+                self.infos[i] = AgentInfo::default();
+                self.rewards[i] = 0.0;
+                continue;
+            }
             let s = self.samples[i];
             let uav = self.uavs[i];
             let spacing_m: f64 =
@@ -712,7 +798,9 @@ impl FireSwarmEnv {
 
     fn find_event(&self) -> Option<Event> {
         let grid = self.fire.grid();
-        if let Some(agent) = self.uavs.iter().position(|u| !grid.contains(u.x_m, u.y_m)) {
+        if let Some(agent) =
+            (0..self.n).position(|i| self.active[i] && !grid.contains(self.uavs[i].x_m, self.uavs[i].y_m))
+        {
             return Some(Event::LeftDomain { agent });
         }
         if self.env.on_collision == CollisionRule::Terminate {
@@ -737,14 +825,20 @@ impl FireSwarmEnv {
         }
         for i in 0..n {
             for j in i + 1..n {
-                let d = (self.uavs[i].x_m - self.uavs[j].x_m).hypot(self.uavs[i].y_m - self.uavs[j].y_m);
+                // A UAV not in flight is nowhere: no neighbour, no near miss, no obstacle.
+                let d = if self.active[i] && self.active[j] {
+                    (self.uavs[i].x_m - self.uavs[j].x_m).hypot(self.uavs[i].y_m - self.uavs[j].y_m)
+                } else {
+                    f64::INFINITY
+                };
                 self.distances[i * n + j] = d;
                 self.distances[j * n + i] = d;
             }
         }
+        let count = self.ring.count.max(1);
         self.d_des_m = match self.env.d_des {
             DesiredSpacing::Fixed(d) => d,
-            DesiredSpacing::Rule(SpacingRule::Coverage) => coverage_spacing(self.fire.perimeter_at(t), n),
+            DesiredSpacing::Rule(SpacingRule::Coverage) => coverage_spacing(self.fire.perimeter_at(t), count),
             DesiredSpacing::Rule(SpacingRule::Chord) => self.fire.interpolate(&self.chord_d_des_m, t),
         };
         self.write_observations();
@@ -759,6 +853,14 @@ impl FireSwarmEnv {
             let u = self.uavs[i];
             let s = self.samples[i];
             let o = &mut self.observations[i * self.obs_dim..(i + 1) * self.obs_dim];
+            if !self.active[i] {
+                // Nothing to see for a UAV not in flight (its actions are not used).
+                o.fill(0.0);
+                continue;
+            }
+            // A UAV not in flight is at distance 0 and no bearing (`all` only: the ring's
+            // neighbours fly).
+            let gone = |j: usize| !self.active[j];
             o[0] = ((u.x_m - grid.x0_m) / w) as f32;
             o[1] = ((u.y_m - grid.y0_m) / h) as f32;
             o[2] = (u.speed_mps / self.uav.v_max_mps) as f32;
@@ -766,8 +868,8 @@ impl FireSwarmEnv {
             o[4] = s.grad.1 as f32;
             let mut k = 5;
             let rule = self.env.neighbour_obs;
-            for j in observed(rule, i, n) {
-                o[k] = (self.distances[i * n + j] * inv_d) as f32;
+            for j in observed(rule, &self.ring, i) {
+                o[k] = if gone(j) { 0.0 } else { (self.distances[i * n + j] * inv_d) as f32 };
                 k += 1;
             }
             for feature in &self.env.extra_obs {
@@ -789,18 +891,17 @@ impl FireSwarmEnv {
                     }
                     ObsFeature::Gaps => {
                         let (tx, ty) = s.tangent;
-                        for j in [(i + n - 1) % n, (i + 1) % n] {
+                        for j in [self.ring.prev[i], self.ring.next[i]] {
                             let v = self.uavs[j];
                             o[k] = (((v.x_m - u.x_m) * tx + (v.y_m - u.y_m) * ty) * inv_d) as f32;
                             k += 1;
                         }
                     }
                     ObsFeature::Bearings => {
-                        for j in observed(rule, i, n) {
+                        for j in observed(rule, &self.ring, i) {
                             let v = self.uavs[j];
                             let b = (v.y_m - u.y_m).atan2(v.x_m - u.x_m) - u.heading_rad;
-                            o[k] = b.cos() as f32;
-                            o[k + 1] = b.sin() as f32;
+                            (o[k], o[k + 1]) = if gone(j) { (0.0, 0.0) } else { (b.cos() as f32, b.sin() as f32) };
                             k += 2;
                         }
                     }

@@ -33,6 +33,7 @@ pub mod fires;
 pub mod metrics;
 pub mod policy;
 pub mod rollout;
+pub mod roster;
 pub mod scenario;
 pub mod seeds;
 pub mod shield;

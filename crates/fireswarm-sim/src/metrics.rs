@@ -18,7 +18,9 @@ pub struct EpisodeMetrics {
     /// Sum of the agents' returns.
     pub team_return: f64,
     /// Distance of each neighbour pair `(i, i+1 mod N)` averaged over the window, metres
-    /// (one pair for two UAVs, none for one).
+    /// (one pair for two UAVs, none for one). With a `[[roster]]`, the pairs `(i, next)` of
+    /// the ring of the UAVs in flight, each averaged over the window's steps it was one, in
+    /// the order of `i`.
     pub pair_distances_m: Vec<f64>,
     /// Mean of `pair_distances_m`, metres.
     pub spacing_mean_m: f64,
@@ -59,7 +61,11 @@ pub struct EpisodeRecorder {
     cfg: EvalConfig,
     window_start: usize,
     returns: Vec<f64>,
+    /// Per UAV `i`: the summed distance to its next in the ring, and the window steps summed.
     pair_sum: Vec<f64>,
+    pair_steps: Vec<usize>,
+    /// Agent-steps in flight, whole episode.
+    flying_steps: usize,
     d_des_sum: f64,
     phi_abs_sum: f64,
     window_steps: usize,
@@ -81,7 +87,9 @@ impl EpisodeRecorder {
             cfg,
             window_start: max - window,
             returns: vec![0.0; n],
-            pair_sum: vec![0.0; pairs(n)],
+            pair_sum: vec![0.0; n],
+            pair_steps: vec![0; n],
+            flying_steps: 0,
             d_des_sum: 0.0,
             phi_abs_sum: 0.0,
             window_steps: 0,
@@ -96,8 +104,9 @@ impl EpisodeRecorder {
 
     /// Records the step that `env` just took.
     pub fn record(&mut self, env: &FireSwarmEnv, out: &StepOutput<'_>) {
-        let n = env.n_agents();
+        let (active, ring) = (env.in_flight(), env.ring());
         self.steps += 1;
+        self.flying_steps += ring.count;
         for (r, x) in self.returns.iter_mut().zip(out.rewards) {
             *r += x;
         }
@@ -111,20 +120,27 @@ impl EpisodeRecorder {
         let in_window = self.steps > self.window_start || out.event.is_some();
         if in_window {
             self.window_steps += 1;
-            for (p, s) in self.pair_sum.iter_mut().enumerate() {
-                *s += env.distance(p, (p + 1) % n);
+            for i in (0..active.len()).filter(|&i| active[i] && ring.counts_pair(i)) {
+                self.pair_sum[i] += env.distance(i, ring.next[i]);
+                self.pair_steps[i] += 1;
             }
             self.d_des_sum += env.d_des_m();
-            self.phi_abs_sum += out.infos.iter().map(|i| i.phi_m.abs()).sum::<f64>() / n as f64;
+            let phi: f64 = out.infos.iter().zip(active).filter(|(_, a)| **a).map(|(i, _)| i.phi_m.abs()).sum();
+            self.phi_abs_sum += phi / ring.count.max(1) as f64;
         }
     }
 
     /// The metrics, with coverage measured on the front at the env's current time.
     pub fn finish(self, env: &FireSwarmEnv) -> EpisodeMetrics {
         let w = self.window_steps.max(1) as f64;
-        let pair_distances_m: Vec<f64> = self.pair_sum.iter().map(|s| s / w).collect();
+        let pair_distances_m: Vec<f64> = self
+            .pair_sum
+            .iter()
+            .zip(&self.pair_steps)
+            .filter(|(_, k)| **k > 0)
+            .map(|(s, k)| s / *k as f64)
+            .collect();
         let (mean, std) = mean_std(&pair_distances_m);
-        let n = env.n_agents();
         EpisodeMetrics {
             steps: self.steps,
             team_return: self.returns.iter().sum(),
@@ -135,21 +151,13 @@ impl EpisodeRecorder {
             pair_distances_m,
             d_des_m: self.d_des_sum / w,
             tracking_error_m: self.phi_abs_sum / w,
-            burned_fraction: self.burned_steps as f64 / (self.steps.max(1) * n) as f64,
+            burned_fraction: self.burned_steps as f64 / self.flying_steps.max(1) as f64,
             coverage: coverage(env, self.cfg.coverage_radius_m),
             near_misses: self.near_misses,
             min_separation_m: self.min_separation_m,
             avoided_steps: self.avoided_steps,
             event: self.event,
         }
-    }
-}
-
-fn pairs(n: usize) -> usize {
-    match n {
-        0 | 1 => 0,
-        2 => 1,
-        _ => n,
     }
 }
 
@@ -181,7 +189,8 @@ fn coverage(env: &FireSwarmEnv, radius_m: f64) -> f64 {
             let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
             let mid = (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1));
             total += len;
-            if env.uavs().iter().any(|u| (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m) {
+            let near = |(u, a): (&crate::uav::UavState, &bool)| *a && (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m;
+            if env.uavs().iter().zip(env.in_flight()).any(near) {
                 covered += len;
             }
         }
@@ -201,7 +210,5 @@ mod tests {
     fn mean_std_of_known_values() {
         let (m, s) = mean_std(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
         assert_eq!((m, s), (5.0, 2.0));
-        assert_eq!(pairs(2), 1);
-        assert_eq!(pairs(5), 5);
     }
 }

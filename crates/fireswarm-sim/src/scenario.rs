@@ -372,6 +372,10 @@ pub struct ScenarioConfig {
     /// are drawn). Default none: every episode flies the `[fire]` above.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub draw: Option<DrawConfig>,
+    /// UAVs that join or leave mid-episode (`[[roster]]`, `crate::roster`). Default none:
+    /// every UAV flies the whole episode.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub roster: Vec<crate::roster::RosterEntry>,
 }
 
 /// A validated scenario, ready to build a fire history and environments from.
@@ -611,6 +615,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
             format!("must be between 1 and {MAX_UAVS}, got {}", f.n_uavs),
         ));
     }
+    crate::roster::validate(&c.roster, f.n_uavs)?;
     let grid = fire.grid();
     if !f.start_x_m.is_finite() || !f.start_y_m.is_finite() || !grid.contains(f.start_x_m, f.start_y_m) {
         return Err(ConfigError::key(

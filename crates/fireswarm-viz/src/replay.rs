@@ -36,8 +36,12 @@ pub struct Panel {
     pub terms: [Vec<f64>; 4],
     /// Desired spacing of each step, metres.
     pub d_des: Vec<f64>,
-    /// Events, as `(step index, text)`: near misses as they begin, leaving the domain.
+    /// Events, as `(step index, text)`: near misses as they begin, leaving the domain, UAVs
+    /// joining and leaving the fleet.
     pub events: Vec<(usize, String)>,
+    /// Per step and UAV (step-major, like `x`): the next UAV in the ring of those in flight,
+    /// or -1 for one not in flight (not drawn).
+    pub next: Vec<i64>,
     /// The UAVs' colours, CSS hex, as in the static plots.
     pub colours: Vec<String>,
 }

@@ -1,0 +1,123 @@
+//! UAVs that leave and join mid-episode (`[[roster]]`): the ring re-links, `d_des` follows the
+//! fleet's size, the metrics count only the UAVs in flight, and the geometric controller
+//! spreads the remaining fleet out again: an instant's chords on an elongated front vary by
+//! tens of per cent as the UAVs go round it, so the spacing is judged as the episode metrics
+//! judge it, each pair's distance averaged over a window of 60 s (SPEC §4) first.
+//! `-- --nocapture` prints the recovery.
+
+use std::sync::Arc;
+
+use fireswarm_sim::{
+    metrics::mean_std,
+    policy::{Geometric, Policy},
+    FireSwarmEnv, Scenario,
+};
+
+/// The ring-pair distances of the UAVs in flight, in the order of the pair's first UAV.
+fn pairs(env: &FireSwarmEnv) -> Vec<f64> {
+    let ring = env.ring();
+    (0..env.n_agents())
+        .filter(|&i| env.in_flight()[i] && ring.counts_pair(i))
+        .map(|i| env.distance(i, ring.next[i]))
+        .collect()
+}
+
+/// Steps of the window the episode metrics average over (paper-5uav: 10 % of 600 s).
+const WINDOW: usize = 60;
+
+/// The spacing CV of the episode metrics over a window of steps (each pair's distance averaged
+/// over it first), and the RMS of each pair's mean from `d_des`, relative to it.
+fn windowed(steps: &[Vec<f64>], d_des: f64) -> (f64, f64) {
+    let k = steps[0].len();
+    let mean: Vec<f64> = (0..k).map(|p| steps.iter().map(|s| s[p]).sum::<f64>() / steps.len() as f64).collect();
+    let (m, std) = mean_std(&mean);
+    let rms = (mean.iter().map(|x| (x / d_des - 1.0).powi(2)).sum::<f64>() / k as f64).sqrt();
+    (std / m, rms)
+}
+
+#[test]
+fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
+    let leave_s = 300.0;
+    let set = [format!("roster=[{{agent = 2, leave_s = {leave_s}}}]")];
+    let scenario = Scenario::load("paper-5uav", &set).unwrap();
+    let fire = Arc::new(scenario.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&scenario, fire);
+    let mut policy = Geometric::new(scenario.config.geometric);
+    let mut actions = vec![[0.0; 5]; 5];
+    env.reset(0);
+    let (mut worst_after, mut near_misses, mut d_des_before) = ((0.0f64, 0.0f64), 0, 0.0);
+    let mut history: Vec<Vec<f64>> = Vec::new();
+    loop {
+        policy.act(&env, &mut actions);
+        let out = env.step(&actions).unwrap();
+        near_misses += out.new_near_misses;
+        let done = out.truncated[0] || out.terminated[0];
+        assert!(out.event.is_none(), "{:?}", out.event);
+        let t = env.step_index() as f64 * scenario.config.env.dt_s;
+        if t < leave_s {
+            assert_eq!(env.ring().count, 5);
+            d_des_before = env.d_des_m();
+        } else {
+            // The ring closes over the gap: 1 and 3 are neighbours, and 2 is nobody's.
+            assert_eq!((env.ring().count, env.ring().next[1], env.ring().prev[3]), (4, 3, 1));
+            assert_eq!(env.output().rewards[2], 0.0, "a UAV not in flight earns nothing");
+            if t == leave_s {
+                // d_des follows the fleet's size: the chord of four, not five (coverage).
+                let ratio = env.d_des_m() / d_des_before;
+                let want = (std::f64::consts::PI / 4.0).sin() / (std::f64::consts::PI / 5.0).sin();
+                assert!((ratio - want).abs() < 0.02, "d_des ratio {ratio:.3}, want {want:.3}");
+            }
+            history.push(pairs(&env));
+            if t >= leave_s + 120.0 {
+                let (cv, rms) = windowed(&history[history.len() - WINDOW..], env.d_des_m());
+                if (t as usize) % 20 == 0 {
+                    println!("window to {t:3.0} s: spacing CV {cv:.3}, RMS |d / d_des - 1| {rms:.3}");
+                }
+                worst_after = (worst_after.0.max(cv), worst_after.1.max(rms));
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    println!(
+        "after UAV 2 left at {leave_s} s: from 120 s on, worst spacing CV {:.3}, worst RMS |d / d_des - 1| {:.3}; near misses {near_misses}",
+        worst_after.0, worst_after.1
+    );
+    assert!(worst_after.0 <= 0.15, "CV {:.3}", worst_after.0);
+    assert!(worst_after.1 <= 0.15, "RMS deviation from the new d_des {:.3}", worst_after.1);
+    assert_eq!(near_misses, 0);
+}
+
+#[test]
+fn a_uav_that_joins_waits_on_its_place_and_then_flies_in_the_ring() {
+    let set = ["roster=[{agent = 0, join_s = 60.0}]".to_string()];
+    let scenario = Scenario::load("paper-3uav", &set).unwrap();
+    let fire = Arc::new(scenario.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&scenario, fire);
+    let mut policy = Geometric::new(scenario.config.geometric);
+    let mut actions = vec![[0.0; 5]; 3];
+    env.reset(4);
+    let start = env.uavs()[0];
+    assert_eq!(env.ring().count, 2);
+    assert!(env.observations()[..env.obs_dim()].iter().all(|&v| v == 0.0), "nothing to see before it flies");
+    for _ in 0..59 {
+        policy.act(&env, &mut actions);
+        env.step(&actions).unwrap();
+    }
+    assert_eq!(env.uavs()[0], start, "it waits on its starting-line place");
+    assert!(env.distance(0, 1).is_infinite(), "and is nobody's neighbour");
+    policy.act(&env, &mut actions);
+    env.step(&actions).unwrap();
+    assert_eq!((env.ring().count, env.ring().next[2]), (3, 0));
+    policy.act(&env, &mut actions);
+    env.step(&actions).unwrap();
+    assert_ne!(env.uavs()[0], start, "then it flies");
+}
+
+#[test]
+fn a_roster_naming_a_uav_outside_the_fleet_is_refused() {
+    let set = ["roster=[{agent = 5, leave_s = 10.0}]".to_string()];
+    let e = Scenario::load("paper-3uav", &set).unwrap_err().to_string();
+    assert!(e.contains("roster[0].agent") && e.contains("outside a fleet of 3"), "{e}");
+}
