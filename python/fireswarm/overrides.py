@@ -27,6 +27,8 @@ def _toml_value(key: str, value: Any) -> str:
         return json.dumps(value)
     if isinstance(value, Sequence):
         return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
+    if isinstance(value, Mapping):  # an inline table, e.g. one `roster` entry
+        return "{" + ", ".join(f"{k} = {_toml_value(key, v)}" for k, v in value.items()) + "}"
     if hasattr(value, "item"):  # a numpy scalar
         return _toml_value(key, value.item())
     raise ValueError(f"overrides: key `{key}`: cannot write a {type(value).__name__} as a scenario value")

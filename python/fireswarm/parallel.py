@@ -5,7 +5,10 @@ Agents are ``uav_0`` … ``uav_{n-1}``. An action is five numbers ``[a0, a1, v_d
 policy's actions reach the Rust environment unrounded; observations are float32, exactly the
 Rust environment's. Every agent ends together: a UAV leaving the domain terminates the
 episode for all (and, with ``env.on_collision = "terminate"``, a collision); the time limit
-truncates it. ``infos[agent]`` holds ``phi_m`` (signed distance to the front), the reward's
+truncates it. With a ``[[roster]]`` (UAVs that join and leave mid-episode), ``agents`` holds
+the UAVs in flight: one that leaves is terminated in the step it leaves and then gone, one
+that joins appears in the step it joins (PettingZoo's agents may come and go); a step's
+actions are those of the agents in flight before it. ``infos[agent]`` holds ``phi_m`` (signed distance to the front), the reward's
 terms, ``near_miss``, ``avoided`` and the step's ``event`` (``None``, or a dict such as
 ``{"event": "left_domain", "agent": 1}``).
 """
@@ -97,7 +100,7 @@ class ParallelEnv(_PettingZooParallelEnv):
         else:
             episode_seed = int(self._rng.integers(0, 2**63 - 1))
         self._obs = self._env.reset(episode_seed)
-        self.agents = list(self.possible_agents)
+        self.agents = self._flying()
         observations = {a: self._obs[i] for i, a in enumerate(self.agents)}
         infos: dict[str, dict[str, Any]] = {a: {} for a in self.agents}
         return observations, infos
@@ -125,18 +128,32 @@ class ParallelEnv(_PettingZooParallelEnv):
         if len(actions) != len(agents):
             unknown = sorted(set(actions) - set(agents))
             raise ValueError(f"actions: unknown agent `{unknown[0]}` (agents are {agents[0]}…)")
+        n = len(self.possible_agents)
+        if len(agents) < n:
+            # UAVs not in flight (a roster) act with zeros, which the environment ignores.
+            full = np.zeros((n, 5), dtype=np.float64)
+            full[[self._index[a] for a in agents]] = batch
+            batch = full
         obs, rewards, terminated, truncated, info = self._env.step(batch)
         self._obs = obs
-        observations = dict(zip(agents, obs))
-        reward = dict(zip(agents, rewards.tolist()))
-        terms = dict.fromkeys(agents, bool(terminated))
-        truncs = dict.fromkeys(agents, bool(truncated))
+        flying = self._flying()
+        # Those in flight before the step (the one that left among them) and after it (the
+        # one that joined).
+        seen = agents + [a for a in flying if a not in agents]
+        left = set(agents) - set(flying)
+        at = [self._index[a] for a in seen]
+        observations = {a: obs[i] for a, i in zip(seen, at)}
+        reward = {a: float(rewards[i]) for a, i in zip(seen, at)}
+        terms = {a: bool(terminated) or a in left for a in seen}
+        truncs = dict.fromkeys(seen, bool(truncated))
         shared = {"event": info["event"], "min_separation_m": info["min_separation_m"]}
-        columns = [info[k].tolist() for k in _INFO_ARRAYS]
-        infos = {a: {**dict(zip(_INFO_ARRAYS, values)), **shared} for a, values in zip(agents, zip(*columns))}
-        if terminated or truncated:
-            self.agents = []
+        columns = {k: info[k].tolist() for k in _INFO_ARRAYS}
+        infos = {a: {**{k: columns[k][i] for k in _INFO_ARRAYS}, **shared} for a, i in zip(seen, at)}
+        self.agents = [] if terminated or truncated else flying
         return observations, reward, terms, truncs, infos
+
+    def _flying(self) -> list[str]:
+        return [a for a, f in zip(self.possible_agents, self._env.in_flight) if f]
 
     def episode_metrics(self) -> dict[str, Any]:
         """The episode's metrics so far, computed as evaluation computes them (docs/environment.md,

@@ -128,3 +128,22 @@ def test_bad_actions_raise_value_error(small):
         env.step({**good, "uav_9": np.zeros(5)})
     with pytest.raises(ValueError, match="no scenario file or built-in"):
         fireswarm.parallel_env("no-such-scenario")
+
+
+def test_uavs_that_leave_and_join_leave_and_join_the_agents_list(small):
+    # UAV 1 lands after 30 s; UAV 3 takes off after 50 s (steps of 1 s).
+    roster = [{"agent": 1, "leave_s": 30.0}, {"agent": 3, "join_s": 50.0}]
+    env = fireswarm.parallel_env(small, overrides={"roster": roster})
+    obs, _ = env.reset(seed=2)
+    assert env.agents == ["uav_0", "uav_1", "uav_2"] and set(obs) == set(env.agents)
+    for step in range(1, 61):
+        before = list(env.agents)
+        obs, rewards, terms, truncs, infos = env.step({a: env.action_space(a).sample() * 0 for a in env.agents})
+        if step == 30:
+            assert terms["uav_1"] and "uav_1" not in env.agents, "it ends its own episode as it leaves"
+            assert not terms["uav_0"]
+        if step == 50:
+            assert "uav_3" in obs and "uav_3" not in before and not terms["uav_3"]
+            assert env.agents == ["uav_0", "uav_2", "uav_3"]
+    assert env.core.in_flight == [True, False, True, True]
+    parallel_api_test(fireswarm.parallel_env(small, overrides={"roster": roster}), num_cycles=80)

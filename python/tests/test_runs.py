@@ -65,3 +65,11 @@ def test_replay_writes_a_page_and_a_gif_of_a_run_and_of_a_comparison(small, tmp_
     with pytest.raises(ValueError, match="--gif"):
         fireswarm.replay(c.path, gif=tmp_path / "none.gif")
     assert not (tmp_path / "none.html").exists() and not (tmp_path / "none.gif").exists()
+
+
+def test_a_shared_policy_on_ring_observations_runs_from_python(small, tmp_path):
+    ring = {**QUICK, "env.neighbour_obs": "ring"}
+    r = fireswarm.run(small, method="shared", seed=2, episodes=2, out=tmp_path / "s", overrides=ring)
+    assert r.summary["method"] == "shared" and np.isfinite(r.eval["tracking_error_m"])
+    assert "observations of the two ring neighbours" in " ".join(r.summary["departures_from_paper"])
+    assert 'sharing = "all"' in (tmp_path / "s" / "config.toml").read_text()

@@ -416,7 +416,11 @@ impl RunConfig {
             }
         }
         let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });
-        Ok(Some(LearnConfig { ddpg: DdpgConfig { mixer, sharing, ..self.ddpg }, train: self.train, federation }))
+        Ok(Some(LearnConfig {
+            ddpg: DdpgConfig { mixer, sharing, ..self.ddpg },
+            train: self.train,
+            federation,
+        }))
     }
 
     /// The whole configuration as read, every default written out and every learner section

@@ -441,8 +441,8 @@ impl SavedRun {
             }
             let mut learner = backend::new_learner(trained, obs_dim, cfg.ddpg, 0)?;
             learner.load_state(&state).map_err(|e| at(&e))?;
-            let learner =
-                assign::for_fleet(&learner, n, scenario.config.eval.assign, obs_dim, cfg.ddpg)?.unwrap_or(learner);
+            let learner = assign::for_fleet(&learner, n, scenario.config.eval.assign, obs_dim, cfg.ddpg)?
+                .unwrap_or(learner);
             (Some(learner), Some(file.to_string()))
         } else {
             (None, None)

@@ -147,7 +147,12 @@ impl RunEpisode {
                     / std::f64::consts::PI
                     + (u.speed_setpoint_mps - u.speed_mps).abs() / v_max;
                 let terms = if active[i] {
-                    [r.g1 * u.phi_m.abs(), r.g2 * tracking, r.g3 * spacing, if u.phi_m < 0.0 { r.c_burned } else { 0.0 }]
+                    [
+                        r.g1 * u.phi_m.abs(),
+                        r.g2 * tracking,
+                        r.g3 * spacing,
+                        if u.phi_m < 0.0 { r.c_burned } else { 0.0 },
+                    ]
                 } else {
                     [0.0; 4]
                 };

@@ -210,7 +210,10 @@ impl DdpgConfig {
             }
         }
         if self.sharing == Sharing::All && self.mixer == Mixer::Vdn {
-            return Err(bad("sharing", "`all` with mixer `vdn`: one shared critic has no agents to sum".into()));
+            return Err(bad(
+                "sharing",
+                "`all` with mixer `vdn`: one shared critic has no agents to sum".into(),
+            ));
         }
         if self.batch > self.buffer {
             return Err(bad("batch", format!("must not exceed buffer = {}", self.buffer)));

@@ -96,7 +96,18 @@ impl GemmDdpg {
         let (actor_dims, critic_dims) =
             (host_mlp::dims(nets.actor.shapes()), host_mlp::dims(nets.critic.shapes()));
         let squash = Squashes::new(&spec);
-        Ok(Self { n, groups, obs_dim, spec, cfg, nets, actor_dims, critic_dims, squash, work: Work::default() })
+        Ok(Self {
+            n,
+            groups,
+            obs_dim,
+            spec,
+            cfg,
+            nets,
+            actor_dims,
+            critic_dims,
+            squash,
+            work: Work::default(),
+        })
     }
 
     /// The networks' rows for `b` rows per agent: `b`, or `n * b` through shared networks.
@@ -268,7 +279,14 @@ impl DdpgLearner for GemmDdpg {
         let mut input = Vec::new();
         cat_columns(obs, o, actions, a, &mut input);
         let mut trace = Trace::default();
-        host_mlp::forward(&self.nets.critic.theta, &self.critic_dims, self.groups, self.rows(1), &input, &mut trace);
+        host_mlp::forward(
+            &self.nets.critic.theta,
+            &self.critic_dims,
+            self.groups,
+            self.rows(1),
+            &input,
+            &mut trace,
+        );
         out.copy_from_slice(&trace.out);
         Ok(())
     }

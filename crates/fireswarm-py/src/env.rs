@@ -110,6 +110,13 @@ impl Env {
         self.env.max_steps()
     }
 
+    /// Whether each UAV flies now (`[[roster]]`: UAVs that join and leave mid-episode; all
+    /// of them without one).
+    #[getter]
+    fn in_flight(&self) -> Vec<bool> {
+        self.env.in_flight().to_vec()
+    }
+
     /// Steps taken in this episode.
     #[getter]
     fn step_index(&self) -> usize {

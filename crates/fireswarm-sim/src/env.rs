@@ -28,7 +28,7 @@ use crate::{
     draw::Start,
     error::SimError,
     fires::Fires,
-    roster::{in_flight, RosterEntry, Ring},
+    roster::{in_flight, Ring, RosterEntry},
     scenario::{
         ActionFrame, CollisionRule, DesiredSpacing, EnvConfig, FleetConfig, NeighbourObs, ObsFeature,
         RewardConfig, Scenario, SpacingRule,
@@ -901,7 +901,8 @@ impl FireSwarmEnv {
                         for j in observed(rule, &self.ring, i) {
                             let v = self.uavs[j];
                             let b = (v.y_m - u.y_m).atan2(v.x_m - u.x_m) - u.heading_rad;
-                            (o[k], o[k + 1]) = if gone(j) { (0.0, 0.0) } else { (b.cos() as f32, b.sin() as f32) };
+                            (o[k], o[k + 1]) =
+                                if gone(j) { (0.0, 0.0) } else { (b.cos() as f32, b.sin() as f32) };
                             k += 2;
                         }
                     }
@@ -991,7 +992,8 @@ mod tests {
                 assert_eq!(obs[i * d + 5..i * d + 7], want, "n = {n}, agent {i}");
             }
             if n == 5 {
-                let paper: Vec<String> = set.iter().filter(|s| !s.starts_with("env.neighbour_obs")).cloned().collect();
+                let paper: Vec<String> =
+                    set.iter().filter(|s| !s.starts_with("env.neighbour_obs")).cloned().collect();
                 let all = Scenario::load("paper-5uav", &paper).unwrap();
                 // The paper's: distances and bearings to every other UAV.
                 assert_eq!(observation_dim(&all.config.env, n), 5 + 4 + 1 + 2 + 8);

@@ -125,7 +125,8 @@ impl EpisodeRecorder {
                 self.pair_steps[i] += 1;
             }
             self.d_des_sum += env.d_des_m();
-            let phi: f64 = out.infos.iter().zip(active).filter(|(_, a)| **a).map(|(i, _)| i.phi_m.abs()).sum();
+            let phi: f64 =
+                out.infos.iter().zip(active).filter(|(_, a)| **a).map(|(i, _)| i.phi_m.abs()).sum();
             self.phi_abs_sum += phi / ring.count.max(1) as f64;
         }
     }
@@ -189,7 +190,9 @@ fn coverage(env: &FireSwarmEnv, radius_m: f64) -> f64 {
             let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
             let mid = (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1));
             total += len;
-            let near = |(u, a): (&crate::uav::UavState, &bool)| *a && (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m;
+            let near = |(u, a): (&crate::uav::UavState, &bool)| {
+                *a && (u.x_m - mid.0).hypot(u.y_m - mid.1) <= radius_m
+            };
             if env.uavs().iter().zip(env.in_flight()).any(near) {
                 covered += len;
             }

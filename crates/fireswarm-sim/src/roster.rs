@@ -43,7 +43,10 @@ pub fn validate(roster: &[RosterEntry], n: usize) -> Result<(), ConfigError> {
         }
         if let (Some(j), Some(l)) = (e.join_s, e.leave_s) {
             if l <= j {
-                return Err(ConfigError::key(key("leave_s"), format!("must come after join_s = {j}, got {l}")));
+                return Err(ConfigError::key(
+                    key("leave_s"),
+                    format!("must come after join_s = {j}, got {l}"),
+                ));
             }
         }
         if e.join_s.is_none() && e.leave_s.is_none() {

@@ -29,7 +29,8 @@ const WINDOW: usize = 60;
 /// over it first), and the RMS of each pair's mean from `d_des`, relative to it.
 fn windowed(steps: &[Vec<f64>], d_des: f64) -> (f64, f64) {
     let k = steps[0].len();
-    let mean: Vec<f64> = (0..k).map(|p| steps.iter().map(|s| s[p]).sum::<f64>() / steps.len() as f64).collect();
+    let mean: Vec<f64> =
+        (0..k).map(|p| steps.iter().map(|s| s[p]).sum::<f64>() / steps.len() as f64).collect();
     let (m, std) = mean_std(&mean);
     let rms = (mean.iter().map(|x| (x / d_des - 1.0).powi(2)).sum::<f64>() / k as f64).sqrt();
     (std / m, rms)
