@@ -71,10 +71,11 @@ pub fn sections() -> anyhow::Result<Vec<SectionDoc>> {
         }
     }
     out.push(SectionDoc { name: String::new(), about: "Top-level keys.".into(), keys: top_keys });
-    for name in ["fire", "draw", "fleet", "uav", "env", "reward", "eval", "geometric"] {
+    for name in ["fire", "draw", "fleet", "roster", "uav", "env", "reward", "eval", "geometric"] {
         let prop = &props[name];
         let mut keys = Vec::new();
-        top.table(name, top.resolve(prop), &mut keys, "");
+        // `[[roster]]` is an array of tables: the keys of each entry.
+        top.table(name, top.object_branch(prop).unwrap_or(top.resolve(prop)), &mut keys, "");
         out.push(SectionDoc { name: name.into(), about: description(prop), keys });
     }
     let learner: [(&str, Value, &str); 3] = [

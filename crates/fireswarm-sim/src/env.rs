@@ -133,7 +133,7 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
             ObsFeature::Phi => 1,
             ObsFeature::Heading => 2,
             ObsFeature::Bearings => 2 * k,
-            ObsFeature::Gaps => 2,
+            ObsFeature::Gaps | ObsFeature::ScaledGaps => 2,
             ObsFeature::FrontHeading => 2,
         })
         .sum();
@@ -161,7 +161,7 @@ pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f3
             ObsFeature::Phi => b.push(free),
             ObsFeature::Heading | ObsFeature::FrontHeading => b.extend([unit, unit]),
             ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * k)),
-            ObsFeature::Gaps => b.extend([free, free]),
+            ObsFeature::Gaps | ObsFeature::ScaledGaps => b.extend([free, free]),
         }
     }
     b
@@ -889,11 +889,17 @@ impl FireSwarmEnv {
                         o[k + 1] = rel.sin() as f32;
                         k += 2;
                     }
-                    ObsFeature::Gaps => {
+                    ObsFeature::Gaps | ObsFeature::ScaledGaps => {
                         let (tx, ty) = s.tangent;
+                        let scale = match feature {
+                            ObsFeature::ScaledGaps => {
+                                inv_d / (std::f64::consts::PI / self.ring.count.max(3) as f64).cos()
+                            }
+                            _ => inv_d,
+                        };
                         for j in [self.ring.prev[i], self.ring.next[i]] {
                             let v = self.uavs[j];
-                            o[k] = (((v.x_m - u.x_m) * tx + (v.y_m - u.y_m) * ty) * inv_d) as f32;
+                            o[k] = (((v.x_m - u.x_m) * tx + (v.y_m - u.y_m) * ty) * scale) as f32;
                             k += 1;
                         }
                     }
@@ -940,7 +946,7 @@ mod tests {
     #[test]
     fn observations_stay_within_their_bounds() {
         let set = [
-            "env.extra_obs=['phi','heading','front_heading','gaps','bearings']",
+            "env.extra_obs=['phi','heading','front_heading','gaps','scaled_gaps','bearings']",
             "fire.nx=100",
             "fire.ny=100",
             "fire.cell_m=40.0",

@@ -105,6 +105,12 @@ pub enum ObsFeature {
     /// `d_ij` says how far a neighbour is, not whether it is ahead or behind, which is what a
     /// speed set-point must know to even the spacing.
     Gaps,
+    /// `gaps` divided by `cos(π/N)` (N the UAVs in flight, at least 3): on a circle, N UAVs
+    /// evenly spaced at the `coverage` chord are `d_des cos(π/N)` apart along the tangent, so
+    /// that `gaps` reads 0.81 at the right spacing of 5 UAVs and 0.99 at that of 20; these read
+    /// 1 at every N, for a policy that flies another fleet size than it trained with.
+    #[serde(rename = "scaled_gaps")]
+    ScaledGaps,
 }
 
 /// Which other UAVs an observation's distances (and `bearings`) describe.
@@ -372,7 +378,8 @@ pub struct ScenarioConfig {
     /// are drawn). Default none: every episode flies the `[fire]` above.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub draw: Option<DrawConfig>,
-    /// UAVs that join or leave mid-episode (`[[roster]]`, `crate::roster`). Default none:
+    /// UAVs that join or leave mid-episode (`[[roster]]` tables, one per UAV that does; the
+    /// ring, `d_des` and the metrics follow those in flight). Default none:
     /// every UAV flies the whole episode.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub roster: Vec<crate::roster::RosterEntry>,

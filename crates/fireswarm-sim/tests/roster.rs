@@ -26,14 +26,13 @@ fn pairs(env: &FireSwarmEnv) -> Vec<f64> {
 const WINDOW: usize = 60;
 
 /// The spacing CV of the episode metrics over a window of steps (each pair's distance averaged
-/// over it first), and the RMS of each pair's mean from `d_des`, relative to it.
+/// over it first), and the mean spacing over `d_des`.
 fn windowed(steps: &[Vec<f64>], d_des: f64) -> (f64, f64) {
     let k = steps[0].len();
     let mean: Vec<f64> =
         (0..k).map(|p| steps.iter().map(|s| s[p]).sum::<f64>() / steps.len() as f64).collect();
     let (m, std) = mean_std(&mean);
-    let rms = (mean.iter().map(|x| (x / d_des - 1.0).powi(2)).sum::<f64>() / k as f64).sqrt();
-    (std / m, rms)
+    (std / m, m / d_des)
 }
 
 #[test]
@@ -46,8 +45,8 @@ fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
     let mut policy = Geometric::new(scenario.config.geometric);
     let mut actions = vec![[0.0; 5]; 5];
     env.reset(0);
-    let (mut worst_after, mut near_misses, mut d_des_before) = ((0.0f64, 0.0f64), 0, 0.0);
-    let mut history: Vec<Vec<f64>> = Vec::new();
+    let (mut worst_cv, mut ratio, mut near_misses, mut d_des_before) = (0.0f64, (f64::MAX, 0.0f64), 0, 0.0);
+    let (mut history, mut d_des): (Vec<Vec<f64>>, Vec<f64>) = (Vec::new(), Vec::new());
     loop {
         policy.act(&env, &mut actions);
         let out = env.step(&actions).unwrap();
@@ -69,12 +68,15 @@ fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
                 assert!((ratio - want).abs() < 0.02, "d_des ratio {ratio:.3}, want {want:.3}");
             }
             history.push(pairs(&env));
+            d_des.push(env.d_des_m());
             if t >= leave_s + 120.0 {
-                let (cv, rms) = windowed(&history[history.len() - WINDOW..], env.d_des_m());
+                let window_d_des = d_des[d_des.len() - WINDOW..].iter().sum::<f64>() / WINDOW as f64;
+                let (cv, r) = windowed(&history[history.len() - WINDOW..], window_d_des);
                 if (t as usize) % 20 == 0 {
-                    println!("window to {t:3.0} s: spacing CV {cv:.3}, RMS |d / d_des - 1| {rms:.3}");
+                    println!("window to {t:3.0} s: spacing CV {cv:.3}, mean spacing / d_des {r:.3}");
                 }
-                worst_after = (worst_after.0.max(cv), worst_after.1.max(rms));
+                worst_cv = worst_cv.max(cv);
+                ratio = (ratio.0.min(r), ratio.1.max(r));
             }
         }
         if done {
@@ -82,11 +84,13 @@ fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
         }
     }
     println!(
-        "after UAV 2 left at {leave_s} s: from 120 s on, worst spacing CV {:.3}, worst RMS |d / d_des - 1| {:.3}; near misses {near_misses}",
-        worst_after.0, worst_after.1
+        "after UAV 2 left at {leave_s} s: from 120 s on, worst spacing CV {worst_cv:.3}, mean spacing / d_des {:.3}-{:.3}; near misses {near_misses}",
+        ratio.0, ratio.1
     );
-    assert!(worst_after.0 <= 0.15, "CV {:.3}", worst_after.0);
-    assert!(worst_after.1 <= 0.15, "RMS deviation from the new d_des {:.3}", worst_after.1);
+    assert!(worst_cv <= 0.15, "CV {worst_cv:.3}");
+    // Around the new d_des: the chords of an elongated front are shorter than the coverage
+    // rule's circle's (the spacing / d_des of every table), but not by more than a fifth.
+    assert!(ratio.0 >= 0.8 && ratio.1 <= 1.05, "mean spacing / d_des {ratio:?}");
     assert_eq!(near_misses, 0);
 }
 
