@@ -110,6 +110,15 @@ impl Experiment {
             config.trained_apart()?;
         }
         let learn = config.learn(request.method)?;
+        if learn.is_some() && !config.scenario.config.roster.is_empty() {
+            return Err(crate::input::invalid(fireswarm_sim::ConfigError::new(
+                &config.scenario.origin,
+                "roster",
+                "UAVs that join or leave while learners train would fill the replay with the \
+                 steps of UAVs not in flight: train on the whole fleet, then fly the roster with \
+                 `fireswarm eval RUN --set 'roster=[...]'`",
+            )));
+        }
         Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })
     }
 

@@ -232,6 +232,13 @@ fn learners_that_observe_their_ring_neighbours_fly_any_fleet_size() {
     for method in [Method::Ddpg, Method::Shared] {
         let mut request = RunRequest { method, ..tiny(6) };
         request.set.push("env.neighbour_obs=\"ring\"".into());
+        if method == Method::Shared {
+            // Learners train on the whole fleet.
+            let mut with_roster = request.clone();
+            with_roster.set.push("roster=[{agent = 1, leave_s = 30.0}]".into());
+            let e = Experiment::load(&with_roster).err().expect("refused").to_string();
+            assert!(e.contains("roster") && e.contains("fireswarm eval"), "{e}");
+        }
         let out = root.path().join(method.name());
         let outcome = Experiment::load(&request).unwrap().run(&out, false, true).unwrap();
         // Its own fleet: the run's evaluation; each UAV its own learner whatever the rule.
@@ -241,6 +248,10 @@ fn learners_that_observe_their_ring_neighbours_fly_any_fleet_size() {
             assert_eq!(r.episodes[0].returns.len(), m, "{method}: {m} UAVs flown");
             assert!(r.eval.tracking_error_m.is_finite());
         }
+        // A UAV leaving mid-episode, flown by the trained fleet.
+        let leave = eval(&out, &["roster=[{agent = 1, leave_s = 30.0}]"]);
+        assert_ne!(leave.episodes, outcome.summary.episodes);
+        assert_eq!(leave.episodes[0].returns.len(), 3);
         let cyclic = eval(&out, &["fleet.n_uavs=5"]);
         let mean = eval(&out, &["fleet.n_uavs=5", "eval.assign=\"mean\""]);
         if method == Method::Shared {
