@@ -105,3 +105,27 @@ fn bad_folders_are_refused_naming_the_file_and_nothing_is_written() {
         .to_string_lossy()
         .contains("replay")));
 }
+
+#[test]
+fn the_page_hides_a_uav_that_left_and_says_when_it_left() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("run");
+    let request = RunRequest {
+        set: vec!["env.duration_s=60".into(), "roster=[{agent = 1, leave_s = 20.0}]".into()],
+        eval_episodes: Some(1),
+        ..RunRequest::new("paper-3uav", Method::Geometric)
+    };
+    Experiment::load(&request).unwrap().run(&dir, false, true).unwrap();
+    let p = RunEpisode::read(&dir, 0).unwrap().panel();
+    let n = 3;
+    // Before step 20 every UAV flies in the ring 0 -> 1 -> 2 -> 0; from it, 0 -> 2 -> 0.
+    assert_eq!(p.next[18 * n..19 * n], [1, 2, 0]);
+    assert_eq!(p.next[19 * n..20 * n], [2, -1, 0]);
+    assert!(
+        p.events.iter().any(|(s, e)| *s == 19 && e.contains("UAV 1 leaves the fleet (2 in flight)")),
+        "{:?}",
+        p.events
+    );
+    // A UAV not in flight earns nothing, and its terms are none.
+    assert!((19 * n..p.reward.len()).step_by(n).all(|k| p.reward[k + 1] == 0.0 && p.terms[2][k + 1] == 0.0));
+}
