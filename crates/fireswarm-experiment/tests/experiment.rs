@@ -236,7 +236,8 @@ fn learners_that_observe_their_ring_neighbours_fly_any_fleet_size() {
             // Learners train on the whole fleet.
             let mut with_roster = request.clone();
             with_roster.set.push("roster=[{agent = 1, leave_s = 30.0}]".into());
-            let e = Experiment::load(&with_roster).err().expect("refused").to_string();
+            let Err(e) = Experiment::load(&with_roster) else { panic!("a roster in training is refused") };
+            let e = e.to_string();
             assert!(e.contains("roster") && e.contains("fireswarm eval"), "{e}");
         }
         let out = root.path().join(method.name());

@@ -260,7 +260,7 @@ impl Env {
             2.0 * 3.0 * (width * height) as f64,
         )
         .map_err(|e| PyValueError::new_err(format!("width: {e}")))?;
-        let f = draw_frame(self.env.fire(), self.env.time_s(), self.env.uavs(), width);
+        let f = draw_frame(self.env.fire(), self.env.time_s(), self.env.uavs(), self.env.in_flight(), width);
         Ok(Array3::from_shape_vec((f.height, f.width, 3), f.rgb).expect("shape").into_pyarray(py))
     }
 

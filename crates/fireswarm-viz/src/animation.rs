@@ -79,7 +79,10 @@ pub fn encode(panel: &Panel, fire: &FireHistory, opts: GifOptions) -> anyhow::Re
             speed_mps: panel.speed[q * n + i],
         };
         let uavs: Vec<UavState> = (0..n).map(|i| uav(i, s)).collect();
-        let mut f = draw_frame(fire, panel.t[s], &uavs, opts.width);
+        // A panel without a ring (made by hand) flies every UAV.
+        let flying = |i: usize, q: usize| panel.next.get(q * n + i).is_none_or(|&j| j >= 0);
+        let shown: Vec<bool> = (0..n).map(|i| flying(i, s)).collect();
+        let mut f = draw_frame(fire, panel.t[s], &uavs, &shown, opts.width);
         let m_per_px = g.width_m() / f.width as f64;
         let to_px = |x: f64, y: f64| ((x - g.x0_m) / m_per_px, f.height as f64 - (y - g.y0_m) / m_per_px);
         let (w, h) = (f.width, f.height);
@@ -88,16 +91,15 @@ pub fn encode(panel: &Panel, fire: &FireHistory, opts: GifOptions) -> anyhow::Re
                 rgb[((py as usize) * w + px as usize) * 3..][..3].copy_from_slice(&c);
             }
         };
-        // Neighbour links, dashed, by |d - d_des| / d_des: under 0.1, under 0.3, above.
-        let links = if n == 2 {
-            1
-        } else if n > 2 {
-            n
-        } else {
-            0
+        // Links to the next UAV in the ring of those in flight (one for two), dashed, by
+        // |d - d_des| / d_des: under 0.1, under 0.3, above.
+        let next = |i: usize| match panel.next.get(s * n + i) {
+            Some(&j) => usize::try_from(j).ok(),
+            None => Some((i + 1) % n),
         };
-        for i in 0..links {
-            let (a, b) = (uav(i, s), uav((i + 1) % n, s));
+        let linked = |i: usize| next(i).filter(|&j| j != i && !(next(j) == Some(i) && j < i));
+        for (i, j) in (0..n).filter_map(|i| linked(i).map(|j| (i, j))) {
+            let (a, b) = (uav(i, s), uav(j, s));
             let e = ((a.x_m - b.x_m).hypot(a.y_m - b.y_m) - panel.d_des[s]).abs() / panel.d_des[s];
             let c = if e < 0.1 {
                 LINK_GOOD
@@ -114,9 +116,9 @@ pub fn encode(panel: &Panel, fire: &FireHistory, opts: GifOptions) -> anyhow::Re
             }
         }
         // Trails: the last TRAIL positions, in the UAV's colour.
-        for i in 0..n {
+        for i in (0..n).filter(|&i| flying(i, s)) {
             let c = colour(i);
-            for q in s.saturating_sub(TRAIL)..s {
+            for q in (s.saturating_sub(TRAIL)..s).filter(|&q| flying(i, q)) {
                 let (a, b) = (uav(i, q), uav(i, q + 1));
                 let (p0, p1) = (to_px(a.x_m, a.y_m), to_px(b.x_m, b.y_m));
                 let len = (p1.0 - p0.0).hypot(p1.1 - p0.1).ceil().max(1.0) as usize;

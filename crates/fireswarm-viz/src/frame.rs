@@ -31,8 +31,15 @@ pub fn frame_size(grid: &fireswarm_fire::Grid, width: usize) -> (usize, usize) {
 }
 
 /// The domain of `fire` at time `t_s`, `width` pixels across (the height keeps the
-/// domain's aspect), with `uavs` drawn as discs.
-pub fn draw_frame(fire: &FireHistory, t_s: f64, uavs: &[UavState], width: usize) -> Frame {
+/// domain's aspect), with the `uavs` that `in_flight` marks drawn as discs (each in its own
+/// index's colour).
+pub fn draw_frame(
+    fire: &FireHistory,
+    t_s: f64,
+    uavs: &[UavState],
+    in_flight: &[bool],
+    width: usize,
+) -> Frame {
     let g = *fire.grid();
     let (width, height) = frame_size(&g, width);
     let m_per_px = g.width_m() / width as f64;
@@ -54,7 +61,7 @@ pub fn draw_frame(fire: &FireHistory, t_s: f64, uavs: &[UavState], width: usize)
         }
     }
     let radius_px = (width as f64 / 120.0).max(2.0);
-    for (i, u) in uavs.iter().enumerate() {
+    for (i, u) in uavs.iter().enumerate().filter(|&(i, _)| in_flight.get(i).copied().unwrap_or(true)) {
         let c = colour(i);
         let (cx, cy) = ((u.x_m - g.x0_m) / m_per_px, height as f64 - (u.y_m - g.y0_m) / m_per_px);
         let mut put = |px: f64, py: f64| {
@@ -91,7 +98,7 @@ mod tests {
         let scenario = Scenario::load("paper-3uav", &set).unwrap();
         let fire = scenario.fire_history(&mut |_| {});
         let uav = UavState { x_m: 3000.0, y_m: 1000.0, heading_rad: 0.0, speed_mps: 18.0 };
-        let f = draw_frame(&fire, 900.0, &[uav], 200);
+        let f = draw_frame(&fire, 900.0, &[uav], &[true], 200);
         assert_eq!((f.width, f.height, f.rgb.len()), (200, 200, 200 * 200 * 3));
         let px = |x_m: f64, y_m: f64| {
             let (col, row) = ((x_m / 20.0) as usize, 200 - 1 - (y_m / 20.0) as usize);
