@@ -10,8 +10,9 @@
 //!    `K_phi`, `K_v` in [0, 1] (1/s); with `env.avoid_horizon_s > 0` every UAV's commands are
 //!    flown ahead and a pair predicted to come too close gets evasive ones (`avoid`);
 //! 3. the low-level controller and the unicycle run for `dt_s` in `substeps` sub-steps;
-//! 4. the fire clock advances, `d_des` is updated (`coverage`), the fire is sampled at the new
-//!    positions and the reward of paper eq. 10 is computed on the new state, distances in
+//! 4. the fire clock advances, UAVs join and leave as `[[roster]]` says (the ring of those in
+//!    flight re-links: `roster`), `d_des` is updated (`coverage`), the fire is sampled at the
+//!    new positions and the reward of paper eq. 10 is computed on the new state, distances in
 //!    metres (SPEC §4);
 //! 5. pairs closer than `d_collision_m` are near misses: counted, and the episode goes on
 //!    unless `on_collision = "terminate"`; a UAV outside the domain terminates the episode
@@ -88,18 +89,6 @@ fn chord_spacings(fire: &FireHistory, n: usize) -> Vec<f64> {
         .zip(fire.times_s())
         .map(|(chord, &t)| chord.map_or_else(|| coverage_spacing(fire.perimeter_at(t), n), |c| c.max(1.0)))
         .collect()
-}
-
-/// The neighbours `N_i = {i-1, i+1}` of UAV `i` in a fleet of `n` (cyclic by index, as a set
-/// without `i`): the reward's and the formation metrics' rule, for replays too.
-pub fn ring_neighbours(i: usize, n: usize) -> impl Iterator<Item = usize> {
-    let prev = (i + n - 1) % n;
-    let next = (i + 1) % n;
-    [prev, next]
-        .into_iter()
-        .enumerate()
-        .filter(move |&(k, j)| j != i && !(k == 1 && j == prev))
-        .map(|(_, j)| j)
 }
 
 /// The other UAVs an observation describes (`env.neighbour_obs`), in order: every other one
