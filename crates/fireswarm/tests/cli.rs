@@ -515,8 +515,8 @@ fn compare_runs_every_method_on_every_seed_and_tabulates_them() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let methods: Vec<&str> =
         results["methods"].as_array().unwrap().iter().map(|m| m["method"].as_str().unwrap()).collect();
-    assert_eq!(methods, ["geometric", "ddpg", "fedavg", "weighted", "vdn"]);
-    assert_eq!(results["runs"].as_array().unwrap().len(), 10);
+    assert_eq!(methods, ["geometric", "ddpg", "fedavg", "weighted", "vdn", "shared"]);
+    assert_eq!(results["runs"].as_array().unwrap().len(), 12);
     for m in results["methods"].as_array().unwrap() {
         let cv = &m["spacing_cv"];
         assert!(cv["mean"].as_f64().unwrap() > 0.0 && cv["half_width"].as_f64().unwrap().is_finite(), "{m}");
