@@ -37,6 +37,7 @@ nav:
   - Results:
       - Results: results.md
       - Fires never seen: results-wildfires.md
+      - Fleet sizes: fleet-sizes.md
       - Tuning log: tuning-log.md
       - Earlier recipes: results-history.md
   - Performance:
