@@ -38,6 +38,14 @@ pub struct TrainConfig {
     /// (earlier learners are not candidates). Default 0.5.
     #[schemars(range(min = 0), extend("exclusiveMaximum" = 1))]
     pub validate_from: f64,
+    /// `[low, high]`: each training episode flies the first M UAVs of the fleet, M drawn
+    /// uniformly from `low..=high` (stream `train/fleet_size/E`), the others out of flight
+    /// for the episode, so that one policy learns every size it may fly. `fleet.n_uavs` is the
+    /// most that fly (`high` at most); validation and evaluation fly the whole fleet, and
+    /// `fireswarm eval RUN --set fleet.n_uavs=M` any other. Only for `--method shared` with
+    /// `env.neighbour_obs = "ring"`. Default none: every episode flies the whole fleet.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fleet_sizes: Option<[usize; 2]>,
 }
 
 impl TrainConfig {
@@ -81,6 +89,7 @@ impl Default for TrainConfig {
             validate_every: 5,
             validate_episodes: 3,
             validate_from: 0.5,
+            fleet_sizes: None,
         }
     }
 }
@@ -413,6 +422,28 @@ impl RunConfig {
                     toml_name(&r),
                     "the method sets it: `fedavg` or `weighted`",
                 ));
+            }
+        }
+        if let Some([low, high]) = self.train.fleet_sizes {
+            // That `high` fits the fleet is the training run's check (an evaluation may fly
+            // the learner on any fleet).
+            let why = if low == 0 || low > high {
+                Some(format!("must be [low, high] with 1 <= low <= high, got [{low}, {high}]"))
+            } else if method != Method::Shared {
+                Some(format!(
+                    "needs --method shared, not {}: a learner of its own would have no steps while its UAV is out of flight",
+                    method.name()
+                ))
+            } else if self.scenario.config.env.neighbour_obs != fireswarm_sim::scenario::NeighbourObs::Ring {
+                Some(
+                    "needs env.neighbour_obs = \"ring\": under \"all\" an observation's size is the fleet's"
+                        .into(),
+                )
+            } else {
+                None
+            };
+            if let Some(reason) = why {
+                return Err(refused(&self.scenario.origin, "train.fleet_sizes", reason));
             }
         }
         let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });

@@ -119,6 +119,14 @@ impl Experiment {
                  `fireswarm eval RUN --set 'roster=[...]'`",
             )));
         }
+        let n = config.scenario.config.fleet.n_uavs;
+        if let Some([_, high]) = learn.as_ref().and_then(|l| l.train.fleet_sizes).filter(|s| s[1] > n) {
+            return Err(crate::input::invalid(fireswarm_sim::ConfigError::new(
+                &config.scenario.origin,
+                "train.fleet_sizes",
+                format!("its high end {high} is more than the fleet flies (fleet.n_uavs = {n}), the most a training episode can fly"),
+            )));
+        }
         Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })
     }
 

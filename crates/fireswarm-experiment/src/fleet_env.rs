@@ -60,6 +60,10 @@ impl MultiAgentEnv for FleetEnv {
         out.truncated = o.truncated[0];
         out.deviations.clear();
         out.deviations.extend(o.infos.iter().map(|i| i.spacing_error));
+        out.live.clear();
+        if self.env.in_flight().contains(&false) {
+            out.live.extend_from_slice(self.env.in_flight());
+        }
         if let Some(r) = self.recorder.as_mut() {
             r.record(&self.env, &o);
         }

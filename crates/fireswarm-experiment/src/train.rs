@@ -77,7 +77,8 @@ pub fn uav_trainer(
 /// `train.select = "validation"` also `validation.csv` and `checkpoints/selected.safetensors`);
 /// returns the learners to evaluate (the last or the selected ones) and the number of
 /// environment steps trained. Training episode `e` flies fire `e mod pool` of the run's
-/// training fires when the scenario draws its fires (`[draw]`), validation its own stream's.
+/// training fires when the scenario draws its fires (`[draw]`), validation its own stream's;
+/// with `train.fleet_sizes` it flies the fleet size drawn for it (validation the whole fleet).
 pub fn train(
     scenario: &Scenario,
     fires: &RunFires,
@@ -155,6 +156,10 @@ pub fn train(
     for episode in trainer.episodes()..cfg.train.episodes {
         if let Fires::Pool(pool) = fleet.env.fires() {
             fleet.env.select_fire(episode % pool.len())?;
+        }
+        if let Some([low, high]) = cfg.train.fleet_sizes {
+            let draw = seeds::derive(seed, &format!("train/fleet_size/{episode}"));
+            fleet.env.fly_first(Some(low + (draw % (high - low + 1) as u64) as usize))?;
         }
         let log = trainer.train_episode(&mut fleet, seeds::derive(seed, &format!("train/{episode}")))?;
         let m = fleet.last.take().context("the episode ended without metrics")?;

@@ -264,6 +264,52 @@ fn learners_that_observe_their_ring_neighbours_fly_any_fleet_size() {
 }
 
 #[test]
+fn a_shared_policy_trains_on_fleet_sizes_drawn_per_episode() {
+    let root = tempfile::tempdir().unwrap();
+    let request = |method: Method, extra: &[&str]| {
+        let mut r = RunRequest { method, episodes: Some(6), ..tiny(8) };
+        r.set.extend(["fleet.n_uavs=6", "fleet.spacing_m=40.0", "train.fleet_sizes=[2,6]"].map(String::from));
+        r.set.extend(extra.iter().map(|s| s.to_string()));
+        r
+    };
+    let ring = "env.neighbour_obs=\"ring\"";
+    let out = root.path().join("run");
+    let outcome =
+        Experiment::load(&request(Method::Shared, &[ring])).unwrap().run(&out, false, true).unwrap();
+    // metrics.csv: the UAVs out of flight in an episode earn nothing; the rest do.
+    let csv = std::fs::read_to_string(out.join(files::METRICS)).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let returns: Vec<usize> =
+        (1..=6).map(|k| header.iter().position(|c| *c == format!("return_uav{k}")).unwrap()).collect();
+    let mut sizes = Vec::new();
+    for line in csv.lines().skip(1) {
+        let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        let flying = returns.iter().take_while(|&&c| cells[c] != 0.0).count();
+        assert!((2..=6).contains(&flying), "{line}");
+        assert!(returns[flying..].iter().all(|&c| cells[c] == 0.0), "the first M fly: {line}");
+        sizes.push(flying);
+    }
+    assert!(sizes.iter().any(|&m| m != sizes[0]), "sizes are drawn per episode: {sizes:?}");
+    // Evaluation flies the whole fleet.
+    assert!(outcome.summary.episodes[0].returns.iter().all(|&r| r != 0.0));
+    let again = Experiment::load(&request(Method::Shared, &[ring]))
+        .unwrap()
+        .run(&root.path().join("again"), false, true)
+        .unwrap();
+    assert_eq!(again.summary, outcome.summary, "the same seed draws the same sizes");
+    for (method, extra, why) in [
+        (Method::Weighted, vec![ring], "needs --method shared"),
+        (Method::Shared, vec![], "needs env.neighbour_obs"),
+        (Method::Shared, vec![ring, "train.fleet_sizes=[2,7]"], "more than the fleet flies"),
+        (Method::Shared, vec![ring, "train.fleet_sizes=[4,3]"], "1 <= low <= high"),
+    ] {
+        let Err(e) = Experiment::load(&request(method, &extra)) else { panic!("{extra:?} is refused") };
+        let e = e.to_string();
+        assert!(e.contains("train.fleet_sizes") && e.contains(why), "{e}");
+    }
+}
+
+#[test]
 fn a_drawn_suite_is_flown_fire_by_fire_beside_the_geometric_controller() {
     use fireswarm_experiment::{experiment::evaluate_suite, suite};
     let root = tempfile::tempdir().unwrap();

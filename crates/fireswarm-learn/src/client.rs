@@ -151,7 +151,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         deviation: Option<f64>,
     ) -> Result<Vec<Losses>, LearnError> {
         let scaled = [self.step.learned(reward, terminated)];
-        self.step.store(obs, action, &scaled, next_obs, terminated);
+        self.step.store(obs, action, &scaled, next_obs, terminated, &[]);
         if let Some(d) = deviation {
             self.deviation_sum += d;
             self.deviation_steps += 1;

@@ -101,7 +101,8 @@ impl Step {
         terminated && self.cfg.on_terminal != OnTerminal::Bootstrap
     }
 
-    /// Stores a transition of learned rewards `scaled` and counts the step.
+    /// Stores a transition of learned rewards `scaled` (`live`: the agents in flight, empty
+    /// for all) and counts the step.
     pub(crate) fn store(
         &mut self,
         obs: &[f32],
@@ -109,9 +110,10 @@ impl Step {
         scaled: &[f32],
         next_obs: &[f32],
         terminated: bool,
+        live: &[bool],
     ) {
         let cut = self.cuts(terminated);
-        self.replay.push(obs, actions, scaled, next_obs, cut);
+        self.replay.push(obs, actions, scaled, next_obs, cut, live);
         self.env_steps += 1;
     }
 

@@ -3,12 +3,14 @@
 //! transition, and update every agent from its own minibatch.
 //!
 //! The bootstrap is kept on truncation (a time limit), as it must be, and on termination (a
-//! crash, leaving the domain) it follows `on_terminal` (cut by default).
+//! crash, leaving the domain) it follows `on_terminal` (cut by default). Where some agents are
+//! out of flight (a fleet size drawn per episode), a shared network samples the rows of those
+//! in flight only.
 
 use serde::Serialize;
 
 use crate::{
-    config::{DdpgConfig, Mixer},
+    config::{DdpgConfig, Mixer, Sharing},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
     federation::{aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit},
@@ -324,7 +326,16 @@ impl<L: DdpgLearner> Trainer<L> {
                 scaled[i] = self.step.learned(r, out.terminated);
             }
             learned_rewards.extend_from_slice(&scaled);
-            self.step.store(&obs, &actions, &scaled, &out.next_obs, out.terminated);
+            if out.live.contains(&false) && cfg.sharing != Sharing::All {
+                return Err(LearnError::Config {
+                    key: "sharing".into(),
+                    reason: "agents out of flight leave steps no learner of its own can learn \
+                             from: only a shared network (`all`) trains on a fleet whose size \
+                             changes"
+                        .into(),
+                });
+            }
+            self.step.store(&obs, &actions, &scaled, &out.next_obs, out.terminated, &out.live);
             std::mem::swap(&mut obs, &mut out.next_obs);
             steps += 1;
             if let Some(fed) = self.federation.as_mut() {
@@ -337,7 +348,11 @@ impl<L: DdpgLearner> Trainer<L> {
             if self.step.learning() {
                 for _ in 0..cfg.updates_per_step {
                     let s = &mut self.step;
-                    s.replay.sample(&mut s.replay_rng, cfg.batch, joint, &mut self.batch);
+                    if s.replay.has_dead_rows() {
+                        s.replay.sample_live(&mut s.replay_rng, cfg.batch, &mut self.batch);
+                    } else {
+                        s.replay.sample(&mut s.replay_rng, cfg.batch, joint, &mut self.batch);
+                    }
                     let losses = self.learner.update(&self.batch)?;
                     critic_sum += losses.critic.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;
                     actor_sum += losses.actor.iter().map(|&v| v as f64).sum::<f64>() / self.n as f64;

@@ -124,6 +124,7 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
             ObsFeature::Bearings => 2 * k,
             ObsFeature::Gaps | ObsFeature::ScaledGaps => 2,
             ObsFeature::FrontHeading => 2,
+            ObsFeature::Spacing => 1,
         })
         .sum();
     5 + k + extra
@@ -151,6 +152,7 @@ pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f3
             ObsFeature::Heading | ObsFeature::FrontHeading => b.extend([unit, unit]),
             ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * k)),
             ObsFeature::Gaps | ObsFeature::ScaledGaps => b.extend([free, free]),
+            ObsFeature::Spacing => b.push((0.0, f32::INFINITY)),
         }
     }
     b
@@ -160,6 +162,10 @@ pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f3
 /// front must be visible to the network (`Phi / d_des` put 20 m at 0.04 on a 500 m formation),
 /// and so must be a UAV a kilometre away.
 pub const PHI_OBS_SCALE_M: f64 = 25.0;
+
+/// The `spacing` observation is `d_des / SPACING_OBS_SCALE_M`: about 1 for 5 UAVs on the
+/// built-in fires, 0.3 for 20.
+pub const SPACING_OBS_SCALE_M: f64 = 500.0;
 
 /// `sign(x) ln(1 + |x|)`: linear near 0, logarithmic far out.
 #[inline]
@@ -347,6 +353,9 @@ pub struct FireSwarmEnv {
     /// Who joins and leaves when (`[[roster]]`; empty: the whole fleet flies throughout),
     /// who flies now, and their ring.
     roster: Arc<[RosterEntry]>,
+    /// How many UAVs (the first ones) fly the episodes from the next reset, where training
+    /// draws a fleet size per episode (`train.fleet_sizes`); `None`: the whole fleet.
+    flying: Option<usize>,
     active: Vec<bool>,
     ring: Ring,
     done: bool,
@@ -408,6 +417,7 @@ impl FireSwarmEnv {
             chord_d_des_m,
             chords,
             roster: c.roster.clone().into(),
+            flying: None,
             active: vec![true; n],
             ring: Ring::of(&vec![true; n]),
             done: true,
@@ -542,6 +552,11 @@ impl FireSwarmEnv {
         if before == self.active {
             return;
         }
+        self.relink();
+    }
+
+    /// The ring of the UAVs in flight now, and the `chord` spacing of their count.
+    fn relink(&mut self) {
         self.ring = Ring::of(&self.active);
         if matches!(self.env.d_des, DesiredSpacing::Rule(SpacingRule::Chord)) {
             let count = self.ring.count.max(1);
@@ -552,6 +567,27 @@ impl FireSwarmEnv {
                 c
             });
         }
+    }
+
+    /// Flies only UAVs `0..m` from the next [`FireSwarmEnv::reset`] on (the others stay out
+    /// of flight the whole episode, as a UAV that never joins), or the whole fleet with
+    /// `None`: how training draws a fleet size per episode. Refused with a `[[roster]]`,
+    /// which already says who flies, and for `m` outside `1..=n_agents`.
+    pub fn fly_first(&mut self, m: Option<usize>) -> Result<(), SimError> {
+        if let Some(m) = m {
+            if !self.roster.is_empty() {
+                return Err(SimError::FleetSize { m, n: self.n, reason: "the [[roster]] says who flies" });
+            }
+            if !(1..=self.n).contains(&m) {
+                return Err(SimError::FleetSize {
+                    m,
+                    n: self.n,
+                    reason: "must be between 1 and the fleet's size",
+                });
+            }
+        }
+        self.flying = m;
+        Ok(())
     }
 
     /// Observations of the current state, `n_agents * obs_dim`.
@@ -585,8 +621,10 @@ impl FireSwarmEnv {
         let f = &self.fleet;
         let heading = start.heading_rad;
         let (sx, sy) = (-heading.sin(), heading.cos());
+        // The starting line of the UAVs that fly (those after them continue it, unseen).
+        let line = self.flying.unwrap_or(self.n);
         for (i, u) in self.uavs.iter_mut().enumerate() {
-            let offset = (i as f64 - 0.5 * (self.n as f64 - 1.0)) * f.spacing_m;
+            let offset = (i as f64 - 0.5 * (line as f64 - 1.0)) * f.spacing_m;
             let (jx, jy): (f64, f64) = if f.jitter_m > 0.0 {
                 (rng.random_range(-f.jitter_m..=f.jitter_m), rng.random_range(-f.jitter_m..=f.jitter_m))
             } else {
@@ -608,6 +646,13 @@ impl FireSwarmEnv {
                 self.chord_d_des_m = c.clone();
             }
             self.update_roster();
+        }
+        if let Some(m) = self.flying {
+            self.active.iter_mut().enumerate().for_each(|(i, a)| *a = i < m);
+            self.relink();
+        } else if self.ring.count != self.n && self.roster.is_empty() {
+            self.active.fill(true);
+            self.relink();
         }
         self.done = false;
         self.event = None;
@@ -892,6 +937,10 @@ impl FireSwarmEnv {
                             k += 1;
                         }
                     }
+                    ObsFeature::Spacing => {
+                        o[k] = (self.d_des_m / SPACING_OBS_SCALE_M) as f32;
+                        k += 1;
+                    }
                     ObsFeature::Bearings => {
                         for j in observed(rule, &self.ring, i) {
                             let v = self.uavs[j];
@@ -935,7 +984,7 @@ mod tests {
     #[test]
     fn observations_stay_within_their_bounds() {
         let set = [
-            "env.extra_obs=['phi','heading','front_heading','gaps','scaled_gaps','bearings']",
+            "env.extra_obs=['phi','heading','front_heading','gaps','scaled_gaps','spacing','bearings']",
             "fire.nx=100",
             "fire.ny=100",
             "fire.cell_m=40.0",

@@ -71,6 +71,16 @@ pub enum SimError {
         /// Number of actions given.
         got: usize,
     },
+    /// `fly_first` asked for a fleet of a size the environment cannot fly.
+    #[error("cannot fly {m} of the fleet's {n} UAVs: {reason}")]
+    FleetSize {
+        /// UAVs asked to fly.
+        m: usize,
+        /// The fleet's size.
+        n: usize,
+        /// Why not.
+        reason: &'static str,
+    },
     /// `select_fire` asked for a fire the environment does not have.
     #[error("{0}")]
     NoSuchFire(String),

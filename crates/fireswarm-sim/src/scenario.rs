@@ -111,6 +111,10 @@ pub enum ObsFeature {
     /// 1 at every N, for a policy that flies another fleet size than it trained with.
     #[serde(rename = "scaled_gaps")]
     ScaledGaps,
+    /// `d_des / 500 m` (see `env::SPACING_OBS_SCALE_M`): the formation's scale, which every
+    /// other distance is divided by, for a policy that flies fleets of many sizes (closing a
+    /// tenth of a 140 m gap asks less of the speed than a tenth of a 500 m one).
+    Spacing,
 }
 
 /// Which other UAVs an observation's distances (and `bearings`) describe.

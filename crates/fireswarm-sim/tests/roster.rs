@@ -126,3 +126,50 @@ fn a_roster_naming_a_uav_outside_the_fleet_is_refused() {
     let e = Scenario::load("paper-3uav", &set).unwrap_err().to_string();
     assert!(e.contains("roster[0].agent") && e.contains("outside a fleet of 3"), "{e}");
 }
+
+#[test]
+fn fly_first_flies_a_smaller_fleet_of_the_same_environment_and_then_the_whole_one() {
+    let scenario = Scenario::load("paper-5uav", &[]).unwrap();
+    let fire = Arc::new(scenario.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&scenario, fire.clone());
+    let mut policy = Geometric::new(scenario.config.geometric);
+    let mut actions = vec![[0.0; 5]; 5];
+    env.reset(1);
+    let d_des_5 = env.d_des_m();
+    env.fly_first(Some(3)).unwrap();
+    env.reset(1);
+    assert_eq!(env.in_flight(), [true, true, true, false, false]);
+    assert_eq!((env.ring().count, env.ring().next[2], env.ring().prev[0]), (3, 0, 2));
+    let want = (std::f64::consts::PI / 3.0).sin() / (std::f64::consts::PI / 5.0).sin();
+    assert!((env.d_des_m() / d_des_5 - want).abs() < 1e-9, "coverage d_des of three");
+    // The three fly a starting line of three, centred where the fleet's is.
+    let mut three = env.uavs()[..3].to_vec();
+    let small = Scenario::load("paper-5uav", &["fleet.n_uavs=3".to_string()]).unwrap();
+    let mut alone = FireSwarmEnv::new(&small, fire);
+    alone.reset(1);
+    for (a, b) in three.iter().zip(alone.uavs()) {
+        assert!((a.x_m - b.x_m).abs() < 1e-9 && (a.y_m - b.y_m).abs() < 1e-9, "{a:?} {b:?}");
+    }
+    let parked = env.uavs()[3];
+    for _ in 0..30 {
+        policy.act(&env, &mut actions);
+        let out = env.step(&actions).unwrap();
+        assert_eq!((out.rewards[3], out.rewards[4]), (0.0, 0.0), "UAVs out of flight earn nothing");
+    }
+    assert_eq!(env.uavs()[3], parked, "and do not move");
+    three.copy_from_slice(&env.uavs()[..3]);
+    assert!(three.iter().zip(alone.uavs()).all(|(a, b)| a != b), "the three fly");
+    // Back to the whole fleet at the next reset.
+    env.fly_first(None).unwrap();
+    env.reset(1);
+    assert_eq!((env.ring().count, env.d_des_m()), (5, d_des_5));
+    assert!(env.in_flight().iter().all(|&a| a));
+    for m in [0, 6] {
+        let e = env.fly_first(Some(m)).unwrap_err().to_string();
+        assert!(e.contains(&format!("cannot fly {m} of the fleet's 5")), "{e}");
+    }
+    let with_roster =
+        Scenario::load("paper-5uav", &["roster=[{agent = 0, join_s = 6.0}]".to_string()]).unwrap();
+    let mut env = FireSwarmEnv::new(&with_roster, Arc::new(with_roster.fire_history(&mut |_| {})));
+    assert!(env.fly_first(Some(3)).unwrap_err().to_string().contains("roster"));
+}
