@@ -21,13 +21,13 @@ pub fn assigned(params: &[NamedTensor], n: usize, m: usize, assign: Assign) -> V
         .map(|t| {
             let per = t.data.len() / n;
             let row = |i: usize| &t.data[i * per..(i + 1) * per];
-            let one: Vec<f32>;
             let mut data = Vec::with_capacity(m * per);
             match assign {
                 Assign::Cyclic => (0..m).for_each(|k| data.extend_from_slice(row(k % n))),
                 Assign::Mean => {
-                    one = (0..per).map(|c| (0..n).map(|i| row(i)[c]).sum::<f32>() / n as f32).collect();
-                    (0..m).for_each(|_| data.extend_from_slice(&one));
+                    let mean: Vec<f32> =
+                        (0..per).map(|c| (0..n).map(|i| row(i)[c]).sum::<f32>() / n as f32).collect();
+                    (0..m).for_each(|_| data.extend_from_slice(&mean));
                 }
             }
             let mut shape = t.shape.clone();

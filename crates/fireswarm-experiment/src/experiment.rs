@@ -350,8 +350,8 @@ pub struct EvalOptions {
 
 /// Refuses an `eval --set` key that would change the learners or the world they were trained
 /// for, naming why; the fire (`fire.*`, `draw.*`), the fleet (`fleet.*`: its size too, where
-/// the observation does not depend on it, checked when the learners are read), the episode's window (`env.start_s`, `env.duration_s`), `eval.*` and `geometric.*`
-/// may change.
+/// the observation does not depend on it, checked when the learners are read), the
+/// episode's window (`env.start_s`, `env.duration_s`), `eval.*` and `geometric.*` may change.
 pub fn check_eval_override(assignment: &str) -> Result<(), String> {
     let key = assignment.split_once('=').map_or(assignment, |(k, _)| k).trim();
     let section = key.split('.').next().unwrap_or(key);

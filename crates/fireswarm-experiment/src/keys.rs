@@ -54,6 +54,8 @@ pub struct SectionDoc {
     pub about: String,
     /// Its keys, sub-tables flattened.
     pub keys: Vec<KeyDoc>,
+    /// An array of tables (`[[roster]]`): the keys are each entry's.
+    pub array: bool,
 }
 
 /// Every section of a scenario file, in file order, with every key.
@@ -70,13 +72,19 @@ pub fn sections() -> anyhow::Result<Vec<SectionDoc>> {
             top.leaf(name, prop, &mut top_keys, "");
         }
     }
-    out.push(SectionDoc { name: String::new(), about: "Top-level keys.".into(), keys: top_keys });
+    out.push(SectionDoc {
+        name: String::new(),
+        about: "Top-level keys.".into(),
+        keys: top_keys,
+        array: false,
+    });
     for name in ["fire", "draw", "fleet", "roster", "uav", "env", "reward", "eval", "geometric"] {
         let prop = &props[name];
         let mut keys = Vec::new();
         // `[[roster]]` is an array of tables: the keys of each entry.
         top.table(name, top.object_branch(prop).unwrap_or(top.resolve(prop)), &mut keys, "");
-        out.push(SectionDoc { name: name.into(), about: description(prop), keys });
+        let array = top.resolve(prop).get("items").is_some();
+        out.push(SectionDoc { name: name.into(), about: description(prop), keys, array });
     }
     let learner: [(&str, Value, &str); 3] = [
         (
@@ -99,7 +107,7 @@ pub fn sections() -> anyhow::Result<Vec<SectionDoc>> {
         let w = Walker { root: &schema, defaults: &defaults };
         let mut keys = Vec::new();
         w.table(name, &schema, &mut keys, "");
-        out.push(SectionDoc { name: name.into(), about: about.into(), keys });
+        out.push(SectionDoc { name: name.into(), about: about.into(), keys, array: false });
     }
     Ok(out)
 }
@@ -120,8 +128,11 @@ pub fn reference_markdown() -> anyhow::Result<String> {
          [Scenarios](../scenarios.md).\n",
     );
     for section in sections()? {
-        let title =
-            if section.name.is_empty() { "Top level".to_string() } else { format!("`[{}]`", section.name) };
+        let title = match (section.name.as_str(), section.array) {
+            ("", _) => "Top level".to_string(),
+            (name, true) => format!("`[[{name}]]`"),
+            (name, false) => format!("`[{name}]`"),
+        };
         md.push_str(&format!("\n## {title}\n\n{}\n\n", section.about));
         md.push_str("| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n");
         for k in section.keys {
