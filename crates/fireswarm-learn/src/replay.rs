@@ -175,9 +175,8 @@ impl Replay {
         Ok(())
     }
 
-    /// Fills `batch` with `size` transitions per agent, drawn independently for each agent, or,
-    /// if `joint`, the same steps for every agent (what a centrally trained team critic needs).
-    pub fn sample(&self, rng: &mut impl rand::Rng, size: usize, joint: bool, batch: &mut Batch) {
+    /// Sizes `batch` for `size` rows per agent.
+    fn shape(&self, batch: &mut Batch, size: usize) {
         let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
         batch.size = size;
         batch.obs.resize(n * size * o, 0.0);
@@ -185,6 +184,13 @@ impl Replay {
         batch.actions.resize(n * size * a, 0.0);
         batch.rewards.resize(n * size, 0.0);
         batch.not_done.resize(n * size, 0.0);
+    }
+
+    /// Fills `batch` with `size` transitions per agent, drawn independently for each agent, or,
+    /// if `joint`, the same steps for every agent (what a centrally trained team critic needs).
+    pub fn sample(&self, rng: &mut impl rand::Rng, size: usize, joint: bool, batch: &mut Batch) {
+        let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
+        self.shape(batch, size);
         let mut steps = Vec::with_capacity(size);
         for i in 0..n {
             if i == 0 || !joint {
@@ -209,12 +215,7 @@ impl Replay {
     /// flight are never drawn. Needs at least one live row.
     pub fn sample_live(&self, rng: &mut impl rand::Rng, size: usize, batch: &mut Batch) {
         let (n, o, a) = (self.n, self.obs_dim, self.act_dim);
-        batch.size = size;
-        batch.obs.resize(n * size * o, 0.0);
-        batch.next_obs.resize(n * size * o, 0.0);
-        batch.actions.resize(n * size * a, 0.0);
-        batch.rewards.resize(n * size, 0.0);
-        batch.not_done.resize(n * size, 0.0);
+        self.shape(batch, size);
         assert!(self.len * n > self.dead, "sample_live needs a live row");
         for dst in 0..n * size {
             // Rejection: uniform over the live rows (at least one in n of them is live).
