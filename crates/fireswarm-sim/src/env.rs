@@ -621,10 +621,11 @@ impl FireSwarmEnv {
         let f = &self.fleet;
         let heading = start.heading_rad;
         let (sx, sy) = (-heading.sin(), heading.cos());
-        // The starting line of the UAVs that fly (those after them continue it, unseen).
+        // The starting line of the UAVs that fly; those out of flight wait at its centre,
+        // which is on the grid wherever the line is.
         let line = self.flying.unwrap_or(self.n);
         for (i, u) in self.uavs.iter_mut().enumerate() {
-            let offset = (i as f64 - 0.5 * (line as f64 - 1.0)) * f.spacing_m;
+            let offset = if i < line { (i as f64 - 0.5 * (line as f64 - 1.0)) * f.spacing_m } else { 0.0 };
             let (jx, jy): (f64, f64) = if f.jitter_m > 0.0 {
                 (rng.random_range(-f.jitter_m..=f.jitter_m), rng.random_range(-f.jitter_m..=f.jitter_m))
             } else {
