@@ -158,6 +158,13 @@ impl Replay {
                     ),
                 })
             }
+            // A filled buffer with no live row could never be sampled.
+            Some(t) if len > 0 && !t.data.contains(&1.0) => {
+                return Err(LearnError::BadTensor {
+                    name: t.name.clone(),
+                    reason: format!("no row of the {len} stored has an agent in flight"),
+                })
+            }
             Some(t) => t.data.clone(),
             None => vec![1.0; len * n],
         };
@@ -300,6 +307,14 @@ mod tests {
         r.sample_live(&mut rand_chacha::ChaCha8Rng::seed_from_u64(9), 50, &mut b1);
         back.sample_live(&mut rand_chacha::ChaCha8Rng::seed_from_u64(9), 50, &mut b2);
         assert_eq!(b1.obs, b2.obs);
+        // A mask with no agent in flight anywhere is refused by name, and nothing changes.
+        let mut state = r.state();
+        let mask = state.iter_mut().find(|t| t.name == "replay.live").unwrap();
+        mask.data.iter_mut().for_each(|v| *v = 0.0);
+        let err = back.load_state(&state).unwrap_err().to_string();
+        assert!(err.contains("replay.live") && err.contains("in flight"), "{err}");
+        back.sample_live(&mut rand_chacha::ChaCha8Rng::seed_from_u64(9), 50, &mut b2);
+        assert_eq!(b1.obs, b2.obs, "the refused state left the buffer as it was");
         // Once every dead row is overwritten, nothing is dead.
         for _ in 0..4 {
             r.push(&[0.0; 3], &[0.0; 3], &[0.0; 3], &[0.0; 3], false, &[]);

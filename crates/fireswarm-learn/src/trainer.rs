@@ -58,8 +58,16 @@ pub struct EpisodeLog {
 /// r_{t+k}` over the steps whose return the episode determines: every step of an episode
 /// that ended in a terminal state, and of one cut by a time limit the steps at least
 /// `3 / (1 - gamma)` steps before the cut (the unseen tail then weighs `gamma^k < 5 %`).
-/// `q` and `r` are `[steps, n]`, step-major. NaN for both when no step qualifies.
-pub fn value_check(q: &[f32], r: &[f32], n: usize, gamma: f64, terminated: bool) -> (f64, f64) {
+/// `q` and `r` are `[steps, n]`, step-major; `live`, of the same shape or empty (all in
+/// flight), leaves out the places of agents out of flight. NaN for both when no step qualifies.
+pub fn value_check(
+    q: &[f32],
+    r: &[f32],
+    live: &[bool],
+    n: usize,
+    gamma: f64,
+    terminated: bool,
+) -> (f64, f64) {
     let steps = r.len() / n.max(1);
     let horizon = if terminated || gamma <= 0.0 {
         0
@@ -73,27 +81,31 @@ pub fn value_check(q: &[f32], r: &[f32], n: usize, gamma: f64, terminated: bool)
         return (f64::NAN, f64::NAN);
     }
     let mut g = vec![0.0f64; n];
-    let (mut q_sum, mut g_sum) = (0.0, 0.0);
+    let (mut q_sum, mut g_sum, mut count) = (0.0, 0.0, 0usize);
     for t in (0..steps).rev() {
         for i in 0..n {
             g[i] = r[t * n + i] as f64 + gamma * g[i];
-            if t < counted {
+            if t < counted && live.get(t * n + i).copied().unwrap_or(true) {
                 g_sum += g[i];
                 q_sum += q[t * n + i] as f64;
+                count += 1;
             }
         }
     }
-    let count = (counted * n) as f64;
-    (q_sum / count, g_sum / count)
+    if count == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    (q_sum / count as f64, g_sum / count as f64)
 }
 
 /// Mean and population standard deviation of every component of `actions`
-/// (`[rows, dim]` flattened).
-fn column_stats(actions: &[f32], dim: usize) -> (Vec<f64>, Vec<f64>) {
-    let rows = (actions.len() / dim.max(1)).max(1) as f64;
+/// (`[rows, dim]` flattened), over the rows `live` marks (every row where it is empty).
+fn column_stats(actions: &[f32], live: &[bool], dim: usize) -> (Vec<f64>, Vec<f64>) {
+    let counted = |r: usize| live.get(r).copied().unwrap_or(true);
+    let rows = (0..actions.len() / dim.max(1)).filter(|&r| counted(r)).count().max(1) as f64;
     let mut mean = vec![0.0; dim];
     let mut sq = vec![0.0; dim];
-    for row in actions.chunks_exact(dim) {
+    for (_, row) in actions.chunks_exact(dim).enumerate().filter(|&(r, _)| counted(r)) {
         for (k, &a) in row.iter().enumerate() {
             mean[k] += a as f64;
             sq[k] += (a as f64).powi(2);
@@ -311,8 +323,10 @@ impl<L: DdpgLearner> Trainer<L> {
         let joint = cfg.mixer == Mixer::Vdn;
         let mut rounds = Vec::new();
         let mut steps = 0;
-        // Per step: the actions taken, the critics' Q and the learned rewards (diagnostics).
+        // Per step: the actions taken, the critics' Q, the learned rewards and which agents
+        // were in flight (diagnostics; the places of agents out of flight are left out).
         let (mut taken, mut qs, mut learned_rewards) = (Vec::new(), Vec::new(), Vec::new());
+        let mut in_flight = Vec::new();
         let mut q = vec![0.0f32; self.n];
         loop {
             let learner = &mut self.learner;
@@ -326,6 +340,10 @@ impl<L: DdpgLearner> Trainer<L> {
                 scaled[i] = self.step.learned(r, out.terminated);
             }
             learned_rewards.extend_from_slice(&scaled);
+            match out.live.is_empty() {
+                true => in_flight.extend(std::iter::repeat_n(true, self.n)),
+                false => in_flight.extend_from_slice(&out.live),
+            }
             if out.live.contains(&false) && cfg.sharing != Sharing::All {
                 return Err(LearnError::Config {
                     key: "sharing".into(),
@@ -362,11 +380,12 @@ impl<L: DdpgLearner> Trainer<L> {
             self.tick(RoundUnit::Steps, &mut rounds)?;
             if out.terminated || out.truncated {
                 self.tick(RoundUnit::Episodes, &mut rounds)?;
-                let (action_mean, action_std) = column_stats(&taken, act_dim);
+                let (action_mean, action_std) = column_stats(&taken, &in_flight, act_dim);
                 // Under `bootstrap` a terminal step is learned like a time limit: its return
                 // is not determined by the episode either.
                 let cut = self.step.cuts(out.terminated);
-                let (q_mean, observed_return) = value_check(&qs, &learned_rewards, self.n, cfg.gamma, cut);
+                let (q_mean, observed_return) =
+                    value_check(&qs, &learned_rewards, &in_flight, self.n, cfg.gamma, cut);
                 let log = EpisodeLog {
                     episode: self.episodes,
                     steps,
@@ -398,23 +417,39 @@ mod tests {
         // Two agents, three steps, terminated: every step counts.
         let r = [1.0f32, 0.0, 1.0, 0.0, 1.0, 2.0];
         let q = [0.5f32; 6];
-        let (qm, g) = value_check(&q, &r, 2, 0.5, true);
+        let (qm, g) = value_check(&q, &r, &[], 2, 0.5, true);
         // Agent 0: G = 1.75, 1.5, 1; agent 1: G = 0.5, 1, 2.
         assert_eq!(qm, 0.5);
         assert!((g - (1.75 + 1.5 + 1.0 + 0.5 + 1.0 + 2.0) / 6.0).abs() < 1e-12);
         // Truncated with gamma 0.5: the last 6 steps are left out, so none of three count.
-        assert!(value_check(&q, &r, 2, 0.5, false).0.is_nan());
+        assert!(value_check(&q, &r, &[], 2, 0.5, false).0.is_nan());
         let r = vec![1.0f32; 10];
-        let (_, g) = value_check(&[0.0; 10], &r, 1, 0.5, false);
+        let (_, g) = value_check(&[0.0; 10], &r, &[], 1, 0.5, false);
         // Steps 0..4 count; their returns are 1 + 0.5 + ... to the end: 2 - 0.5^(10 - t - 1).
         let want = (0..4).map(|t| 2.0 - 0.5f64.powi(10 - t - 1)).sum::<f64>() / 4.0;
         assert!((g - want).abs() < 1e-12);
     }
 
     #[test]
+    fn value_check_leaves_out_agents_out_of_flight() {
+        // As above, but agent 1 is out of flight at steps 1 and 2 (zero reward, a Q of 9).
+        let r = [1.0f32, 0.0, 1.0, 0.0, 1.0, 0.0];
+        let q = [0.5f32, 0.5, 0.5, 9.0, 0.5, 9.0];
+        let live = [true, true, true, false, true, false];
+        let (qm, g) = value_check(&q, &r, &live, 2, 0.5, true);
+        assert_eq!(qm, 0.5);
+        // Agent 0: G = 1.75, 1.5, 1; agent 1 at step 0: G = 0.
+        assert!((g - (1.75 + 1.5 + 1.0 + 0.0) / 4.0).abs() < 1e-12);
+        assert!(value_check(&q, &r, &[false; 6], 2, 0.5, true).0.is_nan(), "nobody in flight");
+    }
+
+    #[test]
     fn column_stats_per_component() {
-        let (m, s) = column_stats(&[0.0, 1.0, 2.0, 1.0], 2);
+        let (m, s) = column_stats(&[0.0, 1.0, 2.0, 1.0], &[], 2);
         assert_eq!(m, vec![1.0, 1.0]);
         assert_eq!(s, vec![1.0, 0.0]);
+        // A row out of flight (here the last, all 7s) counts for nothing.
+        let (m, s) = column_stats(&[0.0, 1.0, 2.0, 1.0, 7.0, 7.0], &[true, true, false], 2);
+        assert_eq!((m, s), (vec![1.0, 1.0], vec![1.0, 0.0]));
     }
 }
