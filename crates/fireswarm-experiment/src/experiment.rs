@@ -577,6 +577,12 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
             c.env.track_prior_m
         ));
     }
+    if c.env.spacing_prior > 0.0 {
+        out.push(format!(
+            "spacing prior: the geometric controller's speed rule (gain {}) added to every speed set-point",
+            c.env.spacing_prior
+        ));
+    }
     if c.env.d_des == DesiredSpacing::Rule(SpacingRule::Chord) {
         out.push("d_des = chord: the spacing of N points spread evenly by arc length on the front".into());
     }

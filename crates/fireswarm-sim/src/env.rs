@@ -209,6 +209,23 @@ pub fn tracking_pull(sample: &FireSample, scale_m: f64) -> (f64, f64) {
     (pull * n.0, pull * n.1)
 }
 
+/// The geometric controller's spacing error of UAV `i` along its own tangent:
+/// `sum_j (d_ij / d_des - 1) ((p_i - p_j) · T_i) / d_ij` over its ring neighbours, positive
+/// when it is too close behind one or too far ahead of the other, so that `-gain` times it
+/// is a speed command that evens the spacing. The controller's speed rule, and the spacing
+/// prior (`env.spacing_prior`).
+pub fn spacing_push(env: &FireSwarmEnv, i: usize) -> f64 {
+    let (uavs, d_des) = (env.uavs(), env.d_des_m());
+    let (tx, ty) = env.samples()[i].tangent;
+    env.neighbours(i)
+        .map(|j| {
+            let d = env.distance(i, j).max(1e-6);
+            let (ux, uy) = ((uavs[i].x_m - uavs[j].x_m) / d, (uavs[i].y_m - uavs[j].y_m) / d);
+            (d / d_des - 1.0) * (ux * tx + uy * ty)
+        })
+        .sum()
+}
+
 /// Why an episode was terminated.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
@@ -519,6 +536,11 @@ impl FireSwarmEnv {
         self.env.track_prior_m
     }
 
+    /// The spacing prior's gain (`env.spacing_prior`; 0: none).
+    pub fn spacing_prior(&self) -> f64 {
+        self.env.spacing_prior
+    }
+
     /// UAV limits.
     pub fn uav_config(&self) -> &UavConfig {
         &self.uav
@@ -712,7 +734,11 @@ impl FireSwarmEnv {
                 da = (da.0 + pull.0, da.1 + pull.1);
             }
             let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, da);
-            let v = (a[2].clamp(-1.0, 1.0) + push.dv).clamp(-1.0, 1.0);
+            let prior = match self.env.spacing_prior > 0.0 {
+                true => -self.env.spacing_prior * spacing_push(self, i),
+                false => 0.0,
+            };
+            let v = (a[2].clamp(-1.0, 1.0) + prior + push.dv).clamp(-1.0, 1.0);
             let gain = |action: f64| u.gain(if push.max_gains { 1.0 } else { action });
             self.commands[i] = Command {
                 heading_rad: (u.tangent_weight * t.1 + a1).atan2(u.tangent_weight * t.0 + a0),

@@ -2,7 +2,7 @@
 //! non-learning geometric controller, the first policy and a lasting baseline.
 
 use crate::{
-    env::{tracking_pull, Action, FireSwarmEnv},
+    env::{spacing_push, tracking_pull, Action, FireSwarmEnv},
     scenario::{ActionFrame, GeometricConfig},
     shield::separation_push,
 };
@@ -45,7 +45,6 @@ impl Geometric {
 impl Policy for Geometric {
     fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]) {
         let uavs = env.uavs();
-        let d_des = env.d_des_m();
         for (i, action) in actions.iter_mut().enumerate() {
             let s = env.samples()[i];
             let mut pull = tracking_pull(&s, self.cfg.track_scale_m);
@@ -56,19 +55,13 @@ impl Policy for Geometric {
                 pull = (pull.0 - prior.0, pull.1 - prior.1);
             }
             let (tx, ty) = s.tangent;
-            let away = |j: usize| {
-                let d = env.distance(i, j).max(1e-6);
-                ((uavs[i].x_m - uavs[j].x_m) / d, (uavs[i].y_m - uavs[j].y_m) / d, d)
-            };
-            let mut push = 0.0;
-            for j in env.neighbours(i) {
-                let (ux, uy, d) = away(j);
-                push += (d / d_des - 1.0) * (ux * tx + uy * ty);
-            }
+            let push = spacing_push(env, i);
             let (rx, ry, speed_up) =
                 separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.distance(i, j));
-            // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
-            let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
+            // v_d in action units: 0 is the middle of the speed range, ±1 its ends; where the
+            // environment adds its spacing prior, the controller leaves that much gain to it.
+            let gain = self.cfg.spacing_gain - env.spacing_prior();
+            let v = (-gain * push + speed_up).clamp(-1.0, 1.0);
             let a0 = (pull.0 + rx).clamp(-1.0, 1.0);
             let a1 = (pull.1 + ry).clamp(-1.0, 1.0);
             *action = match env.action_frame() {

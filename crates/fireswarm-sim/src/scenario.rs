@@ -207,6 +207,13 @@ pub struct EnvConfig {
     /// and a learner learns a residual on it. Not in the paper; 0 turns it off. Default 0.
     #[schemars(range(min = 0))]
     pub track_prior_m: f64,
+    /// Spacing prior, a gain: when > 0, the geometric controller's speed rule times this gain,
+    /// `-spacing_prior * sum_j (d_ij / d_des - 1) ((p_i - p_j) · T_i) / d_ij` over the ring
+    /// neighbours (`env::spacing_push`), is added to every speed set-point (action units), so
+    /// that a policy that outputs nothing spaces like the controller and a learner learns a
+    /// residual on it. Not in the paper; 0 turns it off. Default 0.
+    #[schemars(range(min = 0))]
+    pub spacing_prior: f64,
     /// Collision avoidance look-ahead, seconds: before each step every UAV's commands are
     /// flown this far ahead, and a pair predicted to come closer than `avoid_floor_m` gets
     /// evasive commands (`avoid::Avoidance`), whatever the policy. Not in the paper; 0 turns it
@@ -237,6 +244,7 @@ impl Default for EnvConfig {
             shield_m: 0.0,
             shield_rule: ShieldRule::Push,
             track_prior_m: 0.0,
+            spacing_prior: 0.0,
             avoid_horizon_s: 0.0,
             avoid_floor_m: 15.0,
             extra_obs: Vec::new(),
@@ -693,6 +701,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
     non_negative("env.d_collision_m", e.d_collision_m)?;
     non_negative("env.shield_m", e.shield_m)?;
     non_negative("env.track_prior_m", e.track_prior_m)?;
+    non_negative("env.spacing_prior", e.spacing_prior)?;
     non_negative("env.avoid_floor_m", e.avoid_floor_m)?;
     if !(e.avoid_horizon_s.is_finite() && (0.0..=MAX_AVOID_HORIZON_S).contains(&e.avoid_horizon_s)) {
         return Err(ConfigError::key(

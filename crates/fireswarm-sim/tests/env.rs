@@ -5,6 +5,7 @@ use std::{path::Path, sync::Arc};
 use fireswarm_sim::{
     policy::{Geometric, Policy},
     rollout::play_episode,
+    scenario::GeometricConfig,
     Event, FireSwarmEnv, Scenario, SimError,
 };
 
@@ -373,4 +374,44 @@ fn with_the_tracking_prior_a_policy_that_outputs_nothing_tracks_the_front() {
     // front, the prior's pull brings it there.
     let (without, with) = (tracking("0"), tracking("50"));
     assert!(with < 5.0 && without > 50.0, "tracking error {with} m with the prior, {without} m without");
+}
+
+#[test]
+fn with_both_priors_a_policy_that_outputs_nothing_flies_like_the_geometric_controller() {
+    let fly = |set: &[&str], policy: &mut dyn Policy| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+        let mut env = FireSwarmEnv::new(&s, Arc::new(s.fire_history(&mut |_| {})));
+        play_episode(&mut env, policy, 0, s.config.eval, 0, &mut |_| {}).unwrap()
+    };
+    let cfg = GeometricConfig { separation_m: 0.0, ..GeometricConfig::default() };
+    let controller = fly(&["env.duration_s=900"], &mut Geometric::new(cfg));
+    let priors = ["env.track_prior_m=50", "env.spacing_prior=1", "env.duration_s=900"];
+    let residual = fly(&priors, &mut Tangent);
+    let tracking_only = fly(&[priors[0], priors[2]], &mut Tangent);
+    for (name, a, b) in [
+        ("tracking", controller.tracking_error_m, residual.tracking_error_m),
+        ("spacing CV", controller.spacing_cv, residual.spacing_cv),
+    ] {
+        assert!(
+            (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+            "{name}: controller {a}, nothing on both priors {b}"
+        );
+    }
+    // Without the spacing prior the same policy leaves the spacing to chance (the CV is the
+    // episode's mean, the spreading out from the starting line included).
+    assert!(
+        tracking_only.spacing_cv > 1.1 * residual.spacing_cv,
+        "CV {} on the tracking prior alone, {} on both",
+        tracking_only.spacing_cv,
+        residual.spacing_cv
+    );
+    // The controller flown on an environment with the priors leaves their share to them.
+    let shared = fly(&priors, &mut Geometric::new(cfg));
+    assert!(
+        (shared.spacing_cv - controller.spacing_cv).abs() <= 1e-6,
+        "{} vs {}",
+        shared.spacing_cv,
+        controller.spacing_cv
+    );
 }
