@@ -8,15 +8,24 @@
 //!
 //! - `fedavg` (McMahan et al. 2017): `w_i ∝ n_i`, the client's number of samples;
 //! - `weighted` (the paper's eq. 12): `w_i ∝ exp(-dev_i / sigma)`, `dev_i` the client's
-//!   formation deviation — clients that hold formation better count more.
+//!   formation deviation — clients that hold formation better count more;
+//! - `median`, `trimmed_mean`, `krum`: robust rules that ignore what clients report
+//!   ([`crate::robust`]).
 //!
+//! Whatever the rule, a global model holding a non-finite value is refused before any client
+//! blends toward it (the round is logged as skipped, with the tensor named).
 //! Each client then moves part of the way to the global parameters: `theta <- (1 - tau_g) theta
 //! + tau_g theta_global` ([`blend`]).
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::{learner::NamedTensor, spec::ActionSpec, LearnError};
+use crate::{
+    learner::NamedTensor,
+    robust::{self, Combine},
+    spec::ActionSpec,
+    LearnError,
+};
 
 /// How clients are weighted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -26,6 +35,13 @@ pub enum Rule {
     FedAvg,
     /// `exp(-dev_i / sigma)`, the paper's performance weights.
     Weighted,
+    /// Coordinate-wise median of the clients' parameters.
+    Median,
+    /// Coordinate-wise mean after dropping `trim` of the values at each end.
+    #[serde(rename = "trimmed_mean")]
+    TrimmedMean,
+    /// Krum (Blanchard et al. 2017): the one client closest to its nearest others.
+    Krum,
 }
 
 impl Rule {
@@ -33,11 +49,18 @@ impl Rule {
     /// client on its own node, the Python and Flower servers): its replay size `n_i` for
     /// `fedavg`, its mean formation deviation `dev_i` since the last round for `weighted`
     /// (NaN when it flew no step: the client is left out).
+    /// The robust rules take the replay size too, to leave out a client that flew no
+    /// step; they weigh every other client alike.
     pub fn input(self, mean_deviation: f64, replay_size: f64) -> f64 {
         match self {
-            Rule::FedAvg => replay_size,
             Rule::Weighted => mean_deviation,
+            Rule::FedAvg | Rule::Median | Rule::TrimmedMean | Rule::Krum => replay_size,
         }
+    }
+
+    /// Whether it is one of the robust rules, which ignore what clients report.
+    pub fn is_robust(self) -> bool {
+        matches!(self, Rule::Median | Rule::TrimmedMean | Rule::Krum)
     }
 }
 
@@ -118,6 +141,12 @@ pub struct FederationConfig {
     /// Temperature of the `weighted` rule. Default 0.5 (SPEC §6).
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub sigma: f64,
+    /// Fraction of the clients' values dropped at each end of every coordinate by
+    /// `trimmed_mean` (`floor(trim * m)` of `m`). Default 0.2 (one of five).
+    #[schemars(range(min = 0, max = 0.5))]
+    pub trim: f64,
+    /// Faulty clients `krum` assumes at most; it needs `n >= 2 krum_f + 3` clients. Default 1.
+    pub krum_f: usize,
 }
 
 impl Default for FederationConfig {
@@ -129,6 +158,8 @@ impl Default for FederationConfig {
             round_unit: RoundUnit::Episodes,
             tau_g: 0.075,
             sigma: 0.5,
+            trim: 0.2,
+            krum_f: 1,
         }
     }
 }
@@ -146,7 +177,38 @@ impl FederationConfig {
         if !(self.sigma.is_finite() && self.sigma > 0.0) {
             return Err(bad("sigma", format!("must be a finite number > 0, got {}", self.sigma)));
         }
+        if !(self.trim.is_finite() && (0.0..0.5).contains(&self.trim)) {
+            return Err(bad(
+                "trim",
+                format!("must be in [0, 0.5) (a fraction dropped at each end), got {}", self.trim),
+            ));
+        }
         Ok(())
+    }
+
+    /// Refuses a rule that cannot work with `n` clients: `krum` needs `n >= 2 krum_f + 3`.
+    pub fn check_clients(&self, n: usize) -> Result<(), LearnError> {
+        if self.rule == Rule::Krum && n < 2 * self.krum_f + 3 {
+            return Err(LearnError::Config {
+                key: "krum_f".into(),
+                reason: format!(
+                    "krum assuming {} faulty clients needs at least {} clients, the fleet has {n}",
+                    self.krum_f,
+                    2 * self.krum_f + 3
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// How the server combines the valid clients.
+    pub fn combine(&self) -> Combine {
+        match self.rule {
+            Rule::FedAvg | Rule::Weighted => Combine::Mean,
+            Rule::Median => Combine::Median,
+            Rule::TrimmedMean => Combine::TrimmedMean(self.trim),
+            Rule::Krum => Combine::Krum(self.krum_f),
+        }
     }
 
     /// Each client's log-weight from its input (`n_i` for `fedavg`, `dev_i` for `weighted`).
@@ -158,6 +220,9 @@ impl FederationConfig {
                 Rule::FedAvg if x >= 0.0 => x.ln(),
                 Rule::FedAvg => f64::NAN,
                 Rule::Weighted => -x / self.sigma,
+                // Alike for every client that flew; what each one reports is not used.
+                Rule::Median | Rule::TrimmedMean | Rule::Krum if x > 0.0 => 0.0,
+                Rule::Median | Rule::TrimmedMean | Rule::Krum => f64::NAN,
             })
             .collect()
     }
@@ -166,7 +231,9 @@ impl FederationConfig {
 /// What happened in one round.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RoundReport {
-    /// Normalised weight of every client (0 for those left out).
+    /// Normalised weight of every client (0 for those left out). Under `median` and
+    /// `trimmed_mean`, each client's share of the global values (the fraction of the kept
+    /// values it gave, averaged over coordinates); under `krum`, 1 for the chosen client.
     pub weights: Vec<f64>,
     /// Clients whose parameters were averaged.
     pub included: Vec<usize>,
@@ -174,6 +241,9 @@ pub struct RoundReport {
     pub excluded: Vec<(usize, String)>,
     /// Why nothing changed, if nothing did.
     pub skipped: Option<String>,
+    /// Under `krum`: `(client, score)` for every valid client, the lowest chosen.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub scores: Vec<(usize, f64)>,
 }
 
 /// Why client parameters cannot enter a round, if they cannot.
@@ -195,17 +265,25 @@ fn defect(template: &[(String, Vec<usize>)], params: &[NamedTensor], log_weight:
     None
 }
 
-/// The weighted mean of the clients' parameters named in `template` (name and shape), with
-/// each client's log-weight; `None` (and the reason in the report) where no client is valid or
-/// every weight is zero. Accumulates in f64.
+/// The global model from the clients' parameters named in `template` (name and shape), with
+/// each client's log-weight: their weighted mean under [`Combine::Mean`] (accumulated in
+/// f64), or a robust rule's ([`crate::robust`]) over the valid clients, every one alike.
+/// `None` (and the reason in the report) where no client is valid, every weight is zero, the
+/// rule cannot choose, or the result holds a non-finite value.
 pub fn aggregate(
     template: &[(String, Vec<usize>)],
     clients: &[Vec<NamedTensor>],
     log_weights: &[f64],
+    combine: Combine,
 ) -> (Option<Vec<NamedTensor>>, RoundReport) {
     assert_eq!(clients.len(), log_weights.len(), "one log-weight per client");
-    let mut report =
-        RoundReport { weights: vec![0.0; clients.len()], included: vec![], excluded: vec![], skipped: None };
+    let mut report = RoundReport {
+        weights: vec![0.0; clients.len()],
+        included: vec![],
+        excluded: vec![],
+        skipped: None,
+        scores: vec![],
+    };
     for (i, (params, &lw)) in clients.iter().zip(log_weights).enumerate() {
         match defect(template, params, lw) {
             Some(reason) => report.excluded.push((i, reason)),
@@ -221,11 +299,61 @@ pub fn aggregate(
         report.skipped = Some("every weight is zero".into());
         return (None, report);
     }
+    let valid: Vec<&[NamedTensor]> = report.included.iter().map(|&i| clients[i].as_slice()).collect();
+    let m = valid.len();
+    let global = match combine {
+        Combine::Mean => weighted_mean(template, clients, log_weights, max, &mut report),
+        Combine::Median | Combine::TrimmedMean(_) => {
+            let k = match combine {
+                Combine::TrimmedMean(trim) => robust::trim_k(trim, m),
+                _ => robust::median_k(m),
+            };
+            let (global, shares) = robust::trimmed(template, &valid, k);
+            for (&i, share) in report.included.iter().zip(shares) {
+                report.weights[i] = share;
+            }
+            global
+        }
+        Combine::Krum(f) => match robust::krum(template, &valid, f) {
+            Ok((best, scores)) => {
+                report.weights[report.included[best]] = 1.0;
+                report.scores = report.included.iter().copied().zip(scores).collect();
+                valid[best].iter().filter(|t| template.iter().any(|(n, _)| n == &t.name)).cloned().collect()
+            }
+            Err(reason) => {
+                report.skipped = Some(reason);
+                return (None, report);
+            }
+        },
+    };
+    if let Some(name) = non_finite(&global) {
+        report.skipped = Some(format!("the global model is not finite ({name})"));
+        return (None, report);
+    }
+    (Some(global), report)
+}
+
+/// The first tensor holding a non-finite value. Every global model is checked before any
+/// client blends toward it: the rules combine finite values into finite ones, but a rule
+/// added later, or an f32 overflow, must not reach a learner.
+fn non_finite(global: &[NamedTensor]) -> Option<&str> {
+    global.iter().find(|t| t.data.iter().any(|v| !v.is_finite())).map(|t| t.name.as_str())
+}
+
+/// The mean of the included clients with weights `exp(lw - max)`, normalised; writes them
+/// into the report.
+fn weighted_mean(
+    template: &[(String, Vec<usize>)],
+    clients: &[Vec<NamedTensor>],
+    log_weights: &[f64],
+    max: f64,
+    report: &mut RoundReport,
+) -> Vec<NamedTensor> {
     let total: f64 = report.included.iter().map(|&i| (log_weights[i] - max).exp()).sum();
     for &i in &report.included {
         report.weights[i] = (log_weights[i] - max).exp() / total;
     }
-    let global = template
+    template
         .iter()
         .map(|(name, shape)| {
             let mut sum = vec![0.0f64; shape.iter().product()];
@@ -242,8 +370,7 @@ pub fn aggregate(
                 data: sum.iter().map(|&v| v as f32).collect(),
             }
         })
-        .collect();
-    (Some(global), report)
+        .collect()
 }
 
 /// `local <- (1 - tau_g) local + tau_g global`.
@@ -316,6 +443,14 @@ mod tests {
         vec![("actor.head.v_d.weight".into(), vec![2]), ("actor.head.v_d.bias".into(), vec![1])]
     }
 
+    fn mean(
+        t: &[(String, Vec<usize>)],
+        c: &[Vec<NamedTensor>],
+        lw: &[f64],
+    ) -> (Option<Vec<NamedTensor>>, RoundReport) {
+        aggregate(t, c, lw, Combine::Mean)
+    }
+
     fn weighted() -> FederationConfig {
         FederationConfig::default()
     }
@@ -325,7 +460,7 @@ mod tests {
         let c = client(&[0.3, -1.25], 0.7);
         let clients = vec![c.clone(), c.clone(), c.clone()];
         let lw = weighted().log_weights(&[0.1, 2.0, 7.0]);
-        let (global, report) = aggregate(&template(), &clients, &lw);
+        let (global, report) = mean(&template(), &clients, &lw);
         assert_eq!(global.unwrap(), c);
         assert_eq!(report.included, vec![0, 1, 2]);
     }
@@ -334,7 +469,7 @@ mod tests {
     fn hand_computed_weighted_mean() {
         // dev 0 and 0.5 with sigma 0.5: weights e^0 : e^-1 = 1 : 0.3679 -> 0.7311, 0.2689.
         let clients = vec![client(&[1.0, 0.0], 2.0), client(&[0.0, 1.0], -2.0)];
-        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&[0.0, 0.5]));
+        let (global, report) = mean(&template(), &clients, &weighted().log_weights(&[0.0, 0.5]));
         let w0 = 1.0 / (1.0 + (-1.0f64).exp());
         assert!((report.weights[0] - w0).abs() < 1e-12 && (report.weights[0] - 0.731_058_6).abs() < 1e-6);
         let g = global.unwrap();
@@ -347,7 +482,7 @@ mod tests {
     fn fedavg_weights_by_sample_count() {
         let fedavg = FederationConfig { rule: Rule::FedAvg, ..Default::default() };
         let clients = vec![client(&[4.0, 0.0], 0.0), client(&[0.0, 4.0], 0.0)];
-        let (global, report) = aggregate(&template(), &clients, &fedavg.log_weights(&[300.0, 100.0]));
+        let (global, report) = mean(&template(), &clients, &fedavg.log_weights(&[300.0, 100.0]));
         assert!((report.weights[0] - 0.75).abs() < 1e-12 && (report.weights[1] - 0.25).abs() < 1e-12);
         let g = &global.unwrap()[0].data;
         assert!((g[0] - 3.0).abs() < 1e-6 && (g[1] - 1.0).abs() < 1e-6);
@@ -359,7 +494,7 @@ mod tests {
         let devs = [2000.0, 2001.0];
         assert_eq!((-devs[0] / 0.5f64).exp(), 0.0);
         let clients = vec![client(&[1.0, 1.0], 1.0), client(&[0.0, 0.0], 0.0)];
-        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&devs));
+        let (global, report) = mean(&template(), &clients, &weighted().log_weights(&devs));
         let w0 = 1.0 / (1.0 + (-2.0f64).exp());
         assert!((report.weights[0] - w0).abs() < 1e-12);
         assert!(global.unwrap()[1].data[0].is_finite());
@@ -368,8 +503,7 @@ mod tests {
     #[test]
     fn one_dominant_client_sets_the_global_model() {
         let clients = vec![client(&[5.0, 6.0], 7.0), client(&[0.0, 0.0], 0.0), client(&[-9.0, 9.0], 1.0)];
-        let (global, report) =
-            aggregate(&template(), &clients, &weighted().log_weights(&[0.0, 400.0, 500.0]));
+        let (global, report) = mean(&template(), &clients, &weighted().log_weights(&[0.0, 400.0, 500.0]));
         assert_eq!(report.weights[0], 1.0);
         assert_eq!(global.unwrap(), clients[0]);
     }
@@ -382,7 +516,7 @@ mod tests {
             client(&[1.0, 2.0, 3.0], 0.0),
             client(&[3.0, 4.0], 5.0),
         ];
-        let (global, report) = aggregate(&template(), &clients, &weighted().log_weights(&[0.0; 4]));
+        let (global, report) = mean(&template(), &clients, &weighted().log_weights(&[0.0; 4]));
         assert_eq!(report.included, vec![0, 3]);
         assert_eq!(report.excluded.len(), 2);
         assert!(report.excluded[0].1.contains("non-finite"), "{:?}", report.excluded);
@@ -390,21 +524,79 @@ mod tests {
         assert_eq!(report.weights, vec![0.5, 0.0, 0.0, 0.5]);
         assert_eq!(global.unwrap()[0].data, vec![2.0, 3.0]);
         // A NaN weight input leaves that client out too.
-        let (_, report) = aggregate(&template(), &clients[..1], &weighted().log_weights(&[f64::NAN]));
+        let (_, report) = mean(&template(), &clients[..1], &weighted().log_weights(&[f64::NAN]));
         assert_eq!(report.excluded.len(), 1);
     }
 
     #[test]
     fn a_round_without_a_valid_client_changes_nothing() {
         let clients = vec![client(&[f32::INFINITY, 0.0], 0.0)];
-        let (global, report) = aggregate(&template(), &clients, &[0.0]);
+        let (global, report) = mean(&template(), &clients, &[0.0]);
         assert!(global.is_none());
         assert_eq!(report.skipped.as_deref(), Some("no valid client"));
         let fedavg = FederationConfig { rule: Rule::FedAvg, ..Default::default() };
-        let (global, report) =
-            aggregate(&template(), &[client(&[1.0, 1.0], 1.0)], &fedavg.log_weights(&[0.0]));
+        let (global, report) = mean(&template(), &[client(&[1.0, 1.0], 1.0)], &fedavg.log_weights(&[0.0]));
         assert!(global.is_none());
         assert_eq!(report.skipped.as_deref(), Some("every weight is zero"));
+    }
+
+    #[test]
+    fn robust_rules_weigh_every_valid_client_alike_and_say_what_they_did() {
+        let median = FederationConfig { rule: Rule::Median, ..Default::default() };
+        // The deviations reported do not matter; a client that flew nothing is left out.
+        let lw = median.log_weights(&[300.0, 300.0, 300.0, f64::NAN]);
+        assert_eq!(&lw[..3], &[0.0; 3]);
+        let clients = vec![
+            client(&[1.0, 9.0], 0.0),
+            client(&[2.0, -9.0], 1.0),
+            client(&[1e9, 0.0], 2.0),
+            client(&[5.0, 5.0], 5.0),
+        ];
+        let (global, report) = aggregate(&template(), &clients, &lw, median.combine());
+        let g = global.unwrap();
+        assert_eq!((g[0].data.clone(), g[1].data.clone()), (vec![2.0, 0.0], vec![1.0]));
+        assert_eq!(report.included, vec![0, 1, 2]);
+        // Client 1 gave 2 of the 3 medians, client 2 one.
+        assert!(
+            (report.weights[1] - 2.0 / 3.0).abs() < 1e-12 && (report.weights[2] - 1.0 / 3.0).abs() < 1e-12
+        );
+        // Krum with f = 0 among three: the one nearest its one nearest other.
+        let krum = FederationConfig { rule: Rule::Krum, krum_f: 0, ..Default::default() };
+        let (global, report) = aggregate(&template(), &clients[..3], &lw[..3], krum.combine());
+        assert_eq!(global.unwrap(), clients[0]);
+        assert_eq!(report.weights, vec![1.0, 0.0, 0.0]);
+        assert_eq!(report.scores.len(), 3);
+        let (global, report) = aggregate(&template(), &clients[..2], &lw[..2], krum.combine());
+        assert!(global.is_none() && report.skipped.unwrap().contains("at least 3"));
+    }
+
+    #[test]
+    fn a_non_finite_global_model_is_named_and_uploads_at_the_f32_limit_stay_finite() {
+        let mut g = client(&[1.0, 2.0], 3.0);
+        assert_eq!(non_finite(&g), None);
+        g[1].data[0] = f32::INFINITY;
+        assert_eq!(non_finite(&g), Some("actor.head.v_d.bias"));
+        // The largest finite uploads average to a finite model under every rule.
+        let clients = vec![client(&[f32::MAX, -f32::MAX], f32::MAX); 5];
+        for rule in [Rule::FedAvg, Rule::Median, Rule::TrimmedMean, Rule::Krum] {
+            let cfg = FederationConfig { rule, ..Default::default() };
+            let (global, report) =
+                aggregate(&template(), &clients, &cfg.log_weights(&[10.0; 5]), cfg.combine());
+            assert_eq!(global.as_ref(), Some(&clients[0]), "{rule:?}: {report:?}");
+        }
+    }
+
+    #[test]
+    fn the_robust_keys_are_checked() {
+        let cfg = |trim: f64| FederationConfig { trim, ..Default::default() };
+        assert!(cfg(0.5).validate().unwrap_err().to_string().contains("trim"));
+        assert!(cfg(-0.1).validate().is_err() && cfg(f64::NAN).validate().is_err());
+        assert!(cfg(0.0).validate().is_ok() && cfg(0.45).validate().is_ok());
+        let krum = FederationConfig { rule: Rule::Krum, krum_f: 1, ..Default::default() };
+        let e = krum.check_clients(4).unwrap_err().to_string();
+        assert!(e.contains("krum_f") && e.contains("at least 5"), "{e}");
+        assert!(krum.check_clients(5).is_ok());
+        assert!(FederationConfig::default().check_clients(1).is_ok(), "only krum has a minimum");
     }
 
     #[test]

@@ -26,6 +26,7 @@ pub mod noise;
 mod params;
 pub mod pendulum;
 pub mod replay;
+pub mod robust;
 pub mod spec;
 mod step;
 pub mod trainer;

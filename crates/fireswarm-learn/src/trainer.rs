@@ -197,6 +197,12 @@ impl<L: DdpgLearner> Trainer<L> {
             .check(&self.spec)
             .map_err(|reason| LearnError::Config { key: "federation.scope".into(), reason })?;
         let n = self.n;
+        cfg.check_clients(n).map_err(|e| match e {
+            LearnError::Config { key, reason } => {
+                LearnError::Config { key: format!("federation.{key}"), reason }
+            }
+            e => e,
+        })?;
         self.federation =
             Some(Federation { cfg, deviation_sum: vec![0.0; n], deviation_steps: 0, since: 0, rounds: 0 });
         Ok(self)
@@ -223,7 +229,8 @@ impl<L: DdpgLearner> Trainer<L> {
         let template: Vec<(String, Vec<usize>)> =
             scoped.iter().map(|t| (t.name.clone(), t.shape[1..].to_vec())).collect();
         let spread = relative_spread(&scoped, self.n);
-        let (global, report) = aggregate(&template, &unstack(&scoped, self.n), &fed.cfg.log_weights(&inputs));
+        let (global, report) =
+            aggregate(&template, &unstack(&scoped, self.n), &fed.cfg.log_weights(&inputs), fed.cfg.combine());
         if let Some(global) = &global {
             for (stacked, g) in scoped.iter_mut().zip(global) {
                 let per = g.data.len();

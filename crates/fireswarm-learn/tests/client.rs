@@ -116,7 +116,7 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
             messages[0].0.iter().map(|t| (t.name.clone(), t.shape.clone())).collect();
         let params: Vec<_> = messages.iter().map(|m| m.0.clone()).collect();
         let devs: Vec<f64> = messages.iter().map(|m| m.1).collect();
-        let (global, report) = aggregate(&template, &params, &fed.log_weights(&devs));
+        let (global, report) = aggregate(&template, &params, &fed.log_weights(&devs), fed.combine());
         assert_eq!(report.included, vec![0, 1, 2]);
         assert!(report.weights[0] > report.weights[2], "the steadier agent counts more");
         for &i in &report.included {
