@@ -6,8 +6,10 @@ A client's parameters are ``{name: float32 array}`` (names like ``actor.head.v_d
 scope selects them: :func:`scope_includes`). :func:`round` weights the clients (``fedavg``:
 ``w_i ∝ n_i``; ``weighted``, the paper's eq. 12: ``w_i ∝ exp(-dev_i / sigma)``, normalised
 with log-sum-exp), leaves out every client whose parameters are missing, misshapen or
-non-finite (the reason is in the report), and returns the weighted mean; each client then
-:func:`blend` s toward it by ``tau_g``.
+non-finite (the reason is in the report), and returns the weighted mean; the robust rules
+(``median``, ``trimmed_mean`` with ``trim``, ``krum`` with ``krum_f``) ignore the inputs and
+combine the valid clients alike. A global model that is not finite is refused (``skipped``).
+Each client then :func:`blend` s toward it by ``tau_g``.
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ from . import _fireswarm
 
 
 def log_weights(inputs: Sequence[float], rule: str = "weighted", sigma: float = 0.5) -> list[float]:
-    """Each client's log-weight: ``ln n_i`` (``fedavg``) or ``-dev_i / sigma`` (``weighted``);
-    NaN (a client without an input) leaves that client out."""
+    """Each client's log-weight: ``ln n_i`` (``fedavg``), ``-dev_i / sigma`` (``weighted``), 0
+    for every client that flew (the robust rules); NaN (a client without an input) leaves
+    that client out."""
     return _fireswarm.log_weights([float(x) for x in inputs], rule, sigma)
 
 
@@ -44,13 +47,15 @@ def round(
     inputs: Sequence[float],
     rule: str = "weighted",
     sigma: float = 0.5,
+    trim: float = 0.2,
+    krum_f: int = 1,
 ) -> tuple[dict[str, np.ndarray] | None, dict[str, Any]]:
     """One round over ``clients`` (one parameter dict and one input each: ``n_i`` or
     ``dev_i``). ``template`` names the federated parameters and their shapes. Returns
     ``(global, report)``; ``global`` is ``None`` when no client is valid."""
     lw = log_weights(inputs, rule, sigma)
     params = [{k: np.ascontiguousarray(v, dtype=np.float32) for k, v in c.items()} for c in clients]
-    return _fireswarm.aggregate({k: list(s) for k, s in template.items()}, params, lw)
+    return _fireswarm.aggregate({k: list(s) for k, s in template.items()}, params, lw, rule, trim, krum_f)
 
 
 def blend(local: np.ndarray, global_: np.ndarray, tau_g: float) -> np.ndarray:
@@ -65,6 +70,8 @@ def hold_round(
     rule: str = "weighted",
     sigma: float = 0.5,
     template: Mapping[str, Sequence[int]] | None = None,
+    trim: float = 0.2,
+    krum_f: int = 1,
 ) -> tuple[dict[str, np.ndarray] | None, dict[str, Any]]:
     """A round over the ``UavLearner.round_message()`` of each client taking part, in agent
     order: ``(parameters, mean deviation, replay size)``. ``template`` (default: the first
@@ -76,4 +83,4 @@ def hold_round(
     if template is None:
         template = {k: np.shape(v) for k, v in messages[0][0].items()}
     inputs = [round_input(m, rule) for m in messages]
-    return round(template, [m[0] for m in messages], inputs, rule=rule, sigma=sigma)
+    return round(template, [m[0] for m in messages], inputs, rule=rule, sigma=sigma, trim=trim, krum_f=krum_f)

@@ -49,4 +49,23 @@ def test_no_valid_client_skips_the_round_and_blend_moves_part_way():
     with pytest.raises(ValueError, match="sigma"):
         federation.log_weights([0.1], "weighted", sigma=0.0)
     with pytest.raises(ValueError, match="rule"):
-        federation.log_weights([0.1], "median")
+        federation.log_weights([0.1], "mean")
+    with pytest.raises(ValueError, match="trim"):
+        federation.round(T, [client(1.0)], [1.0], rule="trimmed_mean", trim=0.5)
+
+
+def test_robust_rules_ignore_the_inputs_and_bound_an_outlier():
+    clients = [client(1.0), client(2.0), client(1e30), client(3.0), client(2.5)]
+    # Whatever the inputs say (here one client claims a far larger replay), every client counts alike.
+    glob, report = federation.round(T, clients, [100, 100, 1e9, 100, 100], rule="median")
+    np.testing.assert_array_equal(glob["actor.head.v_d.bias"], np.full(3, 2.5, dtype=np.float32))
+    assert report["weights"][4] == 1.0 and report["weights"][2] == 0.0
+    glob, report = federation.round(T, clients, [1.0] * 5, rule="trimmed_mean", trim=0.2)
+    # 1e30 and 1 dropped at each coordinate: the mean of 2, 2.5 and 3.
+    np.testing.assert_array_equal(glob["actor.head.v_d.weight"], np.full((2, 3), 2.5, dtype=np.float32))
+    glob, report = federation.round(T, clients, [1.0] * 5, rule="krum", krum_f=1)
+    # Scores over the 2 nearest: client 4 (2.5) is 0.5 from both 2 and 3.
+    assert report["weights"] == [0.0, 0.0, 0.0, 0.0, 1.0] and len(report["scores"]) == 5
+    np.testing.assert_array_equal(glob["actor.head.v_d.bias"], client(2.5)["actor.head.v_d.bias"])
+    glob, report = federation.round(T, clients[:4], [1.0] * 4, rule="krum", krum_f=1)
+    assert glob is None and "at least 5" in report["skipped"]

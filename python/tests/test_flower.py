@@ -4,6 +4,7 @@ run` — against the in-process run: the same algorithm to the bit; a node witho
 registered key refused; a node killed mid-run leaves its round to the others and rejoins
 from its checkpoint."""
 
+import dataclasses
 import hashlib
 import json
 import time
@@ -40,17 +41,25 @@ def lines(path):
     return [json.loads(line) for line in Path(path).read_text().splitlines()]
 
 
-@pytest.mark.parametrize("method", ["weighted", "fedavg"])
+@pytest.mark.parametrize("method", ["weighted", "fedavg", "median", "krum"])
 def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     s = settings(small, method, tmp_path / "flower", episodes=2)
+    if method == "krum":
+        # Three clients: Krum can assume no faulty one (it needs 2f + 3).
+        s = dataclasses.replace(s, overrides=s.overrides + ("federation.krum_f=0",))
     out = launch(s, N, 2, tmp_path / "work")
     ref = fireswarm.run(small, method=method, seed=SEED, episodes=2, out=tmp_path / "ref", overrides=list(s.overrides))
     assert (out / "summary.json").read_bytes() == (ref.path / "summary.json").read_bytes()
     text = (out / "summary.json").read_text()
     assert '  "format": 1,\n' in text
-    assert hashlib.sha256(text.replace('  "format": 1,\n', "", 1).encode()).hexdigest() == SUMMARY_SHA256[method]
+    if method in SUMMARY_SHA256:
+        digest = hashlib.sha256(text.replace('  "format": 1,\n', "", 1).encode()).hexdigest()
+        assert digest == SUMMARY_SHA256[method]
     rounds, ref_rounds = lines(out / "federation.jsonl"), lines(ref.path / "federation.jsonl")
     assert [r["weights"] for r in rounds] == [r["weights"] for r in ref_rounds]
+    assert [r.get("scores") for r in rounds] == [r.get("scores") for r in ref_rounds]
+    if method == "krum":
+        assert all(sorted(r["weights"]) == [0.0, 0.0, 1.0] and len(r["scores"]) == N for r in rounds), rounds
     assert [r["inputs"] for r in rounds] == [r["inputs"] for r in ref_rounds]
     assert all(r["included"] == list(range(N)) and r["missing"] == [] for r in rounds), rounds
     assert all(r["bytes"]["up"] > 0 for r in rounds)

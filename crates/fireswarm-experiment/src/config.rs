@@ -379,8 +379,8 @@ impl RunConfig {
 
     /// The learner settings for `method` (`None` for the geometric controller). The method
     /// decides `ddpg.mixer` (`vdn` for `vdn`, `none` otherwise), `ddpg.sharing` (`all` for
-    /// `shared`, `none` otherwise) and `federation.rule`
-    /// (`fedavg` or `weighted`): a file value for either that differs is refused
+    /// `shared`, `none` otherwise) and `federation.rule` (`fedavg`, `weighted`, `median`,
+    /// `trimmed_mean` or `krum`): a file value for either that differs is refused
     /// (`--method fedavg` with `federation.rule = "weighted"` would otherwise silently train
     /// FedAvg).
     pub fn learn(&self, method: Method) -> anyhow::Result<Option<LearnConfig>> {
@@ -392,6 +392,9 @@ impl RunConfig {
         let rule = match method {
             Method::Fedavg => Some(Rule::FedAvg),
             Method::Weighted => Some(Rule::Weighted),
+            Method::Median => Some(Rule::Median),
+            Method::TrimmedMean => Some(Rule::TrimmedMean),
+            Method::Krum => Some(Rule::Krum),
             _ => None,
         };
         let conflict = |key: &str, value: String, how: &str| {
@@ -420,7 +423,7 @@ impl RunConfig {
                 return Err(conflict(
                     "federation.rule",
                     toml_name(&r),
-                    "the method sets it: `fedavg` or `weighted`",
+                    "the method sets it: the federated methods are named after their rules",
                 ));
             }
         }
@@ -447,6 +450,13 @@ impl RunConfig {
             }
         }
         let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });
+        if let Some(f) = &federation {
+            if let Err(fireswarm_learn::LearnError::Config { key, reason }) =
+                f.check_clients(self.scenario.config.fleet.n_uavs)
+            {
+                return Err(refused(&self.scenario.origin, &format!("federation.{key}"), reason));
+            }
+        }
         Ok(Some(LearnConfig {
             ddpg: DdpgConfig { mixer, sharing, ..self.ddpg },
             train: self.train,

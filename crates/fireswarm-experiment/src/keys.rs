@@ -100,7 +100,8 @@ pub fn sections() -> anyhow::Result<Vec<SectionDoc>> {
         (
             "federation",
             serde_json::to_value(schemars::schema_for!(FederationConfig))?,
-            "Federation rounds (SPEC §6), read by `--method fedavg` and `weighted`.",
+            "Federation rounds (SPEC §6), read by the federated methods: `fedavg`, `weighted`, \
+             `median`, `trimmed_mean` and `krum`.",
         ),
     ];
     for (name, schema, about) in learner {
@@ -410,7 +411,8 @@ fn bounds_of(schema: &Value) -> Bounds {
 impl Bounds {
     /// The range in words, e.g. `[1, 10000]`, `> 0`, `(0, 1]`.
     fn describe(&self) -> Option<String> {
-        let show = |v: f64| if v.fract() == 0.0 && v.abs() < 1e7 { format!("{v}") } else { format!("{v:e}") };
+        let plain = |v: f64| v.abs() < 1e7 && (v.fract() == 0.0 || v.abs() >= 1e-3);
+        let show = |v: f64| if plain(v) { format!("{v}") } else { format!("{v:e}") };
         Some(match (self.low, self.high) {
             (Some((a, l)), Some((b, h))) => {
                 format!("{}{}, {}{}", if l { '[' } else { '(' }, show(a), show(b), if h { ']' } else { ')' })

@@ -18,11 +18,18 @@ pub enum Method {
     Vdn,
     /// `shared`.
     Shared,
+    /// `median`.
+    Median,
+    /// `trimmed_mean`.
+    #[serde(rename = "trimmed_mean")]
+    TrimmedMean,
+    /// `krum`.
+    Krum,
 }
 
 /// Every method with its name (files, the command line, Python) and its one-line summary
 /// (`--help`), in the order tables list them: the one place the list is written.
-const METHODS: [(Method, &str, &str); 6] = [
+const METHODS: [(Method, &str, &str); 9] = [
     (
         Method::Geometric,
         "geometric",
@@ -45,6 +52,17 @@ const METHODS: [(Method, &str, &str); 6] = [
         "shared",
         "Parameter sharing: one actor and one critic trained on every UAV's transitions",
     ),
+    (Method::Median, "median", "FL-DDPG with a robust server: the coordinate-wise median of the uploads"),
+    (
+        Method::TrimmedMean,
+        "trimmed_mean",
+        "FL-DDPG with a robust server: the coordinate-wise mean after dropping `federation.trim` at each end",
+    ),
+    (
+        Method::Krum,
+        "krum",
+        "FL-DDPG with a robust server: Krum, the upload nearest its neighbours (`federation.krum_f` faulty assumed)",
+    ),
 ];
 
 impl Method {
@@ -57,6 +75,18 @@ impl Method {
             k += 1;
         }
         all
+    };
+
+    /// The methods `fireswarm compare` runs when none are named: the paper's comparison and
+    /// the shared policy. The robust rules are for fleets with faulty clients (name them).
+    pub const COMPARED: [Method; 6] = {
+        let mut first = [Method::Geometric; 6];
+        let mut k = 0;
+        while k < first.len() {
+            first[k] = METHODS[k].0;
+            k += 1;
+        }
+        first
     };
 
     fn entry(self) -> &'static (Method, &'static str, &'static str) {

@@ -126,7 +126,8 @@ pub enum RoundUnit {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FederationConfig {
-    /// Weighting rule. Default `weighted`.
+    /// Aggregation rule; `--method` sets it (a differing file value is refused). Default
+    /// `weighted`.
     pub rule: Rule,
     /// Federated parameters. Default `paper`.
     pub scope: Scope,
@@ -143,7 +144,7 @@ pub struct FederationConfig {
     pub sigma: f64,
     /// Fraction of the clients' values dropped at each end of every coordinate by
     /// `trimmed_mean` (`floor(trim * m)` of `m`). Default 0.2 (one of five).
-    #[schemars(range(min = 0, max = 0.5))]
+    #[schemars(range(min = 0), extend("exclusiveMaximum" = 0.5))]
     pub trim: f64,
     /// Faulty clients `krum` assumes at most; it needs `n >= 2 krum_f + 3` clients. Default 1.
     pub krum_f: usize,

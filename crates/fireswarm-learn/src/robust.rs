@@ -40,29 +40,28 @@ pub fn trimmed(
     let mut shares = vec![0.0f64; m];
     let mut coordinates = 0usize;
     let mut column: Vec<(f32, usize)> = Vec::with_capacity(m);
-    let global = template
-        .iter()
-        .map(|(name, shape)| {
-            let tensors: Vec<&[f32]> = clients.iter().map(|c| tensor(c, name)).collect();
-            let len: usize = shape.iter().product();
-            let data = (0..len)
-                .map(|x| {
-                    column.clear();
-                    column.extend(tensors.iter().enumerate().map(|(i, t)| (t[x], i)));
-                    column.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                    let middle = &column[k..m - k];
-                    for &(_, i) in middle {
-                        shares[i] += 1.0 / kept;
-                    }
-                    (middle.iter().map(|&(v, _)| v as f64).sum::<f64>() / kept) as f32
-                })
-                .collect();
-            coordinates += len;
-            NamedTensor { name: name.clone(), shape: shape.clone(), data }
-        })
-        .collect();
+    let mut global: Vec<Option<NamedTensor>> = vec![None; template.len()];
+    for p in by_name(template) {
+        let (name, shape) = &template[p];
+        let tensors: Vec<&[f32]> = clients.iter().map(|c| tensor(c, name)).collect();
+        let len: usize = shape.iter().product();
+        let data = (0..len)
+            .map(|x| {
+                column.clear();
+                column.extend(tensors.iter().enumerate().map(|(i, t)| (t[x], i)));
+                column.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let middle = &column[k..m - k];
+                for &(_, i) in middle {
+                    shares[i] += 1.0 / kept;
+                }
+                (middle.iter().map(|&(v, _)| v as f64).sum::<f64>() / kept) as f32
+            })
+            .collect();
+        coordinates += len;
+        global[p] = Some(NamedTensor { name: name.clone(), shape: shape.clone(), data });
+    }
     shares.iter_mut().for_each(|s| *s /= coordinates.max(1) as f64);
-    (global, shares)
+    (global.into_iter().map(|t| t.expect("every position filled")).collect(), shares)
 }
 
 /// The `k` for the median of `m` values: one kept when `m` is odd, two when it is even.
@@ -89,7 +88,7 @@ pub fn krum(
         return Err(format!("krum with f = {f} needs at least {} valid clients, got {m}", 2 * f + 3));
     }
     let mut distance = vec![0.0f64; m * m];
-    for (name, _) in template {
+    for name in by_name(template).map(|p| &template[p].0) {
         let tensors: Vec<&[f32]> = clients.iter().map(|c| tensor(c, name)).collect();
         for i in 0..m {
             for j in i + 1..m {
@@ -110,6 +109,14 @@ pub fn krum(
         .collect();
     let best = (0..m).fold(0, |b, i| if scores[i] < scores[b] { i } else { b });
     Ok((best, scores))
+}
+
+/// The template's positions in name order: sums over parameters then do not depend on the
+/// order a caller lists them in (the in-process trainer and a Python server differ).
+fn by_name(template: &[(String, Vec<usize>)]) -> impl Iterator<Item = usize> {
+    let mut order: Vec<usize> = (0..template.len()).collect();
+    order.sort_by(|&a, &b| template[a].0.cmp(&template[b].0));
+    order.into_iter()
 }
 
 fn tensor<'a>(client: &'a [NamedTensor], name: &str) -> &'a [f32] {
@@ -162,6 +169,26 @@ mod tests {
         assert_eq!(g[0].data, vec![201.2]);
         assert_eq!(trim_k(0.49, 2), 0);
         assert_eq!(trim_k(0.45, 20), 9);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_order_of_the_template() {
+        let two = |a: f32, b: f32| {
+            vec![
+                NamedTensor { name: "a".into(), shape: vec![1], data: vec![a] },
+                NamedTensor { name: "b".into(), shape: vec![2], data: vec![b, 0.1 * b] },
+            ]
+        };
+        let clients: Vec<_> = [(0.1, 0.7), (0.3, 0.2), (0.9, 0.4), (0.2, 0.3), (0.5, 0.6)]
+            .iter()
+            .map(|&(a, b)| two(a, b))
+            .collect();
+        let forward = vec![("a".to_string(), vec![1]), ("b".to_string(), vec![2])];
+        let backward: Vec<_> = forward.iter().rev().cloned().collect();
+        let (g1, s1) = trimmed(&forward, &refs(&clients), 1);
+        let (g2, s2) = trimmed(&backward, &refs(&clients), 1);
+        assert_eq!((g1[0].clone(), g1[1].clone(), s1), (g2[1].clone(), g2[0].clone(), s2));
+        assert_eq!(krum(&forward, &refs(&clients), 1), krum(&backward, &refs(&clients), 1));
     }
 
     #[test]

@@ -15,7 +15,12 @@ fn rule(name: &str) -> PyResult<Rule> {
     match name {
         "fedavg" => Ok(Rule::FedAvg),
         "weighted" => Ok(Rule::Weighted),
-        other => Err(PyValueError::new_err(format!("rule: `{other}`: expected 'fedavg' or 'weighted'"))),
+        "median" => Ok(Rule::Median),
+        "trimmed_mean" => Ok(Rule::TrimmedMean),
+        "krum" => Ok(Rule::Krum),
+        other => Err(PyValueError::new_err(format!(
+            "rule: `{other}`: expected 'fedavg', 'weighted', 'median', 'trimmed_mean' or 'krum'"
+        ))),
     }
 }
 
@@ -50,18 +55,26 @@ pub fn scope_includes(scope_name: &str, name: &str) -> PyResult<bool> {
     Ok(scope(scope_name)?.includes(&fireswarm_experiment::backend::action_spec(), name))
 }
 
-/// The weighted mean of the clients' parameters (`{name: float32 array}` each) named in
-/// `template` (`{name: shape}`), with one log-weight per client. Returns `(global, report)`:
-/// `global` is `None` where no client is valid; `report` holds `weights`, `included`,
-/// `excluded` (`(client, reason)`: missing, misshapen or non-finite parameters, a NaN weight)
-/// and `skipped`.
+/// The global model from the clients' parameters (`{name: float32 array}` each) named in
+/// `template` (`{name: shape}`), with one log-weight per client: their weighted mean
+/// (`fedavg`, `weighted`) or the robust rule's (`median`, `trimmed_mean` with `trim`, `krum`
+/// with `krum_f`). Returns `(global, report)`: `global` is `None` where no client is valid,
+/// the rule cannot choose or the result is not finite; `report` holds `weights`, `included`,
+/// `excluded` (`(client, reason)`: missing, misshapen or non-finite parameters, a NaN weight),
+/// `skipped` and, under `krum`, `scores`.
 #[pyfunction]
+#[pyo3(signature = (template, clients, log_weights, rule_name = "weighted", trim = 0.2, krum_f = 1))]
 pub fn aggregate<'py>(
     py: Python<'py>,
     template: HashMap<String, Vec<usize>>,
     clients: Vec<HashMap<String, PyReadonlyArrayDyn<'py, f32>>>,
     log_weights: Vec<f64>,
+    rule_name: &str,
+    trim: f64,
+    krum_f: usize,
 ) -> PyResult<(Option<Bound<'py, PyDict>>, Bound<'py, PyDict>)> {
+    let cfg = FederationConfig { rule: rule(rule_name)?, trim, krum_f, ..FederationConfig::default() };
+    cfg.validate().map_err(|e| PyValueError::new_err(e.to_string()))?;
     if clients.len() != log_weights.len() {
         return Err(PyValueError::new_err(format!(
             "log_weights: {} for {} clients (one per client)",
@@ -84,12 +97,15 @@ pub fn aggregate<'py>(
                 .collect()
         })
         .collect();
-    let (global, report) = py.detach(|| aggregate_named(&template, &named, &log_weights));
+    let (global, report) = py.detach(|| aggregate_named(&template, &named, &log_weights, cfg.combine()));
     let r = PyDict::new(py);
     r.set_item("weights", report.weights)?;
     r.set_item("included", report.included)?;
     r.set_item("excluded", report.excluded)?;
     r.set_item("skipped", report.skipped)?;
+    if !report.scores.is_empty() {
+        r.set_item("scores", report.scores)?;
+    }
     let global = match global {
         None => None,
         Some(tensors) => {

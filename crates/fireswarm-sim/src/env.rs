@@ -376,6 +376,9 @@ pub struct FireSwarmEnv {
     active: Vec<bool>,
     ring: Ring,
     done: bool,
+    /// Whether the priors (`env.track_prior_m`, `env.spacing_prior`) are added to the
+    /// actions: off while the geometric controller flies ([`Self::set_priors`]).
+    priors: bool,
 }
 
 impl FireSwarmEnv {
@@ -438,6 +441,7 @@ impl FireSwarmEnv {
             active: vec![true; n],
             ring: Ring::of(&vec![true; n]),
             done: true,
+            priors: true,
         }
     }
 
@@ -531,14 +535,11 @@ impl FireSwarmEnv {
         self.env.action_frame
     }
 
-    /// The tracking prior's scale, metres (`env.track_prior_m`; 0: none).
-    pub fn track_prior_m(&self) -> f64 {
-        self.env.track_prior_m
-    }
-
-    /// The spacing prior's gain (`env.spacing_prior`; 0: none).
-    pub fn spacing_prior(&self) -> f64 {
-        self.env.spacing_prior
+    /// Adds the priors (`env.track_prior_m`, `env.spacing_prior`) to the actions from the
+    /// next step on, or not: they are the learners' aid, and the geometric controller flies
+    /// without them, the same controller on any environment ([`crate::policy::Policy::takes_priors`]).
+    pub fn set_priors(&mut self, on: bool) {
+        self.priors = on;
     }
 
     /// UAV limits.
@@ -729,12 +730,12 @@ impl FireSwarmEnv {
                 |j| self.distances[i * self.n + j],
             );
             let mut da = push.da;
-            if self.env.track_prior_m > 0.0 {
+            if self.priors && self.env.track_prior_m > 0.0 {
                 let pull = tracking_pull(&self.samples[i], self.env.track_prior_m);
                 da = (da.0 + pull.0, da.1 + pull.1);
             }
             let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, da);
-            let prior = match self.env.spacing_prior > 0.0 {
+            let prior = match self.priors && self.env.spacing_prior > 0.0 {
                 true => -self.env.spacing_prior * spacing_push(self, i),
                 false => 0.0,
             };

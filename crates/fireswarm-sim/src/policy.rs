@@ -12,6 +12,12 @@ use crate::{
 pub trait Policy {
     /// Writes one action per agent into `actions`.
     fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]);
+
+    /// Whether the environment's priors (`env.track_prior_m`, `env.spacing_prior`) are
+    /// added to its actions: yes for learned policies (they learn a residual on them).
+    fn takes_priors(&self) -> bool {
+        true
+    }
 }
 
 /// Fly the front's tangent, steer onto the front, and regulate speed to even the spacing.
@@ -47,21 +53,13 @@ impl Policy for Geometric {
         let uavs = env.uavs();
         for (i, action) in actions.iter_mut().enumerate() {
             let s = env.samples()[i];
-            let mut pull = tracking_pull(&s, self.cfg.track_scale_m);
-            // Where the environment adds its tracking prior, the controller leaves that much
-            // of the pull to it.
-            if env.track_prior_m() > 0.0 {
-                let prior = tracking_pull(&s, env.track_prior_m());
-                pull = (pull.0 - prior.0, pull.1 - prior.1);
-            }
+            let pull = tracking_pull(&s, self.cfg.track_scale_m);
             let (tx, ty) = s.tangent;
             let push = spacing_push(env, i);
             let (rx, ry, speed_up) =
                 separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.distance(i, j));
-            // v_d in action units: 0 is the middle of the speed range, ±1 its ends; where the
-            // environment adds its spacing prior, the controller leaves that much gain to it.
-            let gain = self.cfg.spacing_gain - env.spacing_prior();
-            let v = (-gain * push + speed_up).clamp(-1.0, 1.0);
+            // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
+            let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
             let a0 = (pull.0 + rx).clamp(-1.0, 1.0);
             let a1 = (pull.1 + ry).clamp(-1.0, 1.0);
             *action = match env.action_frame() {
@@ -70,5 +68,11 @@ impl Policy for Geometric {
                 ActionFrame::Front => [a0 * tx + a1 * ty, a0 * ty - a1 * tx, v, 1.0, 1.0],
             };
         }
+    }
+
+    /// The controller is its own tracking and spacing rule: it flies without the priors, so
+    /// that it is the same baseline on every environment.
+    fn takes_priors(&self) -> bool {
+        false
     }
 }

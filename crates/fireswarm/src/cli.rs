@@ -111,8 +111,9 @@ pub struct CompareArgs {
     /// Scenario and overrides (passed to every run).
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Methods, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Method::ALL.map(MethodArg))]
+    /// Methods, comma-separated (default: every method but the robust rules `median`,
+    /// `trimmed_mean` and `krum`).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Method::COMPARED.map(MethodArg))]
     pub methods: Vec<MethodArg>,
     /// Number of seeds per method.
     #[arg(long, default_value_t = 5)]

@@ -3,8 +3,8 @@ ClientApp on its own SuperNode, the federation a Flower strategy, the fleet step
 world process that every node reaches over gRPC.
 
 - :mod:`.settings` — the run's settings, from the Flower run config;
-- :mod:`.strategy` — :class:`~.strategy.FireswarmStrategy`: ``fedavg`` and ``weighted``
-  rounds computed by fireswarm's own federation code, logged like ``federation.jsonl``;
+- :mod:`.strategy` — :class:`~.strategy.FireswarmStrategy`: ``fedavg``, ``weighted`` and the
+  robust rules' rounds computed by fireswarm's own federation code, logged like ``federation.jsonl``;
 - :mod:`.apps` — the ServerApp and the ClientApp;
 - :mod:`.launch` — one command for a SuperLink, N SuperNodes, the world and ``flwr run``
   (``python -m fireswarm flower``).

@@ -1,5 +1,5 @@
-"""The federation as a Flower strategy: ``fedavg`` and ``weighted`` (the paper's eq. 12, with
-σ and log-sum-exp) over the scopes ``paper``/``actor``/``all``, the weights and the average
+"""The federation as a Flower strategy: ``fedavg``, ``weighted`` (the paper's eq. 12, with
+σ and log-sum-exp) and the robust rules ``median``, ``trimmed_mean`` and ``krum`` over the scopes ``paper``/``actor``/``all``, the weights and the average
 computed by fireswarm's own federation code (:func:`fireswarm.federation.hold_round`), so a
 round here equals the in-process one to the bit.
 
@@ -155,7 +155,12 @@ class FireswarmStrategy(Strategy):
         else:
             rule = self.fed["rule"]
             glob, report = federation.hold_round(
-                [got[a] for a in order], rule=rule, sigma=self.fed["sigma"], template=self.template
+                [got[a] for a in order],
+                rule=rule,
+                sigma=self.fed["sigma"],
+                template=self.template,
+                trim=self.fed["trim"],
+                krum_f=self.fed["krum_f"],
             )
             excluded += [{"agent": order[i], "reason": why} for i, why in report["excluded"]]
             self.blend = [order[i] for i in report["included"]]
@@ -166,6 +171,8 @@ class FireswarmStrategy(Strategy):
                 excluded=excluded,
                 skipped=report.get("skipped"),
             )
+            if "scores" in report:
+                line["scores"] = [[order[i], score] for i, score in report["scores"]]
         down = to_record(glob) if glob is not None else None
         # Parameter bytes actually sent: down with this round's messages (the last round's
         # global, to every node), up in the replies.
