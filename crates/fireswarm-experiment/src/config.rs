@@ -454,7 +454,7 @@ impl RunConfig {
             if let Err(fireswarm_learn::LearnError::Config { key, reason }) =
                 f.check_clients(self.scenario.config.fleet.n_uavs)
             {
-                return Err(refused(&self.scenario.origin, &format!("federation.{key}"), reason));
+                return Err(refused(&self.scenario.origin, format!("federation.{key}"), reason));
             }
         }
         Ok(Some(LearnConfig {
@@ -510,6 +510,29 @@ mod tests {
         assert_eq!(f.over(paper), RewardConfig { g3: 10.0, ..paper });
         assert_eq!(RewardFactors::default().over(paper), paper);
         assert_eq!(f.set(), vec![("g3", 0.5)]);
+    }
+
+    #[test]
+    fn robust_rules_are_methods_and_their_keys_are_refused_out_of_range() {
+        let load = |set: &[&str]| {
+            RunConfig::load("paper-3uav", &set.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+        };
+        for (method, rule) in [
+            (Method::Median, Rule::Median),
+            (Method::TrimmedMean, Rule::TrimmedMean),
+            (Method::Krum, Rule::Krum),
+        ] {
+            let set: &[&str] = if method == Method::Krum { &["federation.krum_f=0"] } else { &[] };
+            let learn = load(set).unwrap().learn(method).unwrap().unwrap();
+            assert_eq!(learn.federation.unwrap().rule, rule);
+        }
+        // Three UAVs are too few for Krum assuming one faulty client.
+        let e = load(&[]).unwrap().learn(Method::Krum).unwrap_err().to_string();
+        assert!(e.contains("federation.krum_f") && e.contains("at least 5") && e.contains("has 3"), "{e}");
+        let e = load(&["federation.trim=0.5"]).unwrap_err().to_string();
+        assert!(e.contains("federation.trim") && e.contains("[0, 0.5)"), "{e}");
+        let e = load(&["federation.rule=\"median\""]).unwrap().learn(Method::Krum).unwrap_err().to_string();
+        assert!(e.contains("conflicts with --method krum"), "{e}");
     }
 
     #[test]

@@ -44,6 +44,28 @@ fn a_request_trains_evaluates_and_leaves_a_folder_whose_records_read_back() {
 }
 
 #[test]
+fn every_robust_rule_trains_a_fleet_and_logs_what_it_did_with_each_upload() {
+    let root = tempfile::tempdir().unwrap();
+    for method in [Method::Median, Method::TrimmedMean, Method::Krum] {
+        let mut request = RunRequest { method, ..tiny(3) };
+        request.set.push("federation.krum_f=0".into());
+        let out = root.path().join(method.name());
+        let outcome = Experiment::load(&request).unwrap().run(&out, false, true).unwrap();
+        assert_eq!(outcome.summary.method, method);
+        let log = std::fs::read_to_string(out.join(files::FEDERATION)).unwrap();
+        let rounds: Vec<serde_json::Value> = log.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        assert_eq!(rounds.len(), 2, "{log}");
+        for r in &rounds {
+            let weights: Vec<f64> =
+                r["weights"].as_array().unwrap().iter().map(|w| w.as_f64().unwrap()).collect();
+            assert!((weights.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{method}: {r}");
+            assert_eq!(r["scores"].is_array(), method == Method::Krum, "{method}: {r}");
+            assert!(r["skipped"].is_null(), "{method}: {r}");
+        }
+    }
+}
+
+#[test]
 fn validation_keeps_the_best_learners_and_eval_flies_them() {
     let root = tempfile::tempdir().unwrap();
     let mut request = RunRequest { episodes: Some(4), ..tiny(5) };
