@@ -159,13 +159,13 @@ impl RewardFactors {
 
 /// The learner settings of a run for one method: its sections with the method's mixer and
 /// rule set.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LearnConfig {
     /// DDPG hyper-parameters; `mixer` is the method's.
     pub ddpg: DdpgConfig,
     /// Budget.
     pub train: TrainConfig,
-    /// Federation rounds, for `fedavg` and `weighted` (whose rule the method sets).
+    /// Federation rounds, for the federated methods (whose rule the method sets).
     pub federation: Option<FederationConfig>,
 }
 
@@ -449,7 +449,7 @@ impl RunConfig {
                 return Err(refused(&self.scenario.origin, "train.fleet_sizes", reason));
             }
         }
-        let federation = rule.map(|rule| FederationConfig { rule, ..self.federation });
+        let federation = rule.map(|rule| FederationConfig { rule, ..self.federation.clone() });
         if let Some(f) = &federation {
             if let Err(fireswarm_learn::LearnError::Config { key, reason }) =
                 f.check_clients(self.scenario.config.fleet.n_uavs)
@@ -468,7 +468,8 @@ impl RunConfig {
     /// in (`ddpg.mixer` and `federation.rule` as the file gives them or their defaults): what
     /// a comparison's runs share, whatever their methods.
     pub fn resolved(&self) -> String {
-        let all = LearnConfig { ddpg: self.ddpg, train: self.train, federation: Some(self.federation) };
+        let all =
+            LearnConfig { ddpg: self.ddpg, train: self.train, federation: Some(self.federation.clone()) };
         Self::to_toml(&self.scenario, Some(&all))
     }
 

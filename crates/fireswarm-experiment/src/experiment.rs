@@ -8,7 +8,9 @@ use std::{
 };
 
 use fireswarm_fire::export::spread_fronts_geojson;
-use fireswarm_learn::{checkpoint, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal, Sharing};
+use fireswarm_learn::{
+    checkpoint, faults::Deviation, DdpgConfig, DdpgLearner, NamedTensor, OnTerminal, Sharing,
+};
 use fireswarm_sim::{
     fires::PoolCost,
     scenario::{CollisionRule, DesiredSpacing, NeighbourObs, ShieldRule, Source, SpacingRule},
@@ -634,6 +636,22 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
         }
         if d.reward_scale != 1.0 {
             out.push(format!("rewards scaled by {} for learning (reported unscaled)", d.reward_scale));
+        }
+        if let Some(f) = &l.federation {
+            for fault in &f.faulty {
+                out.push(format!(
+                    "faulty client: UAV {} uploads `{}` from round {}",
+                    fault.agent,
+                    crate::config::toml_name(&fault.kind),
+                    fault.from_round
+                ));
+            }
+            if f.deviation == Deviation::Verified {
+                out.push(
+                    "performance weights from the world's record of each deviation, not the clients' reports"
+                        .into(),
+                );
+            }
         }
     }
     out

@@ -34,10 +34,13 @@ fn rounds_before(jsonl: &str, env_steps: usize) -> String {
     kept
 }
 
-/// The seed streams of a run's learners: network initialisation, exploration, minibatches.
+/// The seed streams of a run's learners: network initialisation, exploration, minibatches,
+/// and the faulty clients' `random` uploads.
 const INIT: &str = "init";
 const NOISE: &str = "noise";
 const REPLAY: &str = "replay";
+/// Public: a client in its own process (the Flower ClientApp) draws its faults from it too.
+pub const FAULTS: &str = "federation/faults";
 
 /// Refuses `train.select = "validation"` for learners trained apart (one per process, e.g.
 /// on Flower): they meet only at the end, so no validation flies them as a team.
@@ -102,8 +105,8 @@ pub fn train(
         seeds::derive(seed, NOISE),
         seeds::derive(seed, REPLAY),
     );
-    if let Some(fed) = cfg.federation {
-        trainer = trainer.with_federation(fed)?;
+    if let Some(fed) = cfg.federation.clone() {
+        trainer = trainer.with_federation(fed)?.with_fault_seed(seeds::derive(seed, FAULTS));
     }
     let mut fleet = FleetEnv::new(env, scenario.config.eval);
     std::fs::create_dir_all(dir.join(files::CHECKPOINT).parent().expect("a folder"))?;

@@ -20,7 +20,7 @@ fn tiny(seed: u64) -> RunRequest {
 fn a_request_trains_evaluates_and_leaves_a_folder_whose_records_read_back() {
     let root = tempfile::tempdir().unwrap();
     let experiment = Experiment::load(&tiny(3)).unwrap();
-    assert_eq!(experiment.learn.unwrap().train.episodes, 2, "--episodes is a typed field");
+    assert_eq!(experiment.learn.as_ref().unwrap().train.episodes, 2, "--episodes is a typed field");
     let out = root.path().join("run");
     let outcome = experiment.run(&out, false, true).unwrap();
     assert_eq!(outcome.dir, out);

@@ -21,6 +21,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::{
+    faults::{self, Deviation, FaultyClient},
     learner::NamedTensor,
     robust::{self, Combine},
     spec::ActionSpec,
@@ -122,8 +123,9 @@ pub enum RoundUnit {
     Episodes,
 }
 
-/// Federation settings; `--method fedavg|weighted` picks the rule.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+/// Federation settings; the federated methods (`fedavg`, `weighted`, `median`, `trimmed_mean`,
+/// `krum`) pick the rule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FederationConfig {
     /// Aggregation rule; `--method` sets it (a differing file value is refused). Default
@@ -148,6 +150,12 @@ pub struct FederationConfig {
     pub trim: f64,
     /// Faulty clients `krum` assumes at most; it needs `n >= 2 krum_f + 3` clients. Default 1.
     pub krum_f: usize,
+    /// Where `weighted`'s deviations come from: what each client reports (`"reported"`,
+    /// default) or the world's own record of it (`"verified"`). They differ only for a
+    /// client that lies (`kind = "liar"`).
+    pub deviation: Deviation,
+    /// Faulty clients (`[[federation.faulty]]`), none by default.
+    pub faulty: Vec<FaultyClient>,
 }
 
 impl Default for FederationConfig {
@@ -161,6 +169,8 @@ impl Default for FederationConfig {
             sigma: 0.5,
             trim: 0.2,
             krum_f: 1,
+            deviation: Deviation::Reported,
+            faulty: Vec::new(),
         }
     }
 }
@@ -187,8 +197,10 @@ impl FederationConfig {
         Ok(())
     }
 
-    /// Refuses a rule that cannot work with `n` clients: `krum` needs `n >= 2 krum_f + 3`.
+    /// Refuses what cannot work with `n` clients: `krum` needs `n >= 2 krum_f + 3`, and
+    /// every faulty client must be one of them, once.
     pub fn check_clients(&self, n: usize) -> Result<(), LearnError> {
+        faults::check(&self.faulty, n)?;
         if self.rule == Rule::Krum && n < 2 * self.krum_f + 3 {
             return Err(LearnError::Config {
                 key: "krum_f".into(),

@@ -15,6 +15,7 @@ pub mod client;
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod faults;
 pub mod federation;
 mod gemm_ddpg;
 mod host_mlp;

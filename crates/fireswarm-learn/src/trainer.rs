@@ -13,6 +13,7 @@ use crate::{
     config::{DdpgConfig, Mixer, Sharing},
     env::{MultiAgentEnv, Transition},
     error::LearnError,
+    faults::{Deviation, Faults},
     federation::{aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit},
     learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
     spec::ActionSpec,
@@ -134,6 +135,9 @@ pub struct RoundLog {
     /// How far apart the clients' scoped parameters were before the round
     /// ([`relative_spread`]): whether federation is pulling them together.
     pub spread: f64,
+    /// The clients whose upload or report was faulty in this round (`[[federation.faulty]]`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faulty: Vec<usize>,
 }
 
 /// What federation keeps between rounds.
@@ -146,6 +150,8 @@ struct Federation {
     /// Round units (steps or episodes) since the last round, and rounds so far.
     since: usize,
     rounds: usize,
+    /// The faulty clients and what they keep.
+    faults: Faults,
 }
 
 /// DDPG for a team of agents.
@@ -203,9 +209,25 @@ impl<L: DdpgLearner> Trainer<L> {
             }
             e => e,
         })?;
-        self.federation =
-            Some(Federation { cfg, deviation_sum: vec![0.0; n], deviation_steps: 0, since: 0, rounds: 0 });
+        let faults = Faults::new(&cfg.faulty, 0);
+        self.federation = Some(Federation {
+            cfg,
+            deviation_sum: vec![0.0; n],
+            deviation_steps: 0,
+            since: 0,
+            rounds: 0,
+            faults,
+        });
         Ok(self)
+    }
+
+    /// The seed the faulty clients' `random` uploads draw from (0 unless set); call after
+    /// [`Trainer::with_federation`].
+    pub fn with_fault_seed(mut self, seed: u64) -> Self {
+        if let Some(fed) = self.federation.as_mut() {
+            fed.faults = Faults::new(&fed.cfg.faulty, seed);
+        }
+        self
     }
 
     /// One federation round; `None` without federation.
@@ -213,11 +235,10 @@ impl<L: DdpgLearner> Trainer<L> {
         let replay_len = self.step.replay.len() as f64;
         let Some(fed) = self.federation.as_mut() else { return Ok(None) };
         let steps = fed.deviation_steps;
-        let inputs: Vec<f64> = fed
-            .deviation_sum
-            .iter()
-            .map(|s| fed.cfg.rule.input(if steps == 0 { f64::NAN } else { s / steps as f64 }, replay_len))
-            .collect();
+        // The world's record of each client's deviation, and what each client reports.
+        let verified: Vec<f64> =
+            fed.deviation_sum.iter().map(|s| if steps == 0 { f64::NAN } else { s / steps as f64 }).collect();
+        let mut reported = verified.clone();
         fed.deviation_sum.iter_mut().for_each(|s| *s = 0.0);
         fed.deviation_steps = 0;
         let mut scoped: Vec<NamedTensor> = self
@@ -229,8 +250,15 @@ impl<L: DdpgLearner> Trainer<L> {
         let template: Vec<(String, Vec<usize>)> =
             scoped.iter().map(|t| (t.name.clone(), t.shape[1..].to_vec())).collect();
         let spread = relative_spread(&scoped, self.n);
+        let mut uploads = unstack(&scoped, self.n);
+        let faulty = fed.faults.apply(fed.rounds, &mut uploads, &mut reported);
+        let deviations = match fed.cfg.deviation {
+            Deviation::Reported => &reported,
+            Deviation::Verified => &verified,
+        };
+        let inputs: Vec<f64> = deviations.iter().map(|&d| fed.cfg.rule.input(d, replay_len)).collect();
         let (global, report) =
-            aggregate(&template, &unstack(&scoped, self.n), &fed.cfg.log_weights(&inputs), fed.cfg.combine());
+            aggregate(&template, &uploads, &fed.cfg.log_weights(&inputs), fed.cfg.combine());
         if let Some(global) = &global {
             for (stacked, g) in scoped.iter_mut().zip(global) {
                 let per = g.data.len();
@@ -242,8 +270,15 @@ impl<L: DdpgLearner> Trainer<L> {
         }
         let per_client: usize = template.iter().map(|(_, s)| s.iter().product::<usize>()).sum();
         let bytes = if global.is_some() { 2 * 4 * per_client * report.included.len() } else { 0 };
-        let log =
-            RoundLog { round: fed.rounds, env_step: self.step.env_steps, inputs, report, bytes, spread };
+        let log = RoundLog {
+            round: fed.rounds,
+            env_step: self.step.env_steps,
+            inputs,
+            report,
+            bytes,
+            spread,
+            faulty,
+        };
         fed.rounds += 1;
         Ok(Some(log))
     }
@@ -286,6 +321,7 @@ impl<L: DdpgLearner> Trainer<L> {
             let mut words = vec![fed.deviation_steps as u64, fed.since as u64, fed.rounds as u64];
             words.extend(fed.deviation_sum.iter().map(|v| v.to_bits()));
             out.push(NamedTensor::from_u64s("trainer.federation", &words));
+            out.extend(fed.faults.state("trainer.faults"));
         }
         Ok(out)
     }
@@ -298,7 +334,25 @@ impl<L: DdpgLearner> Trainer<L> {
                 let w = find_u64s(state, "trainer.federation", 3 + self.n)?;
                 let deviation_sum = w[3..].iter().map(|&b| f64::from_bits(b)).collect();
                 let (deviation_steps, since, rounds) = (w[0] as usize, w[1] as usize, w[2] as usize);
-                Some(Federation { cfg: fed.cfg, deviation_sum, deviation_steps, since, rounds })
+                let mut faults = fed.faults.clone();
+                if !faults.is_empty() {
+                    let template: Vec<(String, Vec<usize>)> = self
+                        .learner
+                        .parameters()
+                        .into_iter()
+                        .filter(|t| fed.cfg.scope.includes(&self.spec, &t.name))
+                        .map(|t| (t.name, t.shape[1..].to_vec()))
+                        .collect();
+                    faults.load_state(state, "trainer.faults", &template)?;
+                }
+                Some(Federation {
+                    cfg: fed.cfg.clone(),
+                    deviation_sum,
+                    deviation_steps,
+                    since,
+                    rounds,
+                    faults,
+                })
             }
             None => None,
         };

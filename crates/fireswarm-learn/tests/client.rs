@@ -52,7 +52,7 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
         FederationConfig { scope: fireswarm_learn::Scope::Actor, tau_g: 0.3, ..FederationConfig::default() };
     let team = CandleDdpg::new(N, OBS, spec.clone(), cfg(), 1).unwrap();
     let initial = team.state().unwrap();
-    let mut trainer = Trainer::new(team, OBS, &spec, cfg(), 2, 3).with_federation(fed).unwrap();
+    let mut trainer = Trainer::new(team, OBS, &spec, cfg(), 2, 3).with_federation(fed.clone()).unwrap();
     let mut clients: Vec<ClientTrainer<CandleDdpg>> = (0..N)
         .map(|i| {
             let mut one = CandleDdpg::new(1, OBS, spec.clone(), cfg(), 99).unwrap();

@@ -2,8 +2,10 @@
 //! took part, log their weights, and survive a checkpoint.
 
 use fireswarm_learn::{
-    federation::RoundUnit, ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, FederationConfig, MultiAgentEnv,
-    NamedTensor, Rule, Scope, Trainer, Transition,
+    faults::{Deviation, FaultKind, FaultyClient},
+    federation::RoundUnit,
+    ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, FederationConfig, MultiAgentEnv, NamedTensor, Rule,
+    Scope, Trainer, Transition,
 };
 
 /// Three agents that are rewarded for actions near 0.5 and report fixed deviations 0, 1, 2.
@@ -84,7 +86,7 @@ fn a_full_blend_makes_the_scoped_parameters_equal_and_logs_the_weights() {
 #[test]
 fn a_partial_blend_moves_tau_g_towards_the_mean() {
     let fed = FederationConfig { rule: Rule::FedAvg, scope: Scope::Actor, ..FederationConfig::default() };
-    let mut with = trainer(fed);
+    let mut with = trainer(fed.clone());
     let mut without = trainer(FederationConfig { round_every: 1000, ..fed });
     with.train_episode(&mut Toy { t: 0 }, 0).unwrap();
     without.train_episode(&mut Toy { t: 0 }, 0).unwrap();
@@ -111,11 +113,21 @@ fn a_partial_blend_moves_tau_g_towards_the_mean() {
 fn federated_training_resumes_bit_for_bit() {
     let fed =
         FederationConfig { round_every: 30, round_unit: RoundUnit::Steps, ..FederationConfig::default() };
-    let mut straight = trainer(fed);
+    resumes_bit_for_bit(fed.clone());
+    // With faulty clients: `random` draws the same after a resume, `stale` keeps its uploads.
+    let faulty = vec![
+        FaultyClient { agent: 1, from_round: 1, kind: FaultKind::Random, scale: 10.0, lag: 20 },
+        FaultyClient { agent: 2, from_round: 0, kind: FaultKind::Stale, scale: 10.0, lag: 1 },
+    ];
+    resumes_bit_for_bit(FederationConfig { faulty, scope: Scope::Actor, ..fed });
+}
+
+fn resumes_bit_for_bit(fed: FederationConfig) {
+    let mut straight = trainer(fed.clone());
     let logs: Vec<_> = (0..4).map(|k| straight.train_episode(&mut Toy { t: 0 }, k).unwrap()).collect();
     assert!(logs.iter().map(|l| l.rounds.len()).sum::<usize>() == 2, "rounds at steps 30 and 60");
 
-    let mut first = trainer(fed);
+    let mut first = trainer(fed.clone());
     for k in 0..2 {
         first.train_episode(&mut Toy { t: 0 }, k).unwrap();
     }
@@ -128,6 +140,26 @@ fn federated_training_resumes_bit_for_bit() {
         assert_eq!(format!("{log:?}"), format!("{:?}", logs[k as usize]));
     }
     assert_eq!(resumed.state().unwrap(), straight.state().unwrap());
+}
+
+#[test]
+fn a_liar_gets_the_weight_it_reports_unless_deviations_are_verified() {
+    // The toy's agents deviate by 0, 1 and 2; agent 2 lies that it deviates by 0.
+    let liar = vec![FaultyClient { agent: 2, from_round: 0, kind: FaultKind::Liar, scale: 10.0, lag: 20 }];
+    let round =
+        |fed: FederationConfig| trainer(fed).train_episode(&mut Toy { t: 0 }, 0).unwrap().rounds[0].clone();
+    let honest = round(FederationConfig::default());
+    let reported = round(FederationConfig { faulty: liar.clone(), ..FederationConfig::default() });
+    let verified = round(FederationConfig {
+        faulty: liar,
+        deviation: Deviation::Verified,
+        ..FederationConfig::default()
+    });
+    assert_eq!(reported.inputs, vec![0.0, 1.0, 0.0]);
+    assert_eq!(reported.report.weights[2], reported.report.weights[0], "the lie buys agent 0's weight");
+    assert!(reported.report.weights[2] > 10.0 * honest.report.weights[2]);
+    assert_eq!((verified.inputs, verified.report.weights), (honest.inputs, honest.report.weights));
+    assert_eq!((reported.faulty, verified.faulty, honest.faulty), (vec![2], vec![2], vec![]));
 }
 
 #[test]

@@ -118,7 +118,8 @@ impl UavLearner {
     /// The run's `[federation]` section as JSON text (`None` for `ddpg`).
     fn federation_json(&self) -> PyResult<Option<String>> {
         self.federation
-            .map(|f| serde_json::to_string(&f).map_err(|e| PyRuntimeError::new_err(e.to_string())))
+            .as_ref()
+            .map(|f| serde_json::to_string(f).map_err(|e| PyRuntimeError::new_err(e.to_string())))
             .transpose()
     }
 
@@ -189,6 +190,7 @@ impl UavLearner {
     fn round_message<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, f64, f64)> {
         let f = self
             .federation
+            .as_ref()
             .ok_or_else(|| PyValueError::new_err("round_message: a `ddpg` run has no federation"))?;
         let (params, dev, samples) = self.client.round_message(f.scope);
         Ok((tensors_to_dict(py, params)?, dev, samples))
@@ -202,7 +204,7 @@ impl UavLearner {
         global: HashMap<String, PyReadonlyArrayDyn<'_, f32>>,
         tau_g: Option<f64>,
     ) -> PyResult<()> {
-        let tau = tau_g.or(self.federation.map(|f| f.tau_g)).unwrap_or(0.0);
+        let tau = tau_g.or(self.federation.as_ref().map(|f| f.tau_g)).unwrap_or(0.0);
         self.client
             .apply_global(&dict_to_tensors(global), tau)
             .map_err(|e| PyValueError::new_err(e.to_string()))
@@ -252,7 +254,7 @@ pub fn evaluate_learners(
     let request =
         RunRequest { set: overrides, seed, episodes, apart: true, ..RunRequest::new(scenario, method) };
     let experiment = Experiment::load(&request).map_err(from_anyhow)?;
-    let cfg = experiment.learn.ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
+    let cfg = experiment.learn.clone().ok_or_else(|| PyValueError::new_err("method: has no learners"))?;
     let c = &experiment.scenario.config;
     let n = c.fleet.n_uavs;
     if states.len() != n {

@@ -1,0 +1,329 @@
+//! Faulty federated clients (`[[federation.faulty]]`): what a client uploads, or reports,
+//! instead of the truth, from a given round on. Injected where the upload leaves the client,
+//! so that the server sees only what a real faulty client would send; the client's own
+//! learner stays honest.
+//!
+//! Deterministic: `random` draws from a stream of its own per client and round (the run's
+//! fault seed, then the client and the round), so a resumed run draws the same; `stale`
+//! keeps the client's last uploads, saved in the trainer's state.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    learner::{find_u64s, NamedTensor},
+    LearnError,
+};
+
+/// What a faulty client does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKind {
+    /// Uploads Gaussian noise, each tensor's with `scale` times that tensor's own standard
+    /// deviation, instead of its parameters (a crashed learner, a corrupted message).
+    Random,
+    /// Uploads its parameters negated.
+    SignFlip,
+    /// Uploads its parameters times `scale` (f32 overflow gives a non-finite upload).
+    Scaled,
+    /// Uploads the parameters it uploaded `lag` rounds before (its first upload while fewer
+    /// rounds have passed): a client that stopped learning or replays an old model.
+    Stale,
+    /// Uploads honest parameters but reports a formation deviation of 0: it matters to
+    /// `weighted` under `federation.deviation = "reported"` only.
+    Liar,
+}
+
+/// One faulty client.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FaultyClient {
+    /// The client: a UAV's index.
+    pub agent: usize,
+    /// The first round it is faulty in, counted from 0 as `federation.jsonl` counts them.
+    /// Default 0.
+    #[serde(default)]
+    pub from_round: usize,
+    /// What it does.
+    pub kind: FaultKind,
+    /// `random`: the noise over each tensor's own standard deviation; `scaled`: the factor.
+    /// Default 10.
+    #[serde(default = "default_scale")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub scale: f64,
+    /// `stale`: how many rounds old its upload is. Default 20.
+    #[serde(default = "default_lag")]
+    #[schemars(range(min = 1))]
+    pub lag: usize,
+}
+
+fn default_scale() -> f64 {
+    10.0
+}
+
+fn default_lag() -> usize {
+    20
+}
+
+/// Where the performance weights' deviations come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Deviation {
+    /// What each client says of itself (a `liar` says 0).
+    #[default]
+    Reported,
+    /// The world's own record of each client's deviation.
+    Verified,
+}
+
+/// Checks a fault list against a fleet of `n` clients; the error names the entry and key.
+pub fn check(faulty: &[FaultyClient], n: usize) -> Result<(), LearnError> {
+    let bad = |k: usize, key: &str, reason: String| LearnError::Config {
+        key: format!("faulty[{k}].{key}"),
+        reason,
+    };
+    for (k, f) in faulty.iter().enumerate() {
+        if f.agent >= n {
+            return Err(bad(
+                k,
+                "agent",
+                format!("{} is not a client of {n} (0..{})", f.agent, n.saturating_sub(1)),
+            ));
+        }
+        if faulty[..k].iter().any(|g| g.agent == f.agent) {
+            return Err(bad(k, "agent", format!("client {} is listed twice", f.agent)));
+        }
+        if !(f.scale.is_finite() && f.scale > 0.0) {
+            return Err(bad(k, "scale", format!("must be a finite number > 0, got {}", f.scale)));
+        }
+        if f.lag == 0 {
+            return Err(bad(k, "lag", "must be >= 1".into()));
+        }
+    }
+    Ok(())
+}
+
+/// The faults of a run and what they keep between rounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Faults {
+    faulty: Vec<FaultyClient>,
+    seed: u64,
+    /// Per `stale` entry (in list order): its last honest uploads, newest last.
+    kept: Vec<VecDeque<Vec<NamedTensor>>>,
+}
+
+impl Faults {
+    /// The faults of `faulty` (checked with [`check`]), drawing from `seed`.
+    pub fn new(faulty: &[FaultyClient], seed: u64) -> Self {
+        let stale = faulty.iter().filter(|f| f.kind == FaultKind::Stale).count();
+        Self { faulty: faulty.to_vec(), seed, kept: vec![VecDeque::new(); stale] }
+    }
+
+    /// Whether any client is faulty at all.
+    pub fn is_empty(&self) -> bool {
+        self.faulty.is_empty()
+    }
+
+    /// Replaces, in round `round`, the uploads (`clients`, per client) and the reported
+    /// deviations (`reported`) of the clients faulty by then; returns those clients, in
+    /// order.
+    pub fn apply(
+        &mut self,
+        round: usize,
+        clients: &mut [Vec<NamedTensor>],
+        reported: &mut [f64],
+    ) -> Vec<usize> {
+        let mut faulty_now = Vec::new();
+        let mut stale = 0;
+        for f in &self.faulty {
+            let i = f.agent;
+            if f.kind == FaultKind::Stale {
+                let kept = &mut self.kept[stale];
+                stale += 1;
+                kept.push_back(clients[i].clone());
+                if kept.len() > f.lag + 1 {
+                    kept.pop_front();
+                }
+                if round >= f.from_round {
+                    clients[i] = kept.front().expect("just pushed").clone();
+                    faulty_now.push(i);
+                }
+                continue;
+            }
+            if round < f.from_round {
+                continue;
+            }
+            faulty_now.push(i);
+            match f.kind {
+                FaultKind::Random => {
+                    let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+                    rng.set_stream(((i as u64) << 32) | round as u64);
+                    for t in clients[i].iter_mut() {
+                        let sd = std_dev(&t.data) * f.scale;
+                        t.data.iter_mut().for_each(|v| {
+                            let z: f64 = StandardNormal.sample(&mut rng);
+                            *v = (sd * z) as f32;
+                        });
+                    }
+                }
+                FaultKind::SignFlip => {
+                    clients[i].iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v = -*v))
+                }
+                FaultKind::Scaled => {
+                    let s = f.scale as f32;
+                    clients[i].iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v *= s));
+                }
+                FaultKind::Liar => reported[i] = 0.0,
+                FaultKind::Stale => unreachable!("handled above"),
+            }
+        }
+        faulty_now
+    }
+
+    /// The `stale` clients' kept uploads, as named tensors under `prefix`.
+    pub fn state(&self, prefix: &str) -> Vec<NamedTensor> {
+        let mut out = Vec::new();
+        for (s, kept) in self.kept.iter().enumerate() {
+            out.push(NamedTensor::from_u64s(&format!("{prefix}.stale.{s}.len"), &[kept.len() as u64]));
+            for (k, upload) in kept.iter().enumerate() {
+                for t in upload {
+                    out.push(NamedTensor { name: format!("{prefix}.stale.{s}.{k}.{}", t.name), ..t.clone() });
+                }
+            }
+        }
+        out
+    }
+
+    /// Restores [`Faults::state`]: each kept upload holds the tensors of `template` (names
+    /// and shapes, the federated scope's).
+    pub fn load_state(
+        &mut self,
+        state: &[NamedTensor],
+        prefix: &str,
+        template: &[(String, Vec<usize>)],
+    ) -> Result<(), LearnError> {
+        let mut kept = Vec::with_capacity(self.kept.len());
+        for s in 0..self.kept.len() {
+            let len = find_u64s(state, &format!("{prefix}.stale.{s}.len"), 1)?[0] as usize;
+            let mut uploads = VecDeque::with_capacity(len);
+            for k in 0..len {
+                let upload = template
+                    .iter()
+                    .map(|(name, shape)| {
+                        let full = format!("{prefix}.stale.{s}.{k}.{name}");
+                        match state.iter().find(|t| t.name == full) {
+                            Some(t)
+                                if &t.shape == shape && t.data.len() == shape.iter().product::<usize>() =>
+                            {
+                                Ok(NamedTensor { name: name.clone(), ..t.clone() })
+                            }
+                            _ => Err(LearnError::BadTensor {
+                                name: full,
+                                reason: format!("missing, or not of shape {shape:?}"),
+                            }),
+                        }
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                uploads.push_back(upload);
+            }
+            kept.push(uploads);
+        }
+        self.kept = kept;
+        Ok(())
+    }
+}
+
+/// Population standard deviation (0 for fewer than two values).
+fn std_dev(data: &[f32]) -> f64 {
+    let n = data.len() as f64;
+    if data.len() < 2 {
+        return 0.0;
+    }
+    let mean = data.iter().map(|&v| v as f64).sum::<f64>() / n;
+    (data.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn upload(values: &[f32]) -> Vec<NamedTensor> {
+        vec![NamedTensor { name: "w".into(), shape: vec![values.len()], data: values.to_vec() }]
+    }
+
+    fn fault(agent: usize, kind: FaultKind) -> FaultyClient {
+        FaultyClient { agent, from_round: 0, kind, scale: 10.0, lag: 20 }
+    }
+
+    #[test]
+    fn each_kind_changes_what_its_client_sends_and_nothing_else() {
+        let honest = vec![upload(&[1.0, -2.0, 3.0]), upload(&[4.0, 5.0, 6.0]), upload(&[7.0, 8.0, 9.0])];
+        let run = |f: FaultyClient| {
+            let mut faults = Faults::new(&[f], 1);
+            let (mut clients, mut reported) = (honest.clone(), vec![0.3, 0.4, 0.5]);
+            let who = faults.apply(0, &mut clients, &mut reported);
+            (who, clients, reported)
+        };
+        let (who, c, r) = run(fault(0, FaultKind::SignFlip));
+        assert_eq!((who, &c[0][0].data, &c[1..], r[0]), (vec![0], &vec![-1.0, 2.0, -3.0], &honest[1..], 0.3));
+        let (_, c, _) = run(FaultyClient { scale: 3.0, ..fault(1, FaultKind::Scaled) });
+        assert_eq!(c[1][0].data, vec![12.0, 15.0, 18.0]);
+        let (_, c, r) = run(fault(2, FaultKind::Liar));
+        assert_eq!((c, r), (honest.clone(), vec![0.3, 0.4, 0.0]));
+        // Random: noise with scale × the tensor's own spread, the same for the same seed.
+        let (_, c, _) = run(fault(0, FaultKind::Random));
+        let (_, again, _) = run(fault(0, FaultKind::Random));
+        assert_eq!(c, again);
+        assert_ne!(c[0], honest[0]);
+        assert_eq!(&c[1..], &honest[1..]);
+        let big = 10.0 * std_dev(&honest[0][0].data);
+        assert!(c[0][0].data.iter().all(|v| (v.abs() as f64) < 6.0 * big));
+    }
+
+    #[test]
+    fn faults_start_at_their_round() {
+        let mut faults = Faults::new(&[FaultyClient { from_round: 2, ..fault(0, FaultKind::SignFlip) }], 1);
+        for round in 0..4 {
+            let mut clients = vec![upload(&[1.0])];
+            let who = faults.apply(round, &mut clients, &mut [0.0]);
+            assert_eq!(who.is_empty(), round < 2, "round {round}");
+            assert_eq!(clients[0][0].data[0], if round < 2 { 1.0 } else { -1.0 });
+        }
+    }
+
+    #[test]
+    fn a_stale_client_sends_its_upload_from_lag_rounds_before_and_it_survives_a_checkpoint() {
+        let f = FaultyClient { lag: 2, ..fault(0, FaultKind::Stale) };
+        let mut faults = Faults::new(&[f], 1);
+        let sent = |faults: &mut Faults, round: usize| {
+            let mut clients = vec![upload(&[round as f32])];
+            faults.apply(round, &mut clients, &mut [0.0]);
+            clients[0][0].data[0]
+        };
+        // Rounds 0, 1: its first upload; from round 2: the one from two rounds before.
+        assert_eq!((0..3).map(|r| sent(&mut faults, r)).collect::<Vec<_>>(), vec![0.0, 0.0, 0.0]);
+        assert_eq!(sent(&mut faults, 3), 1.0);
+        let template = vec![("w".to_string(), vec![1])];
+        let mut back = Faults::new(&[f], 1);
+        back.load_state(&faults.state("f"), "f", &template).unwrap();
+        assert_eq!(back, faults);
+        assert_eq!((sent(&mut faults, 4), sent(&mut back, 4)), (2.0, 2.0));
+        let e = Faults::new(&[f], 1).load_state(&faults.state("f")[..1], "f", &template).unwrap_err();
+        assert!(e.to_string().contains("f.stale.0.0.w"), "{e}");
+    }
+
+    #[test]
+    fn bad_entries_are_refused_by_position_and_key() {
+        let e = |f: &[FaultyClient]| check(f, 3).unwrap_err().to_string();
+        assert!(e(&[fault(3, FaultKind::Random)]).contains("faulty[0].agent"));
+        assert!(e(&[fault(1, FaultKind::Random), fault(1, FaultKind::Liar)]).contains("faulty[1].agent"));
+        assert!(e(&[FaultyClient { scale: 0.0, ..fault(0, FaultKind::Scaled) }]).contains("faulty[0].scale"));
+        assert!(e(&[FaultyClient { lag: 0, ..fault(0, FaultKind::Stale) }]).contains("faulty[0].lag"));
+        assert!(check(&[fault(2, FaultKind::Stale)], 3).is_ok());
+    }
+}
