@@ -39,16 +39,22 @@ fn rounds_before(jsonl: &str, env_steps: usize) -> String {
 const INIT: &str = "init";
 const NOISE: &str = "noise";
 const REPLAY: &str = "replay";
-/// Public: a client in its own process (the Flower ClientApp) draws its faults from it too.
-pub const FAULTS: &str = "federation/faults";
+const FAULTS: &str = "federation/faults";
 
 /// Refuses `train.select = "validation"` for learners trained apart (one per process, e.g.
-/// on Flower): they meet only at the end, so no validation flies them as a team.
+/// on Flower): they meet only at the end, so no validation flies them as a team. Refuses
+/// faulty clients there too, for now: only the in-process trainer injects them.
 pub fn check_apart(cfg: &LearnConfig) -> anyhow::Result<()> {
     if cfg.train.select == Select::Validation {
         return Err(crate::input::bad(
             "train.select = \"validation\": learners trained apart meet only at the end, so no \
              validation can fly them as a team during training; set train.select = \"last\"",
+        ));
+    }
+    if cfg.federation.as_ref().is_some_and(|f| !f.faulty.is_empty()) {
+        return Err(crate::input::bad(
+            "federation.faulty: faulty clients are injected by the in-process trainer only, not \
+             yet by a client in its own process (the Flower ClientApp); run it with `fireswarm run`",
         ));
     }
     Ok(())
