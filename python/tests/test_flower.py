@@ -47,6 +47,9 @@ def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     if method == "krum":
         # Three clients: Krum can assume no faulty one (it needs 2f + 3).
         s = dataclasses.replace(s, overrides=s.overrides + ("federation.krum_f=0",))
+    if method == "median":
+        # A faulty client, its noise injected by its own ClientApp as the trainer injects it.
+        s = dataclasses.replace(s, overrides=s.overrides + ('federation.faulty=[{agent = 1, kind = "random"}]',))
     out = launch(s, N, 2, tmp_path / "work")
     ref = fireswarm.run(small, method=method, seed=SEED, episodes=2, out=tmp_path / "ref", overrides=list(s.overrides))
     assert (out / "summary.json").read_bytes() == (ref.path / "summary.json").read_bytes()
@@ -60,6 +63,9 @@ def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     assert [r.get("scores") for r in rounds] == [r.get("scores") for r in ref_rounds]
     if method == "krum":
         assert all(sorted(r["weights"]) == [0.0, 0.0, 1.0] and len(r["scores"]) == N for r in rounds), rounds
+    if method == "median":
+        assert all(r["faulty"] == [1] for r in ref_rounds) and [r["faulty"] for r in rounds] == [[1], [1]], rounds
+        assert json.loads(text)["departures_from_paper"].count("faulty client: UAV 1 uploads `random` from round 0") == 1
     assert [r["inputs"] for r in rounds] == [r["inputs"] for r in ref_rounds]
     assert all(r["included"] == list(range(N)) and r["missing"] == [] for r in rounds), rounds
     assert all(r["bytes"]["up"] > 0 for r in rounds)

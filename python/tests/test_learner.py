@@ -66,9 +66,9 @@ def test_a_uav_learner_refuses_bad_input(small):
     # Learners trained apart cannot be chosen on validation episodes flown as a team.
     with pytest.raises(ValueError, match="train.select"):
         fireswarm.UavLearner(small, "ddpg", 0, 0, ['train.select="validation"'])
-    # Faulty clients are injected in-process only (for now): refused for a client on its own.
-    with pytest.raises(ValueError, match="federation.faulty"):
-        fireswarm.UavLearner(small, "fedavg", 0, 0, ['federation.faulty=[{agent = 1, kind = "liar"}]'])
+    # A server of learners trained apart has only their reports, not the world's record.
+    with pytest.raises(ValueError, match="federation.deviation"):
+        fireswarm.UavLearner(small, "weighted", 0, 0, ['federation.deviation="verified"'])
     lr = fireswarm.UavLearner(small, "ddpg", 0, 0)
     with pytest.raises(ValueError, match="expected"):
         lr.act(np.zeros(3, dtype=np.float32))

@@ -5,7 +5,8 @@ use std::{io::Write, path::Path, time::Instant};
 
 use anyhow::Context;
 use fireswarm_learn::{
-    candle_ddpg::agent_slice, checkpoint, ClientTrainer, DdpgLearner, EpisodeLog, NamedTensor, Trainer,
+    candle_ddpg::agent_slice, checkpoint, faults::Deviation, ClientTrainer, DdpgLearner, EpisodeLog,
+    NamedTensor, Trainer,
 };
 use fireswarm_sim::{fires::stream, seeds, FireSwarmEnv, Fires, Scenario};
 
@@ -43,7 +44,7 @@ const FAULTS: &str = "federation/faults";
 
 /// Refuses `train.select = "validation"` for learners trained apart (one per process, e.g.
 /// on Flower): they meet only at the end, so no validation flies them as a team. Refuses
-/// faulty clients there too, for now: only the in-process trainer injects them.
+/// verified deviations there too: their server has only what the clients report.
 pub fn check_apart(cfg: &LearnConfig) -> anyhow::Result<()> {
     if cfg.train.select == Select::Validation {
         return Err(crate::input::bad(
@@ -51,10 +52,10 @@ pub fn check_apart(cfg: &LearnConfig) -> anyhow::Result<()> {
              validation can fly them as a team during training; set train.select = \"last\"",
         ));
     }
-    if cfg.federation.as_ref().is_some_and(|f| !f.faulty.is_empty()) {
+    if cfg.federation.as_ref().is_some_and(|f| f.deviation == Deviation::Verified) {
         return Err(crate::input::bad(
-            "federation.faulty: faulty clients are injected by the in-process trainer only, not \
-             yet by a client in its own process (the Flower ClientApp); run it with `fireswarm run`",
+            "federation.deviation = \"verified\": a server of learners trained apart has only \
+             what each client reports (the world's record does not reach it); set \"reported\"",
         ));
     }
     Ok(())
@@ -76,7 +77,9 @@ pub fn uav_trainer(
     one.load_state(&agent_slice(&team.state()?, agent))?;
     let (spec, noise, replay) =
         (backend::action_spec(), seeds::derive(seed, NOISE), seeds::derive(seed, REPLAY));
-    Ok(ClientTrainer::new(one, agent, n, obs_dim, &spec, cfg.ddpg, noise, replay)?)
+    let faulty = cfg.federation.as_ref().map(|f| f.faulty.as_slice()).unwrap_or(&[]);
+    Ok(ClientTrainer::new(one, agent, n, obs_dim, &spec, cfg.ddpg, noise, replay)?
+        .with_faults(faulty, seeds::derive(seed, FAULTS)))
 }
 
 /// Trains the agents of `cfg` (independent, federated or VDN) for `cfg.train.episodes`

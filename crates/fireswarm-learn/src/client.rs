@@ -14,6 +14,7 @@ use rand::RngExt;
 use crate::{
     config::{DdpgConfig, Mixer},
     error::LearnError,
+    faults::{Faults, FaultyClient},
     federation::{blend, Scope},
     learner::{find_u64s, Batch, DdpgLearner, Losses, NamedTensor},
     spec::ActionSpec,
@@ -36,6 +37,8 @@ pub struct ClientTrainer<L> {
     batch: Batch,
     deviation_sum: f64,
     deviation_steps: usize,
+    /// This client's own faults (`[[federation.faulty]]` entries naming it), none by default.
+    faults: Faults,
 }
 
 impl<L: DdpgLearner> ClientTrainer<L> {
@@ -76,7 +79,15 @@ impl<L: DdpgLearner> ClientTrainer<L> {
             batch: Batch::default(),
             deviation_sum: 0.0,
             deviation_steps: 0,
+            faults: Faults::new(&[], 0),
         })
+    }
+
+    /// Makes the client faulty as the entries of `faulty` naming it say, drawing `random`
+    /// uploads from `seed` (the in-process trainer's fault seed: the same uploads).
+    pub fn with_faults(mut self, faulty: &[FaultyClient], seed: u64) -> Self {
+        self.faults = Faults::of_client(faulty, self.agent, seed);
+        self
     }
 
     /// Environment steps taken so far.
@@ -94,6 +105,7 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         out.push(NamedTensor::from_u64s("client.counters", &counters));
         let deviation = [self.deviation_sum.to_bits(), self.deviation_steps as u64];
         out.push(NamedTensor::from_u64s("client.deviation", &deviation));
+        out.extend(self.faults.state("client.faults"));
         Ok(out)
     }
 
@@ -111,10 +123,13 @@ impl<L: DdpgLearner> ClientTrainer<L> {
             });
         }
         let deviation = find_u64s(state, "client.deviation", 2)?;
+        let mut faults = self.faults.clone();
+        faults.load_state(state, "client.faults")?;
         let mut step = self.step.restored(state, "client")?;
         self.learner.load_state(state)?;
         step.env_steps = counters[2] as usize;
         self.step = step;
+        self.faults = faults;
         (self.deviation_sum, self.deviation_steps) = (f64::from_bits(deviation[0]), deviation[1] as usize);
         Ok(())
     }
@@ -176,11 +191,12 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         Ok(losses)
     }
 
-    /// What the agent sends to a federation round: its parameters in `scope` (without the
-    /// agent axis) and its input — its mean deviation since the last round (`NaN` if none)
-    /// for `weighted`, its replay size for `fedavg`. The deviation count starts again.
-    pub fn round_message(&mut self, scope: Scope) -> (Vec<NamedTensor>, f64, f64) {
-        let params = self
+    /// What the agent sends to federation round `round` (from 0): its parameters in `scope`
+    /// (without the agent axis), its mean deviation since the last round (`NaN` if none) and
+    /// its replay size — as its faults, if any, make them. The deviation count starts again.
+    /// `None` for a message that is not a round's (e.g. to learn the shapes): no fault acts.
+    pub fn round_message(&mut self, scope: Scope, round: Option<usize>) -> (Vec<NamedTensor>, f64, f64) {
+        let mut params = self
             .learner
             .parameters()
             .into_iter()
@@ -194,6 +210,10 @@ impl<L: DdpgLearner> ClientTrainer<L> {
         };
         self.deviation_sum = 0.0;
         self.deviation_steps = 0;
+        let mut dev = dev;
+        if let Some(round) = round {
+            self.faults.apply_to(self.agent, round, &mut params, &mut dev);
+        }
         (params, dev, self.step.replay.len() as f64)
     }
 

@@ -4,8 +4,9 @@
 //! learner stays honest.
 //!
 //! Deterministic: `random` draws from a stream of its own per client and round (the run's
-//! fault seed, then the client and the round), so a resumed run draws the same; `stale`
-//! keeps the client's last uploads, saved in the trainer's state.
+//! fault seed, then the client and the round), so a resumed run and a client in its own
+//! process draw the same; `stale` keeps the client's last uploads, saved in the trainer's
+//! (or the client's) state.
 
 use std::collections::VecDeque;
 
@@ -108,29 +109,34 @@ pub fn check(faulty: &[FaultyClient], n: usize) -> Result<(), LearnError> {
     Ok(())
 }
 
-/// The faults of a run and what they keep between rounds.
+/// The faults of a run (or of one client) and what they keep between rounds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Faults {
-    faulty: Vec<FaultyClient>,
+    /// Each faulty client with, for `stale`, its last honest uploads (newest last).
+    entries: Vec<(FaultyClient, VecDeque<Vec<NamedTensor>>)>,
     seed: u64,
-    /// Per `stale` entry (in list order): its last honest uploads, newest last.
-    kept: Vec<VecDeque<Vec<NamedTensor>>>,
 }
 
 impl Faults {
     /// The faults of `faulty` (checked with [`check`]), drawing from `seed`.
     pub fn new(faulty: &[FaultyClient], seed: u64) -> Self {
-        let stale = faulty.iter().filter(|f| f.kind == FaultKind::Stale).count();
-        Self { faulty: faulty.to_vec(), seed, kept: vec![VecDeque::new(); stale] }
+        Self { entries: faulty.iter().map(|&f| (f, VecDeque::new())).collect(), seed }
+    }
+
+    /// Those of `faulty` that concern client `agent` alone: what a client in its own process
+    /// injects into its own uploads.
+    pub fn of_client(faulty: &[FaultyClient], agent: usize, seed: u64) -> Self {
+        let own: Vec<FaultyClient> = faulty.iter().filter(|f| f.agent == agent).copied().collect();
+        Self::new(&own, seed)
     }
 
     /// Whether any client is faulty at all.
     pub fn is_empty(&self) -> bool {
-        self.faulty.is_empty()
+        self.entries.is_empty()
     }
 
     /// Replaces, in round `round`, the uploads (`clients`, per client) and the reported
-    /// deviations (`reported`) of the clients faulty by then; returns those clients, in
+    /// deviations (`reported`) of the clients faulty by then; returns those clients, in list
     /// order.
     pub fn apply(
         &mut self,
@@ -139,101 +145,121 @@ impl Faults {
         reported: &mut [f64],
     ) -> Vec<usize> {
         let mut faulty_now = Vec::new();
-        let mut stale = 0;
-        for f in &self.faulty {
-            let i = f.agent;
-            if f.kind == FaultKind::Stale {
-                let kept = &mut self.kept[stale];
-                stale += 1;
-                kept.push_back(clients[i].clone());
-                if kept.len() > f.lag + 1 {
-                    kept.pop_front();
-                }
-                if round >= f.from_round {
-                    clients[i] = kept.front().expect("just pushed").clone();
-                    faulty_now.push(i);
-                }
-                continue;
-            }
-            if round < f.from_round {
-                continue;
-            }
-            faulty_now.push(i);
-            match f.kind {
-                FaultKind::Random => {
-                    let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-                    rng.set_stream(((i as u64) << 32) | round as u64);
-                    for t in clients[i].iter_mut() {
-                        let sd = std_dev(&t.data) * f.scale;
-                        t.data.iter_mut().for_each(|v| {
-                            let z: f64 = StandardNormal.sample(&mut rng);
-                            *v = (sd * z) as f32;
-                        });
-                    }
-                }
-                FaultKind::SignFlip => {
-                    clients[i].iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v = -*v))
-                }
-                FaultKind::Scaled => {
-                    let s = f.scale as f32;
-                    clients[i].iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v *= s));
-                }
-                FaultKind::Liar => reported[i] = 0.0,
-                FaultKind::Stale => unreachable!("handled above"),
+        for k in 0..self.entries.len() {
+            let i = self.entries[k].0.agent;
+            if self.apply_one(k, round, &mut clients[i], &mut reported[i]) {
+                faulty_now.push(i);
             }
         }
         faulty_now
     }
 
-    /// The `stale` clients' kept uploads, as named tensors under `prefix`.
+    /// [`Faults::apply`] for client `agent`'s own upload and report; whether it was faulty.
+    pub fn apply_to(
+        &mut self,
+        agent: usize,
+        round: usize,
+        upload: &mut Vec<NamedTensor>,
+        reported: &mut f64,
+    ) -> bool {
+        let mut faulty = false;
+        for k in 0..self.entries.len() {
+            if self.entries[k].0.agent == agent {
+                faulty |= self.apply_one(k, round, upload, reported);
+            }
+        }
+        faulty
+    }
+
+    fn apply_one(
+        &mut self,
+        k: usize,
+        round: usize,
+        upload: &mut Vec<NamedTensor>,
+        reported: &mut f64,
+    ) -> bool {
+        let (f, kept) = &mut self.entries[k];
+        if f.kind == FaultKind::Stale {
+            kept.push_back(upload.clone());
+            if kept.len() > f.lag + 1 {
+                kept.pop_front();
+            }
+            if round >= f.from_round {
+                *upload = kept.front().expect("just pushed").clone();
+            }
+            return round >= f.from_round;
+        }
+        if round < f.from_round {
+            return false;
+        }
+        match f.kind {
+            FaultKind::Random => {
+                let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+                rng.set_stream(((f.agent as u64) << 32) | round as u64);
+                for t in upload.iter_mut() {
+                    let sd = std_dev(&t.data) * f.scale;
+                    t.data.iter_mut().for_each(|v| {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        *v = (sd * z) as f32;
+                    });
+                }
+            }
+            FaultKind::SignFlip => upload.iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v = -*v)),
+            FaultKind::Scaled => {
+                let s = f.scale as f32;
+                upload.iter_mut().for_each(|t| t.data.iter_mut().for_each(|v| *v *= s));
+            }
+            FaultKind::Liar => *reported = 0.0,
+            FaultKind::Stale => unreachable!("handled above"),
+        }
+        true
+    }
+
+    /// The `stale` clients' kept uploads, as named tensors under `prefix` (none for the
+    /// other kinds).
     pub fn state(&self, prefix: &str) -> Vec<NamedTensor> {
         let mut out = Vec::new();
-        for (s, kept) in self.kept.iter().enumerate() {
-            out.push(NamedTensor::from_u64s(&format!("{prefix}.stale.{s}.len"), &[kept.len() as u64]));
+        for (f, kept) in self.entries.iter().filter(|(f, _)| f.kind == FaultKind::Stale) {
+            let at = format!("{prefix}.stale.{}", f.agent);
+            out.push(NamedTensor::from_u64s(&format!("{at}.len"), &[kept.len() as u64]));
             for (k, upload) in kept.iter().enumerate() {
                 for t in upload {
-                    out.push(NamedTensor { name: format!("{prefix}.stale.{s}.{k}.{}", t.name), ..t.clone() });
+                    out.push(NamedTensor { name: format!("{at}.{k}.{}", t.name), ..t.clone() });
                 }
             }
         }
         out
     }
 
-    /// Restores [`Faults::state`]: each kept upload holds the tensors of `template` (names
-    /// and shapes, the federated scope's).
-    pub fn load_state(
-        &mut self,
-        state: &[NamedTensor],
-        prefix: &str,
-        template: &[(String, Vec<usize>)],
-    ) -> Result<(), LearnError> {
-        let mut kept = Vec::with_capacity(self.kept.len());
-        for s in 0..self.kept.len() {
-            let len = find_u64s(state, &format!("{prefix}.stale.{s}.len"), 1)?[0] as usize;
-            let mut uploads = VecDeque::with_capacity(len);
-            for k in 0..len {
-                let upload = template
-                    .iter()
-                    .map(|(name, shape)| {
-                        let full = format!("{prefix}.stale.{s}.{k}.{name}");
-                        match state.iter().find(|t| t.name == full) {
-                            Some(t)
-                                if &t.shape == shape && t.data.len() == shape.iter().product::<usize>() =>
-                            {
-                                Ok(NamedTensor { name: name.clone(), ..t.clone() })
-                            }
-                            _ => Err(LearnError::BadTensor {
-                                name: full,
-                                reason: format!("missing, or not of shape {shape:?}"),
-                            }),
-                        }
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                uploads.push_back(upload);
+    /// Restores [`Faults::state`]; changes nothing on refusal.
+    pub fn load_state(&mut self, state: &[NamedTensor], prefix: &str) -> Result<(), LearnError> {
+        let mut entries = self.entries.clone();
+        for (f, kept) in entries.iter_mut().filter(|(f, _)| f.kind == FaultKind::Stale) {
+            let at = format!("{prefix}.stale.{}", f.agent);
+            let len = find_u64s(state, &format!("{at}.len"), 1)?[0] as usize;
+            if len > f.lag + 1 {
+                return Err(LearnError::BadTensor {
+                    name: format!("{at}.len"),
+                    reason: format!("{len} kept uploads, more than lag + 1 = {}", f.lag + 1),
+                });
             }
-            kept.push(uploads);
+            kept.clear();
+            for k in 0..len {
+                let head = format!("{at}.{k}.");
+                let upload: Vec<NamedTensor> = state
+                    .iter()
+                    .filter_map(|t| {
+                        let name = t.name.strip_prefix(&head)?;
+                        Some(NamedTensor { name: name.to_string(), ..t.clone() })
+                    })
+                    .collect();
+                if upload.is_empty() {
+                    return Err(LearnError::BadTensor { name: format!("{head}*"), reason: "missing".into() });
+                }
+                kept.push_back(upload);
+            }
         }
-        self.kept = kept;
+        self.entries = entries;
         Ok(())
     }
 }
@@ -308,13 +334,17 @@ mod tests {
         // Rounds 0, 1: its first upload; from round 2: the one from two rounds before.
         assert_eq!((0..3).map(|r| sent(&mut faults, r)).collect::<Vec<_>>(), vec![0.0, 0.0, 0.0]);
         assert_eq!(sent(&mut faults, 3), 1.0);
-        let template = vec![("w".to_string(), vec![1])];
         let mut back = Faults::new(&[f], 1);
-        back.load_state(&faults.state("f"), "f", &template).unwrap();
+        back.load_state(&faults.state("f"), "f").unwrap();
         assert_eq!(back, faults);
         assert_eq!((sent(&mut faults, 4), sent(&mut back, 4)), (2.0, 2.0));
-        let e = Faults::new(&[f], 1).load_state(&faults.state("f")[..1], "f", &template).unwrap_err();
-        assert!(e.to_string().contains("f.stale.0.0.w"), "{e}");
+        let e = Faults::new(&[f], 1).load_state(&faults.state("f")[..1], "f").unwrap_err();
+        assert!(e.to_string().contains("f.stale.0.0."), "{e}");
+        // A client on its own keeps the same uploads for itself.
+        let mut own = Faults::of_client(&[fault(1, FaultKind::Liar), f], 0, 1);
+        let (mut upload, mut dev) = (upload(&[5.0]), 0.5);
+        assert!(own.apply_to(0, 5, &mut upload, &mut dev));
+        assert_eq!((upload[0].data[0], dev), (5.0, 0.5), "the first upload, and no lie: that is UAV 1's");
     }
 
     #[test]

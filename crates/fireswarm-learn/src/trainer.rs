@@ -335,16 +335,7 @@ impl<L: DdpgLearner> Trainer<L> {
                 let deviation_sum = w[3..].iter().map(|&b| f64::from_bits(b)).collect();
                 let (deviation_steps, since, rounds) = (w[0] as usize, w[1] as usize, w[2] as usize);
                 let mut faults = fed.faults.clone();
-                if !faults.is_empty() {
-                    let template: Vec<(String, Vec<usize>)> = self
-                        .learner
-                        .parameters()
-                        .into_iter()
-                        .filter(|t| fed.cfg.scope.includes(&self.spec, &t.name))
-                        .map(|t| (t.name, t.shape[1..].to_vec()))
-                        .collect();
-                    faults.load_state(state, "trainer.faults", &template)?;
-                }
+                faults.load_state(state, "trainer.faults")?;
                 Some(Federation {
                     cfg: fed.cfg.clone(),
                     deviation_sum,

@@ -2,8 +2,11 @@
 //! rounds held outside them learn exactly what the in-process team `Trainer` learns.
 
 use fireswarm_learn::{
-    candle_ddpg::agent_slice, federation::aggregate, ActionSpec, CandleDdpg, ClientTrainer, DdpgConfig,
-    DdpgLearner, FederationConfig, Mixer, MultiAgentEnv, Trainer, Transition,
+    candle_ddpg::agent_slice,
+    faults::{FaultKind, FaultyClient},
+    federation::aggregate,
+    ActionSpec, CandleDdpg, ClientTrainer, DdpgConfig, DdpgLearner, FederationConfig, Mixer, MultiAgentEnv,
+    Trainer, Transition,
 };
 
 const N: usize = 3;
@@ -46,18 +49,29 @@ fn cfg() -> DdpgConfig {
 
 #[test]
 fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
-    let spec = ActionSpec::example();
-    let act = spec.dim();
     let fed =
         FederationConfig { scope: fireswarm_learn::Scope::Actor, tau_g: 0.3, ..FederationConfig::default() };
+    clients_learn_what_the_team_learns(fed.clone());
+    // Faulty clients inject into their own uploads what the team trainer injects for them.
+    let faulty = vec![
+        FaultyClient { agent: 1, from_round: 1, kind: FaultKind::Random, scale: 10.0, lag: 20 },
+        FaultyClient { agent: 2, from_round: 0, kind: FaultKind::Stale, scale: 10.0, lag: 1 },
+    ];
+    clients_learn_what_the_team_learns(FederationConfig { faulty, ..fed });
+}
+
+fn clients_learn_what_the_team_learns(fed: FederationConfig) {
+    let spec = ActionSpec::example();
+    let act = spec.dim();
     let team = CandleDdpg::new(N, OBS, spec.clone(), cfg(), 1).unwrap();
     let initial = team.state().unwrap();
-    let mut trainer = Trainer::new(team, OBS, &spec, cfg(), 2, 3).with_federation(fed.clone()).unwrap();
+    let mut trainer =
+        Trainer::new(team, OBS, &spec, cfg(), 2, 3).with_federation(fed.clone()).unwrap().with_fault_seed(7);
     let mut clients: Vec<ClientTrainer<CandleDdpg>> = (0..N)
         .map(|i| {
             let mut one = CandleDdpg::new(1, OBS, spec.clone(), cfg(), 99).unwrap();
             one.load_state(&agent_slice(&initial, i)).unwrap();
-            ClientTrainer::new(one, i, N, OBS, &spec, cfg(), 2, 3).unwrap()
+            ClientTrainer::new(one, i, N, OBS, &spec, cfg(), 2, 3).unwrap().with_faults(&fed.faulty, 7)
         })
         .collect();
 
@@ -72,7 +86,7 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
     let (mut obs, mut out) = (Vec::new(), Transition::default());
     let fresh = |i: usize| {
         let one = CandleDdpg::new(1, OBS, spec.clone(), cfg(), 77).unwrap();
-        ClientTrainer::new(one, i, N, OBS, &spec, cfg(), 5, 6).unwrap()
+        ClientTrainer::new(one, i, N, OBS, &spec, cfg(), 5, 6).unwrap().with_faults(&fed.faulty, 7)
     };
     for ep in 0..episodes {
         if ep == 2 {
@@ -86,6 +100,10 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
             let mut restarted = fresh(1);
             restarted.load_state(&saved).unwrap();
             clients[1] = restarted;
+            // And agent 2's, whose faults may keep old uploads (`stale`).
+            let mut restarted = fresh(2);
+            restarted.load_state(&clients[2].state().unwrap()).unwrap();
+            clients[2] = restarted;
         }
         env.reset(10 + ep, &mut obs);
         clients.iter_mut().for_each(|c| c.begin_episode());
@@ -111,7 +129,8 @@ fn clients_trained_apart_learn_what_the_team_trainer_learns_to_the_bit() {
                 break;
             }
         }
-        let messages: Vec<_> = clients.iter_mut().map(|c| c.round_message(fed.scope)).collect();
+        let round = Some(ep as usize);
+        let messages: Vec<_> = clients.iter_mut().map(|c| c.round_message(fed.scope, round)).collect();
         let template: Vec<(String, Vec<usize>)> =
             messages[0].0.iter().map(|t| (t.name.clone(), t.shape.clone())).collect();
         let params: Vec<_> = messages.iter().map(|m| m.0.clone()).collect();

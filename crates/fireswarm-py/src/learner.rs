@@ -185,14 +185,21 @@ impl UavLearner {
         Ok(losses.iter().map(|l| (l.critic[0], l.actor[0])).collect())
     }
 
-    /// What this UAV sends to a round: `(parameters in the run's scope, mean deviation since
-    /// the last round (NaN if none), replay size)`.
-    fn round_message<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyDict>, f64, f64)> {
+    /// What this UAV sends to round `round` (from 0): `(parameters in the run's scope, mean
+    /// deviation since the last round (NaN if none), replay size)`, as its faults
+    /// (`[[federation.faulty]]`) make them. Without `round` (a message that is no round's,
+    /// e.g. to learn the shapes) no fault acts.
+    #[pyo3(signature = (round = None))]
+    fn round_message<'py>(
+        &mut self,
+        py: Python<'py>,
+        round: Option<usize>,
+    ) -> PyResult<(Bound<'py, PyDict>, f64, f64)> {
         let f = self
             .federation
             .as_ref()
             .ok_or_else(|| PyValueError::new_err("round_message: a `ddpg` run has no federation"))?;
-        let (params, dev, samples) = self.client.round_message(f.scope);
+        let (params, dev, samples) = self.client.round_message(f.scope, round);
         Ok((tensors_to_dict(py, params)?, dev, samples))
     }
 

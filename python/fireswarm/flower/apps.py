@@ -66,7 +66,8 @@ def train(msg: Message, context: Context) -> Message:
     returns = [fly_episode(learner, link, e)["return"] for e in range(first, first + count)]
     flown_s = time.perf_counter() - started
     if learner.federation_json() is not None:
-        params, deviation, replay = learner.round_message()
+        # The round's number (from 0), for the faults this client may inject into its upload.
+        params, deviation, replay = learner.round_message(int(cfg["server-round"]) - 1)
     else:
         params, deviation, replay = {}, math.nan, math.nan
     learner.save(path)

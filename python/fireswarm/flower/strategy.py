@@ -173,6 +173,11 @@ class FireswarmStrategy(Strategy):
             )
             if "scores" in report:
                 line["scores"] = [[order[i], score] for i, score in report["scores"]]
+            # The clients faulty in this round, as the in-process trainer lists them (each
+            # ClientApp injects its own faults; the configuration says whose and from when).
+            faulty = [f["agent"] for f in self.fed.get("faulty", []) if f["from_round"] <= server_round - 1]
+            if faulty:
+                line["faulty"] = faulty
         down = to_record(glob) if glob is not None else None
         # Parameter bytes actually sent: down with this round's messages (the last round's
         # global, to every node), up in the replies.
