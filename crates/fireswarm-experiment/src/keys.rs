@@ -306,7 +306,11 @@ impl Walker<'_> {
             variant: variant.to_string(),
             kind: self.kind(prop),
             unit: unit_of(key),
-            default: if variant.is_empty() { self.default_at(key) } else { schema_default(prop) },
+            // Keys of an array's entries have no resolved default: their schema's, if any.
+            default: match self.default_at(key) {
+                d if d.is_empty() || !variant.is_empty() => schema_default(prop),
+                d => d,
+            },
             range: bounds.describe().unwrap_or_default(),
             bounds,
             meaning: strip_defaults(&description(prop)),

@@ -49,17 +49,18 @@ pub struct FaultyClient {
     /// The first round it is faulty in, counted from 0 as `federation.jsonl` counts them.
     /// Default 0.
     #[serde(default)]
+    #[schemars(extend("default" = 0))]
     pub from_round: usize,
     /// What it does.
     pub kind: FaultKind,
     /// `random`: the noise over each tensor's own standard deviation; `scaled`: the factor.
     /// Default 10.
     #[serde(default = "default_scale")]
-    #[schemars(extend("exclusiveMinimum" = 0))]
+    #[schemars(extend("exclusiveMinimum" = 0, "default" = 10.0))]
     pub scale: f64,
     /// `stale`: how many rounds old its upload is. Default 20.
     #[serde(default = "default_lag")]
-    #[schemars(range(min = 1))]
+    #[schemars(range(min = 1), extend("default" = 20))]
     pub lag: usize,
 }
 
