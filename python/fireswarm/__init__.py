@@ -31,9 +31,10 @@ from ._fireswarm import (
 )
 from .overrides import as_overrides
 from .parallel import ParallelEnv, parallel_env
-from .runs import FILES, METHODS, Run, compare, evaluate_learners, load_run, replay, run
+from .runs import COMPARED, FILES, METHODS, Run, compare, evaluate_learners, load_run, replay, run
 
 __all__ = [
+    "COMPARED",
     "Env",
     "FILES",
     "METHODS",

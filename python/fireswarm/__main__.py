@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--method", default="geometric")
     r.add_argument("--seed", type=int, default=0)
     c = sub.choices["compare"]
-    c.add_argument("--methods", default=",".join(runs.METHODS))
+    c.add_argument("--methods", default=",".join(runs.COMPARED))
     c.add_argument("--seeds", type=int, default=5)
     c.add_argument("--first-seed", type=int, default=0)
     c.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE;...")

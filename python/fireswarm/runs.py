@@ -17,6 +17,9 @@ from .overrides import Overrides, as_overrides
 
 #: The methods a run can fly, in table order (the Rust crate's list).
 METHODS: tuple[str, ...] = tuple(_fireswarm.methods())
+#: The methods a comparison runs when none are named: the paper's comparison and the shared
+#: policy (the robust rules are for fleets with faulty clients: name them).
+COMPARED: tuple[str, ...] = tuple(_fireswarm.compared_methods())
 #: The names of the files in run and comparison folders, by role (``FILES["summary"]`` is
 #: ``summary.json``; the Rust crate's ``files`` module).
 FILES: dict[str, str] = dict(_fireswarm.run_files())
@@ -198,7 +201,7 @@ def load_comparison(path: str | Path) -> Comparison:
 
 def compare(
     scenario: str = "paper-5uav",
-    methods: Sequence[str] = METHODS,
+    methods: Sequence[str] = COMPARED,
     seeds: int = 5,
     first_seed: int = 0,
     episodes: int | None = None,

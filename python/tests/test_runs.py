@@ -51,6 +51,24 @@ def test_compare_in_process_tabulates_every_method_and_seed(small, tmp_path):
     assert c.run("ddpg", 1).summary["seed"] == 1
 
 
+def test_compare_defaults_to_the_command_lines_methods_without_the_robust_rules():
+    import inspect
+
+    default = inspect.signature(fireswarm.compare).parameters["methods"].default
+    assert tuple(default) == fireswarm.COMPARED
+    assert fireswarm.COMPARED == fireswarm.METHODS[: len(fireswarm.COMPARED)]
+    assert {"geometric", "weighted", "shared"} <= set(fireswarm.COMPARED)
+    assert not {"median", "trimmed_mean", "krum"} & set(fireswarm.COMPARED)
+
+
+def test_federation_names_are_the_scenario_files_names():
+    from fireswarm import _fireswarm
+
+    assert _fireswarm.round_input("trimmed_mean", 3.0, 7.0) == 7.0
+    with pytest.raises(ValueError, match="rule: `trimmedmean`.*trimmed_mean"):
+        _fireswarm.round_input("trimmedmean", 3.0, 7.0)
+
+
 def test_replay_writes_a_page_and_a_gif_of_a_run_and_of_a_comparison(small, tmp_path):
     r = fireswarm.run(small, method="geometric", out=tmp_path / "g", eval_episodes=2)
     page, gif = fireswarm.replay(r, episode=1, out=tmp_path / "g.html", gif=tmp_path / "g.gif", width=120)

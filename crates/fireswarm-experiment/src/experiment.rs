@@ -78,6 +78,9 @@ pub struct Experiment {
     pub seed: u64,
     /// The learner settings (`None` for the geometric controller).
     pub learn: Option<LearnConfig>,
+    /// What the scenario sets that this method has no use for (`federation.faulty` without a
+    /// server), named in `summary.json`'s departures so that a comparison's table says so.
+    pub unused: Vec<String>,
 }
 
 /// What [`Experiment::run`] leaves: the folder and its summary.
@@ -129,7 +132,14 @@ impl Experiment {
                 format!("its high end {high} is more than the fleet flies (fleet.n_uavs = {n}), the most a training episode can fly"),
             )));
         }
-        Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn })
+        let mut unused = Vec::new();
+        if !config.federation.faulty.is_empty() && learn.as_ref().is_none_or(|l| l.federation.is_none()) {
+            unused.push(format!(
+                "federation.faulty ignored: {} has no federation server to upload to",
+                request.method.name()
+            ));
+        }
+        Ok(Self { scenario: config.scenario, method: request.method, seed: request.seed, learn, unused })
     }
 
     /// `config.toml` of this run: the format, the scenario and the method's learner sections.
@@ -293,7 +303,7 @@ impl Experiment {
             seed,
             n_uavs: n,
             d_des_m: episodes.iter().map(|m| m.d_des_m).sum::<f64>() / episodes.len() as f64,
-            departures_from_paper: departures(scenario, self.learn.as_ref()),
+            departures_from_paper: [departures(scenario, self.learn.as_ref()), self.unused.clone()].concat(),
             eval: summarise(&episodes, n),
             episodes,
         };

@@ -66,6 +66,20 @@ fn every_robust_rule_trains_a_fleet_and_logs_what_it_did_with_each_upload() {
 }
 
 #[test]
+fn faulty_clients_under_a_method_without_a_server_are_named_as_ignored() {
+    for (method, ignored) in
+        [(Method::Geometric, true), (Method::Ddpg, true), (Method::Shared, true), (Method::Fedavg, false)]
+    {
+        let mut request = RunRequest { method, ..tiny(3) };
+        request.set.push("federation.faulty=[{agent=1, kind=\"random\"}]".into());
+        let experiment = Experiment::load(&request).unwrap();
+        let named = experiment.unused.iter().any(|u| u.contains("federation.faulty ignored"));
+        assert_eq!(named, ignored, "{method}: {:?}", experiment.unused);
+    }
+    assert!(Experiment::load(&RunRequest { method: Method::Ddpg, ..tiny(3) }).unwrap().unused.is_empty());
+}
+
+#[test]
 fn validation_keeps_the_best_learners_and_eval_flies_them() {
     let root = tempfile::tempdir().unwrap();
     let mut request = RunRequest { episodes: Some(4), ..tiny(5) };

@@ -11,26 +11,20 @@ use fireswarm_learn::{
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::{exceptions::PyValueError, prelude::*, types::PyDict};
 
+/// A key's value by its serde name, so that Python spells a rule or scope exactly as a
+/// scenario file does (one list of names: the enum's own).
+fn by_serde_name<T: serde::de::DeserializeOwned>(key: &str, name: &str) -> PyResult<T> {
+    use serde::de::{value::Error, value::StrDeserializer, IntoDeserializer};
+    let de: StrDeserializer<'_, Error> = name.into_deserializer();
+    T::deserialize(de).map_err(|e| PyValueError::new_err(format!("{key}: `{name}`: {e}")))
+}
+
 fn rule(name: &str) -> PyResult<Rule> {
-    match name {
-        "fedavg" => Ok(Rule::FedAvg),
-        "weighted" => Ok(Rule::Weighted),
-        "median" => Ok(Rule::Median),
-        "trimmed_mean" => Ok(Rule::TrimmedMean),
-        "krum" => Ok(Rule::Krum),
-        other => Err(PyValueError::new_err(format!(
-            "rule: `{other}`: expected 'fedavg', 'weighted', 'median', 'trimmed_mean' or 'krum'"
-        ))),
-    }
+    by_serde_name("rule", name)
 }
 
 fn scope(name: &str) -> PyResult<Scope> {
-    match name {
-        "paper" => Ok(Scope::Paper),
-        "actor" => Ok(Scope::Actor),
-        "all" => Ok(Scope::All),
-        other => Err(PyValueError::new_err(format!("scope: `{other}`: expected 'paper', 'actor' or 'all'"))),
-    }
+    by_serde_name("scope", name)
 }
 
 /// Each client's log-weight from its input: `ln n_i` (`fedavg`), `-dev_i / sigma` (`weighted`).

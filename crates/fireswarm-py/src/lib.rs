@@ -35,6 +35,7 @@ fn _fireswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::replay, m)?)?;
     m.add_function(wrap_pyfunction!(runs::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(runs::methods, m)?)?;
+    m.add_function(wrap_pyfunction!(runs::compared_methods, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run_files, m)?)?;
     m.add_function(wrap_pyfunction!(runs::agent_info_keys, m)?)?;
     m.add_function(wrap_pyfunction!(runs::run_folder_name, m)?)?;

@@ -148,6 +148,12 @@ pub fn methods() -> Vec<&'static str> {
     fireswarm_experiment::Method::ALL.iter().map(|m| m.name()).collect()
 }
 
+/// The methods a comparison runs when none are named (`Method::COMPARED`, the CLI's default).
+#[pyfunction]
+pub fn compared_methods() -> Vec<&'static str> {
+    fireswarm_experiment::Method::COMPARED.iter().map(|m| m.name()).collect()
+}
+
 /// The names of the files in run and comparison folders, by role (`summary`, `metrics`, …:
 /// `fireswarm_experiment::files`).
 #[pyfunction]
