@@ -88,7 +88,8 @@ impl World {
     /// Per observation component `(low, high)`.
     pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
         let c = &self.config.scenario.config;
-        observation_bounds(&c.env, &c.uav, c.fleet.n_uavs)
+        let n = c.fleet.n_uavs;
+        observation_bounds(&c.env, &fireswarm_sim::airframes::limits(&c.uav, &c.fleet.uav, n), n)
     }
 }
 

@@ -48,12 +48,13 @@ impl Avoidance {
     /// Replaces the commands of UAVs predicted to come closer than `horizon.floor_m` and sets
     /// `changed[i]` for each UAV whose command was replaced. Pairs are taken worst first; each
     /// candidate pair of commands is checked against the predicted path of every other UAV
-    /// close enough to matter, so a resolution does not fly into a third UAV.
+    /// close enough to matter, so a resolution does not fly into a third UAV. `limits` holds
+    /// each UAV's own (a mixed fleet's airframes differ).
     pub fn apply(
         &mut self,
         uavs: &[UavState],
         commands: &mut [Command],
-        limits: &UavConfig,
+        limits: &[UavConfig],
         horizon: Horizon,
         changed: &mut [bool],
     ) {
@@ -62,10 +63,12 @@ impl Avoidance {
         if n < 2 || k == 0 {
             return;
         }
-        // No UAV is faster than v_max: farther apart than twice its flight over the horizon
+        // No UAV is faster than its v_max: farther apart than both flights over the horizon
         // plus the floor, no commands bring a pair under the floor. Most pairs of a fleet in
         // formation are, and cost nothing more.
-        let reach = 2.0 * limits.v_max_mps * k as f64 * horizon.h_s + horizon.floor_m;
+        let reach = |a: usize, b: usize| {
+            (limits[a].v_max_mps + limits[b].v_max_mps) * k as f64 * horizon.h_s + horizon.floor_m
+        };
         self.reachable.clear();
         self.reachable.resize(n * n, false);
         self.involved.clear();
@@ -73,7 +76,7 @@ impl Avoidance {
         for a in 0..n {
             for b in a + 1..n {
                 let (p, q) = (&uavs[a], &uavs[b]);
-                if within(p.x_m - q.x_m, p.y_m - q.y_m, reach) {
+                if within(p.x_m - q.x_m, p.y_m - q.y_m, reach(a, b)) {
                     self.reachable[a * n + b] = true;
                     self.involved[a] = true;
                     self.involved[b] = true;
@@ -85,7 +88,7 @@ impl Avoidance {
         }
         self.paths.resize(n * k, (0.0, 0.0));
         for i in (0..n).filter(|&i| self.involved[i]) {
-            fly(uavs[i], &commands[i], limits, horizon.h_s, &mut self.paths[i * k..(i + 1) * k]);
+            fly(uavs[i], &commands[i], &limits[i], horizon.h_s, &mut self.paths[i * k..(i + 1) * k]);
         }
         self.resolved.clear();
         self.resolved.resize(n * n, false);
@@ -132,16 +135,16 @@ impl Avoidance {
         b: usize,
         uavs: &[UavState],
         commands: &mut [Command],
-        limits: &UavConfig,
+        limits: &[UavConfig],
         horizon: Horizon,
     ) {
         let (n, k) = (uavs.len(), horizon.steps);
         for (side, &i) in [a, b].iter().enumerate() {
-            candidates(&uavs[i], &commands[i], limits, &mut self.cands[side]);
+            candidates(&uavs[i], &commands[i], &limits[i], &mut self.cands[side]);
             let m = self.cands[side].len();
             self.cand_paths[side].resize(m * k, (0.0, 0.0));
             for (c, cmd) in self.cands[side].iter().enumerate() {
-                fly(uavs[i], cmd, limits, horizon.h_s, &mut self.cand_paths[side][c * k..(c + 1) * k]);
+                fly(uavs[i], cmd, &limits[i], horizon.h_s, &mut self.cand_paths[side][c * k..(c + 1) * k]);
             }
         }
         // Each candidate's clearance from the UAVs other than the pair that it can reach.
@@ -157,10 +160,10 @@ impl Avoidance {
         let clear: [Vec<f64>; 2] = [0, 1].map(|side| {
             (0..self.cands[side].len()).map(|c| clearance(side, c, &self.paths, &self.cand_paths)).collect()
         });
-        let span = (limits.v_max_mps - limits.v_min_mps).max(1e-9);
-        let change = |asked: &Command, c: &Command| {
+        let span = |i: usize| (limits[i].v_max_mps - limits[i].v_min_mps).max(1e-9);
+        let change = |i: usize, asked: &Command, c: &Command| {
             wrap_angle(c.heading_rad - asked.heading_rad).abs() / std::f64::consts::PI
-                + (c.speed_mps - asked.speed_mps).abs() / span
+                + (c.speed_mps - asked.speed_mps).abs() / span(i)
         };
         // (keeps the floor, -change, separation), compared lexicographically.
         let mut best: Option<(bool, f64, f64, usize, usize)> = None;
@@ -170,7 +173,7 @@ impl Avoidance {
                 let pb = &self.cand_paths[1][cb * k..(cb + 1) * k];
                 let sep = min_distance(pa, pb).min(clear[0][ca]).min(clear[1][cb]);
                 let keeps = sep >= horizon.floor_m;
-                let cost = change(&commands[a], cmd_a) + change(&commands[b], cmd_b);
+                let cost = change(a, &commands[a], cmd_a) + change(b, &commands[b], cmd_b);
                 let better = match best {
                     None => true,
                     Some((bk, bc, bs, _, _)) => match (keeps, bk) {
@@ -270,7 +273,7 @@ mod tests {
         for _ in 0..steps {
             let mut cmds: Vec<Command> = uavs.iter().map(straight).collect();
             if on {
-                avoid.apply(&uavs, &mut cmds, &limits, HORIZON, &mut changed);
+                avoid.apply(&uavs, &mut cmds, &vec![limits; uavs.len()], HORIZON, &mut changed);
                 interventions += changed.iter().filter(|c| **c).count();
             }
             for _ in 0..2 {
@@ -309,7 +312,7 @@ mod tests {
         let unavoided = min_distance(&paths[0], &paths[1]);
         assert!(unavoided < HORIZON.floor_m, "{unavoided}");
         let mut changed = [false; 2];
-        Avoidance::default().apply(&uavs, &mut cmds, &limits, HORIZON, &mut changed);
+        Avoidance::default().apply(&uavs, &mut cmds, &[limits; 2], HORIZON, &mut changed);
         assert!(changed.iter().any(|c| *c));
         // Flown with the new commands, the pair keeps the floor over the horizon.
         for i in 0..2 {

@@ -25,6 +25,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
+    airframes::{self, Senses},
     avoid::{Avoidance, Horizon},
     draw::Start,
     error::SimError,
@@ -140,11 +141,14 @@ pub fn observation_depends_on_n(env: &EnvConfig) -> bool {
 /// finite where the environment guarantees one (the speed, cosines and sines), infinite
 /// where it does not (positions are in [0, 1] inside the domain but the step that leaves it
 /// is observed; the gradient is of unit length only away from ridges of `Phi`).
-pub fn observation_bounds(env: &EnvConfig, uav: &UavConfig, n: usize) -> Vec<(f32, f32)> {
+/// `uavs` holds each UAV's limits (one for every UAV of a fleet of one airframe): the speed's
+/// floor is the lowest `v_min / v_max` among them.
+pub fn observation_bounds(env: &EnvConfig, uavs: &[UavConfig], n: usize) -> Vec<(f32, f32)> {
     let free = (f32::NEG_INFINITY, f32::INFINITY);
     let unit = (-1.0, 1.0);
     let k = observed_count(env, n);
-    let mut b = vec![free, free, ((uav.v_min_mps / uav.v_max_mps) as f32, 1.0), free, free];
+    let slowest = uavs.iter().map(|u| u.v_min_mps / u.v_max_mps).fold(1.0, f64::min);
+    let mut b = vec![free, free, (slowest as f32, 1.0), free, free];
     b.extend(std::iter::repeat_n((0.0, f32::INFINITY), k));
     for f in &env.extra_obs {
         match f {
@@ -215,11 +219,11 @@ pub fn tracking_pull(sample: &FireSample, scale_m: f64) -> (f64, f64) {
 /// is a speed command that evens the spacing. The controller's speed rule, and the spacing
 /// prior (`env.spacing_prior`).
 pub fn spacing_push(env: &FireSwarmEnv, i: usize) -> f64 {
-    let (uavs, d_des) = (env.uavs(), env.d_des_m());
-    let (tx, ty) = env.samples()[i].tangent;
+    let (uavs, d_des) = (env.view_uavs(), env.d_des_m());
+    let (tx, ty) = env.view_samples()[i].tangent;
     env.neighbours(i)
         .map(|j| {
-            let d = env.distance(i, j).max(1e-6);
+            let d = env.view_distance(i, j).max(1e-6);
             let (ux, uy) = ((uavs[i].x_m - uavs[j].x_m) / d, (uavs[i].y_m - uavs[j].y_m) / d);
             (d / d_des - 1.0) * (ux * tx + uy * ty)
         })
@@ -340,6 +344,16 @@ pub struct FireSwarmEnv {
     env: EnvConfig,
     fleet: FleetConfig,
     uav: UavConfig,
+    /// Each UAV's own limits (`[uav]` with its `[[fleet.uav]]` changes), and this step's
+    /// (cut by an actuator fault once it has happened).
+    limits: Vec<UavConfig>,
+    limits_now: Vec<UavConfig>,
+    /// Sensing errors and actuator faults of a mixed fleet; the UAVs' own views of positions,
+    /// the fire and distances where any senses badly (else empty: the truth is the view).
+    senses: Senses,
+    seen_uavs: Vec<UavState>,
+    seen_samples: Vec<FireSample>,
+    seen_distances: Vec<f64>,
     reward: RewardConfig,
     n: usize,
     obs_dim: usize,
@@ -411,8 +425,14 @@ impl FireSwarmEnv {
             next_fire: None,
             fire_index: None,
             env: c.env.clone(),
-            fleet: c.fleet,
+            fleet: c.fleet.clone(),
             uav: c.uav,
+            limits: airframes::limits(&c.uav, &c.fleet.uav, n),
+            limits_now: airframes::limits(&c.uav, &c.fleet.uav, n),
+            senses: Senses::new(&c.fleet.uav, n),
+            seen_uavs: Vec::new(),
+            seen_samples: Vec::new(),
+            seen_distances: Vec::new(),
             reward,
             n,
             obs_dim,
@@ -538,13 +558,55 @@ impl FireSwarmEnv {
     /// Adds the priors (`env.track_prior_m`, `env.spacing_prior`) to the actions from the
     /// next step on, or not: they are the learners' aid, and the geometric controller flies
     /// without them, the same controller on any environment ([`crate::policy::Policy::takes_priors`]).
+    /// For this episode only: [`Self::reset`] turns them back on, so an environment reused
+    /// after the controller flew it is again the scenario's.
     pub fn set_priors(&mut self, on: bool) {
         self.priors = on;
     }
 
-    /// UAV limits.
+    /// UAV limits: the fleet's `[uav]` (each UAV's own: [`Self::uav_limits`]).
     pub fn uav_config(&self) -> &UavConfig {
         &self.uav
+    }
+
+    /// UAV `i`'s own limits: `[uav]` with its `[[fleet.uav]]` changes (before any fault).
+    pub fn uav_limits(&self, i: usize) -> &UavConfig {
+        &self.limits[i]
+    }
+
+    /// When UAV `i`'s actuator fails this episode, seconds after the start (`None`: never).
+    pub fn fault_time_s(&self, i: usize) -> Option<f64> {
+        self.senses.fault_time_s(i)
+    }
+
+    /// The UAVs as the fleet sees them: each at the position it believes it is at
+    /// (`[[fleet.uav]]` sensing errors; the truth, [`Self::uavs`], where none senses badly).
+    /// What the systems on board use: the shield, the avoidance, the geometric controller.
+    pub fn view_uavs(&self) -> &[UavState] {
+        if self.senses.any() {
+            &self.seen_uavs
+        } else {
+            &self.uavs
+        }
+    }
+
+    /// What each UAV reads of the fire where it believes it is (the truth,
+    /// [`Self::samples`], where none senses badly).
+    pub fn view_samples(&self) -> &[FireSample] {
+        if self.senses.any() {
+            &self.seen_samples
+        } else {
+            &self.samples
+        }
+    }
+
+    /// The distance between UAVs `i` and `j` as the fleet sees it (from [`Self::view_uavs`]).
+    pub fn view_distance(&self, i: usize, j: usize) -> f64 {
+        if self.senses.any() {
+            self.seen_distances[i * self.n + j]
+        } else {
+            self.distances[i * self.n + j]
+        }
     }
 
     /// The neighbours `N_i = {i-1, i+1}` among the UAVs in flight (cyclic by index, as a set
@@ -622,6 +684,7 @@ impl FireSwarmEnv {
     /// offset drawn from `seed`.
     pub fn reset(&mut self, seed: u64) -> &[f32] {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.priors = true;
         let f = &self.fleet;
         let mut start =
             Start { x_m: f.start_x_m, y_m: f.start_y_m, heading_rad: wrap_angle(f.heading_deg.to_radians()) };
@@ -647,7 +710,9 @@ impl FireSwarmEnv {
         // The starting line of the UAVs that fly; those out of flight wait at its centre,
         // which is on the grid wherever the line is.
         let line = self.flying.unwrap_or(self.n);
+        self.senses.reset(seed);
         for (i, u) in self.uavs.iter_mut().enumerate() {
+            let own = &self.limits[i];
             let offset = if i < line { (i as f64 - 0.5 * (line as f64 - 1.0)) * f.spacing_m } else { 0.0 };
             let (jx, jy): (f64, f64) = if f.jitter_m > 0.0 {
                 (rng.random_range(-f.jitter_m..=f.jitter_m), rng.random_range(-f.jitter_m..=f.jitter_m))
@@ -658,7 +723,7 @@ impl FireSwarmEnv {
                 x_m: start.x_m + offset * sx + jx,
                 y_m: start.y_m + offset * sy + jy,
                 heading_rad: heading,
-                speed_mps: f.speed_mps,
+                speed_mps: f.speed_mps.clamp(own.v_min_mps, own.v_max_mps),
             };
         }
         self.step = 0;
@@ -708,9 +773,14 @@ impl FireSwarmEnv {
                 });
             }
         }
-        let u = self.uav;
         let h = self.env.dt_s / self.env.substeps as f64;
-        // Set-points of every UAV from the state before any of them moves.
+        // Faults are timed from the episode's start, like the roster.
+        let flown_s = self.step as f64 * self.env.dt_s;
+        for i in 0..self.n {
+            self.limits_now[i] = self.senses.limits_at(i, &self.limits[i], flown_s);
+        }
+        // Set-points of every UAV from the state before any of them moves, as the fleet sees
+        // it (its own views: the truth where no UAV senses badly).
         if self.env.shield_m > 0.0 {
             self.velocities.clear();
             self.velocities.extend(self.uavs.iter().map(velocity));
@@ -719,19 +789,21 @@ impl FireSwarmEnv {
             if !self.active[i] {
                 continue;
             }
-            let t = self.samples[i].tangent;
+            let u = self.limits[i];
+            let seen = self.view_samples()[i];
+            let t = seen.tangent;
             let push = shield_push_with(
-                &self.uavs,
+                self.view_uavs(),
                 &self.velocities,
                 i,
                 t,
                 self.env.shield_m,
                 self.env.shield_rule,
-                |j| self.distances[i * self.n + j],
+                |j| self.view_distance(i, j),
             );
             let mut da = push.da;
             if self.priors && self.env.track_prior_m > 0.0 {
-                let pull = tracking_pull(&self.samples[i], self.env.track_prior_m);
+                let pull = tracking_pull(&seen, self.env.track_prior_m);
                 da = (da.0 + pull.0, da.1 + pull.1);
             }
             let (a0, a1) = world_correction(self.env.action_frame, (a[0], a[1]), t, da);
@@ -751,15 +823,17 @@ impl FireSwarmEnv {
         if self.env.avoid_horizon_s > 0.0 {
             let horizon =
                 Horizon { steps: self.env.avoid_substeps(), h_s: h, floor_m: self.env.avoid_floor_m };
+            let seen = if self.senses.any() { &self.seen_uavs } else { &self.uavs };
             if self.ring.count == self.n {
-                self.avoidance.apply(&self.uavs, &mut self.commands, &u, horizon, &mut self.avoided);
+                self.avoidance.apply(seen, &mut self.commands, &self.limits_now, horizon, &mut self.avoided);
             } else {
                 // Those in flight only: a UAV that left is no obstacle.
                 let flying: Vec<usize> = (0..self.n).filter(|&i| self.active[i]).collect();
-                let uavs: Vec<UavState> = flying.iter().map(|&i| self.uavs[i]).collect();
+                let uavs: Vec<UavState> = flying.iter().map(|&i| seen[i]).collect();
+                let limits: Vec<UavConfig> = flying.iter().map(|&i| self.limits_now[i]).collect();
                 let mut commands: Vec<Command> = flying.iter().map(|&i| self.commands[i]).collect();
                 let mut avoided = vec![false; flying.len()];
-                self.avoidance.apply(&uavs, &mut commands, &u, horizon, &mut avoided);
+                self.avoidance.apply(&uavs, &mut commands, &limits, horizon, &mut avoided);
                 self.avoided.fill(false);
                 for (k, &i) in flying.iter().enumerate() {
                     self.commands[i] = commands[k];
@@ -775,7 +849,7 @@ impl FireSwarmEnv {
             self.infos[i].avoided = self.avoided[i];
             let mut sc = self.uavs[i].heading_rad.sin_cos();
             for _ in 0..self.env.substeps {
-                sc = self.uavs[i].advance_from(cmd, &u, h, sc);
+                sc = self.uavs[i].advance_from(cmd, &self.limits_now[i], h, sc);
             }
             self.infos[i].heading_setpoint_rad = cmd.heading_rad;
             self.infos[i].speed_setpoint_mps = cmd.speed_mps;
@@ -786,6 +860,7 @@ impl FireSwarmEnv {
 
         let r = self.reward;
         let d_des = self.d_des_m;
+        // The reward is of the true state, whatever the UAVs believe.
         for i in 0..self.n {
             if !self.active[i] {
                 self.infos[i] = AgentInfo::default();
@@ -799,7 +874,7 @@ impl FireSwarmEnv {
             let info = &mut self.infos[i];
             let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
                 / std::f64::consts::PI
-                + (info.speed_setpoint_mps - uav.speed_mps).abs() / u.v_max_mps;
+                + (info.speed_setpoint_mps - uav.speed_mps).abs() / self.limits[i].v_max_mps;
             info.phi_m = s.phi_m;
             info.in_burned = s.phi_m < 0.0;
             info.spacing_error = spacing_m / d_des;
@@ -897,6 +972,9 @@ impl FireSwarmEnv {
                 self.distances[j * n + i] = d;
             }
         }
+        if self.senses.any() {
+            self.sense(t);
+        }
         let count = self.ring.count.max(1);
         self.d_des_m = match self.env.d_des {
             DesiredSpacing::Fixed(d) => d,
@@ -906,14 +984,48 @@ impl FireSwarmEnv {
         self.write_observations();
     }
 
+    /// Each UAV's own view this step: where it believes it is, what it reads of the fire
+    /// there, and the distances between the positions the UAVs believe.
+    fn sense(&mut self, t: f64) {
+        let n = self.n;
+        self.seen_uavs.resize(n, self.uavs[0]);
+        self.seen_samples.resize(n, self.samples[0]);
+        self.seen_distances.resize(n * n, 0.0);
+        for i in 0..n {
+            let u = self.uavs[i];
+            let (x_m, y_m) = self.senses.position(i, u.x_m, u.y_m);
+            let at =
+                if (x_m, y_m) == (u.x_m, u.y_m) { self.samples[i] } else { self.fire.sample(x_m, y_m, t) };
+            self.seen_uavs[i] = UavState { x_m, y_m, ..u };
+            self.seen_samples[i] = self.senses.reading(i, at);
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = if self.distances[i * n + j].is_finite() {
+                    let (p, q) = (&self.seen_uavs[i], &self.seen_uavs[j]);
+                    (p.x_m - q.x_m).hypot(p.y_m - q.y_m)
+                } else {
+                    f64::INFINITY
+                };
+                self.seen_distances[i * n + j] = d;
+                self.seen_distances[j * n + i] = d;
+            }
+        }
+    }
+
+    /// Observations from each UAV's own view ([`Self::view_uavs`], [`Self::view_samples`]).
     fn write_observations(&mut self) {
         let grid = *self.fire.grid();
         let (w, h) = (grid.width_m(), grid.height_m());
         let n = self.n;
         let inv_d = 1.0 / self.d_des_m;
+        let (uavs, samples, distances) = match self.senses.any() {
+            true => (&self.seen_uavs, &self.seen_samples, &self.seen_distances),
+            false => (&self.uavs, &self.samples, &self.distances),
+        };
         for i in 0..n {
-            let u = self.uavs[i];
-            let s = self.samples[i];
+            let u = uavs[i];
+            let s = samples[i];
             let o = &mut self.observations[i * self.obs_dim..(i + 1) * self.obs_dim];
             if !self.active[i] {
                 // Nothing to see for a UAV not in flight (its actions are not used).
@@ -925,13 +1037,13 @@ impl FireSwarmEnv {
             let gone = |j: usize| !self.active[j];
             o[0] = ((u.x_m - grid.x0_m) / w) as f32;
             o[1] = ((u.y_m - grid.y0_m) / h) as f32;
-            o[2] = (u.speed_mps / self.uav.v_max_mps) as f32;
+            o[2] = (u.speed_mps / self.limits[i].v_max_mps) as f32;
             o[3] = s.grad.0 as f32;
             o[4] = s.grad.1 as f32;
             let mut k = 5;
             let rule = self.env.neighbour_obs;
             for j in observed(rule, &self.ring, i) {
-                o[k] = if gone(j) { 0.0 } else { (self.distances[i * n + j] * inv_d) as f32 };
+                o[k] = if gone(j) { 0.0 } else { (distances[i * n + j] * inv_d) as f32 };
                 k += 1;
             }
             for feature in &self.env.extra_obs {
@@ -960,7 +1072,7 @@ impl FireSwarmEnv {
                             _ => inv_d,
                         };
                         for j in [self.ring.prev[i], self.ring.next[i]] {
-                            let v = self.uavs[j];
+                            let v = uavs[j];
                             o[k] = (((v.x_m - u.x_m) * tx + (v.y_m - u.y_m) * ty) * scale) as f32;
                             k += 1;
                         }
@@ -971,7 +1083,7 @@ impl FireSwarmEnv {
                     }
                     ObsFeature::Bearings => {
                         for j in observed(rule, &self.ring, i) {
-                            let v = self.uavs[j];
+                            let v = uavs[j];
                             let b = (v.y_m - u.y_m).atan2(v.x_m - u.x_m) - u.heading_rad;
                             (o[k], o[k + 1]) =
                                 if gone(j) { (0.0, 0.0) } else { (b.cos() as f32, b.sin() as f32) };
@@ -1021,7 +1133,7 @@ mod tests {
         let scenario = Scenario::load("paper-5uav", &set.map(String::from)).unwrap();
         let fire = Arc::new(scenario.fire_history(&mut |_| {}));
         let mut env = FireSwarmEnv::new(&scenario, fire);
-        let bounds = observation_bounds(&scenario.config.env, &scenario.config.uav, env.n_agents());
+        let bounds = observation_bounds(&scenario.config.env, &[scenario.config.uav], env.n_agents());
         assert_eq!(bounds.len(), env.obs_dim());
         let within = |obs: &[f32]| {
             obs.chunks(bounds.len())

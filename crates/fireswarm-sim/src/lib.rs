@@ -23,6 +23,7 @@
 //! }
 //! ```
 
+pub mod airframes;
 pub mod avoid;
 pub mod budget;
 pub mod draw;

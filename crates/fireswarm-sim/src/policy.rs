@@ -50,14 +50,15 @@ impl Geometric {
 
 impl Policy for Geometric {
     fn act(&mut self, env: &FireSwarmEnv, actions: &mut [Action]) {
-        let uavs = env.uavs();
+        // What the fleet sees: each UAV's own view (the truth where none senses badly).
+        let uavs = env.view_uavs();
         for (i, action) in actions.iter_mut().enumerate() {
-            let s = env.samples()[i];
+            let s = env.view_samples()[i];
             let pull = tracking_pull(&s, self.cfg.track_scale_m);
             let (tx, ty) = s.tangent;
             let push = spacing_push(env, i);
             let (rx, ry, speed_up) =
-                separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.distance(i, j));
+                separation_push(uavs, i, s.tangent, self.cfg.separation_m, |j| env.view_distance(i, j));
             // v_d in action units: 0 is the middle of the speed range, ±1 its ends.
             let v = (-self.cfg.spacing_gain * push + speed_up).clamp(-1.0, 1.0);
             let a0 = (pull.0 + rx).clamp(-1.0, 1.0);

@@ -50,8 +50,8 @@ pub fn play_episode(
     episode: usize,
     on_row: &mut dyn FnMut(TrajectoryRow),
 ) -> Result<EpisodeMetrics, SimError> {
-    env.set_priors(policy.takes_priors());
     env.reset(seed);
+    env.set_priors(policy.takes_priors());
     let mut recorder = EpisodeRecorder::new(env, eval);
     let mut actions: Vec<Action> = vec![[0.0; 5]; env.n_agents()];
     loop {

@@ -24,8 +24,8 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("wildfires-10uav", include_str!("../../../scenarios/wildfires-10uav.toml")),
 ];
 
-/// Where the fleet starts at `reset`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+/// The fleet: its size, where it starts at `reset`, and the UAVs that differ from `[uav]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FleetConfig {
     /// Number of UAVs. Default 3.
@@ -46,6 +46,12 @@ pub struct FleetConfig {
     /// from the episode seed. Default 20.
     #[schemars(range(min = 0, max = MAX_DISTANCE_M))]
     pub jitter_m: f64,
+    /// UAVs that differ from `[uav]` (`[[fleet.uav]]` tables, one per UAV that does: its
+    /// airframe's limits, sensing error and actuator fault), none by default. A UAV starts at
+    /// `speed_mps` clamped into its own speed range.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[schemars(extend("default" = []))]
+    pub uav: Vec<crate::airframes::UavEntry>,
 }
 
 impl Default for FleetConfig {
@@ -58,6 +64,7 @@ impl Default for FleetConfig {
             speed_mps: 18.0,
             spacing_m: 60.0,
             jitter_m: 20.0,
+            uav: Vec::new(),
         }
     }
 }
@@ -635,6 +642,7 @@ fn validate_rest(c: &ScenarioConfig, fire: &FireModel) -> Result<(), ConfigError
         ));
     }
     crate::roster::validate(&c.roster, f.n_uavs)?;
+    crate::airframes::validate(&f.uav, u, f.n_uavs)?;
     let grid = fire.grid();
     if !f.start_x_m.is_finite() || !f.start_y_m.is_finite() || !grid.contains(f.start_x_m, f.start_y_m) {
         return Err(ConfigError::key(

@@ -415,3 +415,24 @@ fn with_both_priors_a_policy_that_outputs_nothing_flies_like_the_geometric_contr
         controller.spacing_cv
     );
 }
+
+#[test]
+fn the_priors_are_back_on_for_a_learner_flying_after_the_controller() {
+    let set: Vec<String> = ["env.track_prior_m=50", "env.spacing_prior=1", "env.duration_s=300"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let s = Scenario::from_toml_with(SMALL, "small", "small", Path::new("."), &set).unwrap();
+    let history = Arc::new(s.fire_history(&mut |_| {}));
+    // A learner's own loop (the trainer's, Python's): reset, then step, no `set_priors`.
+    let rewards = |env: &mut FireSwarmEnv| {
+        env.reset(0);
+        let actions = vec![[0.0, 0.0, 0.0, 1.0, 1.0]; env.n_agents()];
+        (0..50).map(|_| env.step(&actions).unwrap().rewards.iter().sum::<f64>()).collect::<Vec<_>>()
+    };
+    let fresh = rewards(&mut FireSwarmEnv::new(&s, history.clone()));
+    let mut env = FireSwarmEnv::new(&s, history);
+    play_episode(&mut env, &mut Geometric::new(GeometricConfig::default()), 0, s.config.eval, 0, &mut |_| {})
+        .unwrap();
+    assert_eq!(rewards(&mut env), fresh);
+}
