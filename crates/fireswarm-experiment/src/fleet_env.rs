@@ -60,6 +60,10 @@ impl MultiAgentEnv for FleetEnv {
         out.truncated = o.truncated[0];
         out.deviations.clear();
         out.deviations.extend(o.infos.iter().map(|i| i.spacing_error));
+        out.reported.clear();
+        if self.env.senses_badly() {
+            out.reported.extend(o.infos.iter().map(|i| i.seen_spacing_error));
+        }
         out.live.clear();
         if self.env.in_flight().contains(&false) {
             out.live.extend_from_slice(self.env.in_flight());

@@ -80,6 +80,30 @@ fn faulty_clients_under_a_method_without_a_server_are_named_as_ignored() {
 }
 
 #[test]
+fn a_uav_with_a_bad_position_fix_reports_its_own_deviation_and_verified_weights_see_the_true_one() {
+    let root = tempfile::tempdir().unwrap();
+    let inputs = |name: &str, extra: &[&str]| {
+        let mut request = tiny(3);
+        request.set.extend(extra.iter().map(|s| s.to_string()));
+        let out = root.path().join(name);
+        Experiment::load(&request).unwrap().run(&out, false, true).unwrap();
+        let log = std::fs::read_to_string(out.join(files::FEDERATION)).unwrap();
+        log.lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["inputs"].clone())
+            .collect::<Vec<_>>()
+    };
+    let bad_fix = "fleet.uav=[{agent=1, position_bias_m=60, position_noise_m=10}]";
+    let reported = inputs("reported", &[bad_fix]);
+    let verified = inputs("verified", &[bad_fix, "federation.deviation=\"verified\""]);
+    // The first round's inputs are of the same flight (nothing federated yet): UAV 1 and its
+    // two neighbours measure distances to its believed position, the world the true ones.
+    let (r, v) = (&reported[0], &verified[0]);
+    assert_ne!(r[1], v[1], "{r} vs {v}");
+    // Without sensing errors the two are the same run.
+    assert_eq!(inputs("clean", &[]), inputs("clean-verified", &["federation.deviation=\"verified\""]));
+}
+
+#[test]
 fn validation_keeps_the_best_learners_and_eval_flies_them() {
     let root = tempfile::tempdir().unwrap();
     let mut request = RunRequest { episodes: Some(4), ..tiny(5) };

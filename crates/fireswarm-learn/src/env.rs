@@ -15,6 +15,10 @@ pub struct Transition {
     /// performance-weighted federation weighs clients by; empty where the environment has
     /// none (a `weighted` round then has no valid client and changes nothing).
     pub deviations: Vec<f64>,
+    /// Each agent's deviation as it measures it itself (its sensors may be off): what an
+    /// honest client reports, where `deviations` is the world's record. Empty where the two
+    /// are the same.
+    pub reported: Vec<f64>,
     /// Which agents were in flight for this step; empty where all of them were. The rows of
     /// the others are no transitions: only a shared network may train beside them (it
     /// samples the live rows alone).

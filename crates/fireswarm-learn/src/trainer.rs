@@ -15,7 +15,7 @@ use crate::{
     error::LearnError,
     faults::{Deviation, Faults},
     federation::{aggregate, blend, relative_spread, unstack, FederationConfig, RoundReport, RoundUnit},
-    learner::{find_u64s, Batch, DdpgLearner, NamedTensor},
+    learner::{find, find_u64s, Batch, DdpgLearner, NamedTensor},
     spec::ActionSpec,
     step::Step,
 };
@@ -144,8 +144,10 @@ pub struct RoundLog {
 #[derive(Debug, Clone)]
 struct Federation {
     cfg: FederationConfig,
-    /// Sum of each agent's deviation over the steps since the last round, and their count.
+    /// Sum of each agent's deviation over the steps since the last round (the world's
+    /// record, and what each agent measures itself), and their count.
     deviation_sum: Vec<f64>,
+    reported_sum: Vec<f64>,
     deviation_steps: usize,
     /// Round units (steps or episodes) since the last round, and rounds so far.
     since: usize,
@@ -213,6 +215,7 @@ impl<L: DdpgLearner> Trainer<L> {
         self.federation = Some(Federation {
             cfg,
             deviation_sum: vec![0.0; n],
+            reported_sum: vec![0.0; n],
             deviation_steps: 0,
             since: 0,
             rounds: 0,
@@ -236,10 +239,13 @@ impl<L: DdpgLearner> Trainer<L> {
         let Some(fed) = self.federation.as_mut() else { return Ok(None) };
         let steps = fed.deviation_steps;
         // The world's record of each client's deviation, and what each client reports.
-        let verified: Vec<f64> =
-            fed.deviation_sum.iter().map(|s| if steps == 0 { f64::NAN } else { s / steps as f64 }).collect();
-        let mut reported = verified.clone();
+        let mean = |sums: &[f64]| -> Vec<f64> {
+            sums.iter().map(|s| if steps == 0 { f64::NAN } else { s / steps as f64 }).collect()
+        };
+        let verified = mean(&fed.deviation_sum);
+        let mut reported = mean(&fed.reported_sum);
         fed.deviation_sum.iter_mut().for_each(|s| *s = 0.0);
+        fed.reported_sum.iter_mut().for_each(|s| *s = 0.0);
         fed.deviation_steps = 0;
         let mut scoped: Vec<NamedTensor> = self
             .learner
@@ -320,6 +326,7 @@ impl<L: DdpgLearner> Trainer<L> {
         if let Some(fed) = &self.federation {
             let mut words = vec![fed.deviation_steps as u64, fed.since as u64, fed.rounds as u64];
             words.extend(fed.deviation_sum.iter().map(|v| v.to_bits()));
+            words.extend(fed.reported_sum.iter().map(|v| v.to_bits()));
             out.push(NamedTensor::from_u64s("trainer.federation", &words));
             out.extend(fed.faults.state("trainer.faults"));
         }
@@ -331,14 +338,27 @@ impl<L: DdpgLearner> Trainer<L> {
         let counters = find_u64s(state, "trainer.counters", 2)?;
         let federation = match &self.federation {
             Some(fed) => {
-                let w = find_u64s(state, "trainer.federation", 3 + self.n)?;
-                let deviation_sum = w[3..].iter().map(|&b| f64::from_bits(b)).collect();
+                // Checkpoints from before the agents' own measures hold the world's sums only
+                // (then both were the same).
+                let n = self.n;
+                let w = find(state, "trainer.federation")?
+                    .to_u64s()
+                    .filter(|w| w.len() == 3 + 2 * n || w.len() == 3 + n)
+                    .ok_or_else(|| LearnError::BadTensor {
+                        name: "trainer.federation".into(),
+                        reason: format!("expected {} stored integers ({} before issue 27)", 3 + 2 * n, 3 + n),
+                    })?;
+                let sums: Vec<f64> = w[3..].iter().map(|&b| f64::from_bits(b)).collect();
+                let deviation_sum = sums[..self.n].to_vec();
+                let reported_sum =
+                    if sums.len() == 2 * self.n { sums[self.n..].to_vec() } else { deviation_sum.clone() };
                 let (deviation_steps, since, rounds) = (w[0] as usize, w[1] as usize, w[2] as usize);
                 let mut faults = fed.faults.clone();
                 faults.load_state(state, "trainer.faults")?;
                 Some(Federation {
                     cfg: fed.cfg.clone(),
                     deviation_sum,
+                    reported_sum,
                     deviation_steps,
                     since,
                     rounds,
@@ -411,6 +431,8 @@ impl<L: DdpgLearner> Trainer<L> {
             if let Some(fed) = self.federation.as_mut() {
                 if out.deviations.len() == self.n {
                     fed.deviation_sum.iter_mut().zip(&out.deviations).for_each(|(s, d)| *s += d);
+                    let own = if out.reported.len() == self.n { &out.reported } else { &out.deviations };
+                    fed.reported_sum.iter_mut().zip(own).for_each(|(s, d)| *s += d);
                     fed.deviation_steps += 1;
                 }
             }

@@ -262,6 +262,10 @@ pub struct AgentInfo {
     pub near_miss: bool,
     /// `sum_{j in N_i} |d_ij / d_des - 1|`.
     pub spacing_error: f64,
+    /// `spacing_error` as the UAV measures it, from the positions the fleet believes
+    /// (`[[fleet.uav]]` sensing errors; equal to `spacing_error` where none senses badly):
+    /// the formation deviation an honest client reports to a performance-weighted server.
+    pub seen_spacing_error: f64,
     /// Heading and speed tracking error `e_i` of the reward.
     pub tracking_error: f64,
     /// Desired heading of this step, radians.
@@ -284,13 +288,14 @@ pub enum InfoValue {
 impl AgentInfo {
     /// Every field by name, in declaration order: the keys of a step's per-agent info in
     /// Python and PettingZoo (the one place they are spelled).
-    pub fn fields(&self) -> [(&'static str, InfoValue); 8] {
+    pub fn fields(&self) -> [(&'static str, InfoValue); 9] {
         // Destructured without `..`: a new field does not compile until it is listed here.
         let AgentInfo {
             phi_m,
             in_burned,
             near_miss,
             spacing_error,
+            seen_spacing_error,
             tracking_error,
             heading_setpoint_rad,
             speed_setpoint_mps,
@@ -302,6 +307,7 @@ impl AgentInfo {
             ("in_burned", Flag(in_burned)),
             ("near_miss", Flag(near_miss)),
             ("spacing_error", Number(spacing_error)),
+            ("seen_spacing_error", Number(seen_spacing_error)),
             ("tracking_error", Number(tracking_error)),
             ("heading_setpoint_rad", Number(heading_setpoint_rad)),
             ("speed_setpoint_mps", Number(speed_setpoint_mps)),
@@ -572,6 +578,11 @@ impl FireSwarmEnv {
     /// UAV `i`'s own limits: `[uav]` with its `[[fleet.uav]]` changes (before any fault).
     pub fn uav_limits(&self, i: usize) -> &UavConfig {
         &self.limits[i]
+    }
+
+    /// Whether any UAV senses badly (`[[fleet.uav]]`), so that its own view is not the truth.
+    pub fn senses_badly(&self) -> bool {
+        self.senses.any()
     }
 
     /// When UAV `i`'s actuator fails this episode, seconds after the start (`None`: never).
@@ -871,6 +882,10 @@ impl FireSwarmEnv {
             let uav = self.uavs[i];
             let spacing_m: f64 =
                 self.neighbours(i).map(|j| (self.distances[i * self.n + j] - d_des).abs()).sum();
+            let seen_spacing_m: f64 = match self.senses.any() {
+                true => self.neighbours(i).map(|j| (self.seen_distances[i * self.n + j] - d_des).abs()).sum(),
+                false => spacing_m,
+            };
             let info = &mut self.infos[i];
             let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
                 / std::f64::consts::PI
@@ -878,6 +893,7 @@ impl FireSwarmEnv {
             info.phi_m = s.phi_m;
             info.in_burned = s.phi_m < 0.0;
             info.spacing_error = spacing_m / d_des;
+            info.seen_spacing_error = seen_spacing_m / d_des;
             info.tracking_error = tracking;
             self.rewards[i] = -r.g1 * s.phi_m.abs()
                 - r.g2 * tracking

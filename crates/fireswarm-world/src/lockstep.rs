@@ -567,7 +567,8 @@ impl State {
             rewards: out.rewards.to_vec(),
             terminated: out.terminated[0],
             truncated: out.truncated[0],
-            deviations: out.infos.iter().map(|i| i.spacing_error).collect(),
+            // What each UAV measures itself: the deviation its client reports.
+            deviations: out.infos.iter().map(|i| i.seen_spacing_error).collect(),
         };
         for (r, v) in self.record.returns.iter_mut().zip(&outcome.rewards) {
             *r += v;
