@@ -38,6 +38,7 @@ nav:
       - Results: results.md
       - Fires never seen: results-wildfires.md
       - Fleet sizes: fleet-sizes.md
+      - Faulty clients, mixed fleets: results-faults.md
       - Tuning log: tuning-log.md
       - Earlier recipes: results-history.md
   - Performance:

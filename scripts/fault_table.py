@@ -7,11 +7,12 @@ faulty agents are those its config.toml lists in `[[federation.faulty]]`; the he
 are the others. Prints one markdown row per variant and method, means over seeds with the
 95 % Student-t half-width: the healthy UAVs' tracking error (the metric's window, from
 trajectories.csv as scripts/healthy_uavs.py reads it), the fleet's spacing CV, the healthy
-UAVs' mean return (the paper's reward, millions), the healthy tracking's ratio to the same
-method's `clean` variant (from any COMPARE_DIR given), near misses, and from
-federation.jsonl the faulty clients' mean share of the global model over the rounds, the
+UAVs' mean return (the paper's reward, millions), the healthy tracking's ratio to that of
+the same UAVs and seeds in the same method's `clean` variant (from any COMPARE_DIR given),
+near misses, and from federation.jsonl the faulty clients' mean share of the global model over the rounds, the
 rounds that changed nothing and the uploads left out (non-finite ones among them). A run
-with a non-finite metric stops the script with its name. The per-seed values follow.
+with a non-finite metric stops the script with its name. The geometric controller is
+tabulated once (its `clean` runs). The per-seed values follow.
 """
 
 import json
@@ -36,15 +37,21 @@ def interval(values: list[float], digits: int, unit: float = 1.0) -> str:
     return f"{m:.{digits}f} ± {h:.{digits}f}"
 
 
-def one_run(run: pathlib.Path) -> dict:
+def faulty_of(run: pathlib.Path) -> set[int]:
     config = tomllib.loads((run / "config.toml").read_text())
-    faulty = {f["agent"] for f in config.get("federation", {}).get("faulty", [])}
+    return {f["agent"] for f in config.get("federation", {}).get("faulty", [])}
+
+
+def one_run(run: pathlib.Path) -> dict:
+    faulty = faulty_of(run)
     summary = json.loads((run / "summary.json").read_text())
     n = summary["n_uavs"]
     healthy = [a for a in range(n) if a not in faulty]
     episodes = summary["episodes"]
     track = [h for h, _ in tracking(run, faulty)]
     out = {
+        "run": run,
+        "faulty": faulty,
         "tracking": statistics.fmean(track),
         "cv": statistics.fmean(e["spacing_cv"] for e in episodes),
         "reward": statistics.fmean(statistics.fmean(e["returns"][a] for a in healthy) for e in episodes),
@@ -82,15 +89,21 @@ def main(dirs: list[str]) -> None:
             if not m or not (run / "summary.json").exists():
                 continue
             variant, method, seed = m.group(1), m.group(2), int(m.group(3))
+            if method == "geometric" and variant != "clean":
+                continue  # no server to be faulty to: the same runs in every variant
             rows.setdefault((variant, method), []).append((seed, one_run(run)))
     print("| variant | method | healthy tracking (m) | spacing CV | healthy reward (M) | ÷ clean | near misses | faulty clients' weight | rounds skipped | uploads left out |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    clean = {m: statistics.fmean(r["tracking"] for _, r in runs) for (v, m), runs in rows.items() if v == "clean"}
+    clean = {m: {s: r["run"] for s, r in runs} for (v, m), runs in rows.items() if v == "clean"}
     for (variant, method), runs in rows.items():
         col = lambda k: [r[k] for _, r in runs]
         weights = [w for w in col("faulty_weight") if w is not None]
         weight = f"{statistics.fmean(weights):.3f}" if weights else "—"
-        ratio = f"{statistics.fmean(col('tracking')) / clean[method]:.2f}" if method in clean else "—"
+        ratio = "—"
+        if method in clean and all(s in clean[method] for s, _ in runs):
+            # The same UAVs of the same seeds in the fault-free run.
+            base = [statistics.fmean(h for h, _ in tracking(clean[method][s], r["faulty"])) for s, r in runs]
+            ratio = f"{statistics.fmean(col('tracking')) / statistics.fmean(base):.2f}"
         print(
             f"| {variant} | {method} | {interval(col('tracking'), 1)} | {interval(col('cv'), 3)} | "
             f"{interval(col('reward'), 2, 1e6)} | {ratio} | {sum(col('near'))} | {weight} | {sum(col('skipped'))} | "
