@@ -141,12 +141,7 @@ pub fn limits(base: &UavConfig, entries: &[UavEntry], n: usize) -> Vec<UavConfig
 pub fn validate(entries: &[UavEntry], base: &UavConfig, n: usize) -> Result<(), ConfigError> {
     for (k, e) in entries.iter().enumerate() {
         let key = |field: &str| format!("fleet.uav[{k}].{field}");
-        if e.agent >= n {
-            return Err(ConfigError::key(key("agent"), format!("UAV {} is outside a fleet of {n}", e.agent)));
-        }
-        if entries[..k].iter().any(|o| o.agent == e.agent) {
-            return Err(ConfigError::key(key("agent"), format!("UAV {} is listed twice", e.agent)));
-        }
+        crate::roster::check_agent(key("agent"), e.agent, entries[..k].iter().map(|o| o.agent), n)?;
         let u = e.limits(base);
         for (field, v) in [
             ("v_min_mps", u.v_min_mps),

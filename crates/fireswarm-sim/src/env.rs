@@ -883,7 +883,7 @@ impl FireSwarmEnv {
             let spacing_m: f64 =
                 self.neighbours(i).map(|j| (self.distances[i * self.n + j] - d_des).abs()).sum();
             let seen_spacing_m: f64 = match self.senses.any() {
-                true => self.neighbours(i).map(|j| (self.seen_distances[i * self.n + j] - d_des).abs()).sum(),
+                true => self.neighbours(i).map(|j| (self.view_distance(i, j) - d_des).abs()).sum(),
                 false => spacing_m,
             };
             let info = &mut self.infos[i];

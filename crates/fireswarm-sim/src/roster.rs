@@ -25,17 +25,29 @@ pub struct RosterEntry {
     pub leave_s: Option<f64>,
 }
 
+/// Checks that `agent`, named at `key` of a per-UAV table (`[[roster]]`, `[[fleet.uav]]`),
+/// is a UAV of a fleet of `n` and not among the entries `before` it.
+pub(crate) fn check_agent(
+    key: String,
+    agent: usize,
+    mut before: impl Iterator<Item = usize>,
+    n: usize,
+) -> Result<(), ConfigError> {
+    if agent >= n {
+        return Err(ConfigError::key(key, format!("UAV {agent} is outside a fleet of {n}")));
+    }
+    if before.any(|a| a == agent) {
+        return Err(ConfigError::key(key, format!("UAV {agent} is listed twice")));
+    }
+    Ok(())
+}
+
 /// Checks `roster` for a fleet of `n`: each UAV named once, inside the fleet, with finite,
 /// non-negative times, joining before it leaves.
 pub fn validate(roster: &[RosterEntry], n: usize) -> Result<(), ConfigError> {
     for (k, e) in roster.iter().enumerate() {
         let key = |field: &str| format!("roster[{k}].{field}");
-        if e.agent >= n {
-            return Err(ConfigError::key(key("agent"), format!("UAV {} is outside a fleet of {n}", e.agent)));
-        }
-        if roster[..k].iter().any(|o| o.agent == e.agent) {
-            return Err(ConfigError::key(key("agent"), format!("UAV {} is listed twice", e.agent)));
-        }
+        check_agent(key("agent"), e.agent, roster[..k].iter().map(|o| o.agent), n)?;
         for (field, t) in [("join_s", e.join_s), ("leave_s", e.leave_s)] {
             if let Some(t) = t.filter(|t| !(t.is_finite() && *t >= 0.0)) {
                 return Err(ConfigError::key(key(field), format!("must be a finite number >= 0, got {t}")));
