@@ -22,7 +22,8 @@ def faulty_of(run: pathlib.Path) -> list[int]:
     return [f["agent"] for f in config.get("federation", {}).get("faulty", [])]
 
 
-def tracking(run: pathlib.Path, faulty: set[int]) -> list[tuple[float, float]]:
+def window_samples(run: pathlib.Path) -> list[dict[int, list[float]]]:
+    """Per evaluation episode, each UAV's |Phi| samples in the metric's window."""
     episodes: dict[int, dict[int, list[tuple[int, float]]]] = {}
     with open(run / "trajectories.csv") as f:
         for row in csv.DictReader(f):
@@ -33,9 +34,21 @@ def tracking(run: pathlib.Path, faulty: set[int]) -> list[tuple[float, float]]:
         steps = max(s for rows in episodes[e].values() for s, _ in rows)
         first = steps - max(1, round(WINDOW_FRACTION * steps)) + 1
         window = {a: [p for s, p in rows if s >= first] for a, rows in episodes[e].items()}
+        out.append(dict(sorted(window.items())))
+    return out
+
+
+def per_agent_tracking(run: pathlib.Path) -> list[dict[int, float]]:
+    """Per evaluation episode, each UAV's mean |Phi| over the metric's window."""
+    return [{a: sum(w) / len(w) for a, w in per.items() if w} for per in window_samples(run)]
+
+
+def tracking(run: pathlib.Path, faulty: set[int]) -> list[tuple[float, float]]:
+    """Per evaluation episode, the healthy UAVs' tracking error and every UAV's."""
+    out = []
+    for window in window_samples(run):
         mean = lambda agents: sum(sum(window[a]) for a in agents) / sum(len(window[a]) for a in agents)
-        healthy = [a for a in window if a not in faulty]
-        out.append((mean(healthy), mean(list(window))))
+        out.append((mean([a for a in window if a not in faulty]), mean(list(window))))
     return out
 
 
