@@ -211,6 +211,14 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
     let o = fireswarm(&["check", "paper-3uav"], tmp.path());
     assert!(o.status.success(), "{}", text(&o));
     std::fs::remove_dir(tmp.path().join("paper-3uav")).unwrap();
+    // `check` says what each per-UAV table changes.
+    let o = fireswarm(
+        &["check", "paper-3uav", "--set", "fleet.uav=[{agent=1, v_max_mps=18.0}]", "--set", "federation.faulty=[{agent=2, kind=\"liar\"}]"],
+        tmp.path(),
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("fleet.uav: UAV 1: v_max_mps = 18.0"), "{}", text(&o));
+    assert!(out.contains("federation.faulty: client 2: ") && out.contains("kind = \"liar\""), "{out}");
     let o = fireswarm(&["run", "no-such-builtin", "--quiet"], tmp.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let o = fireswarm(&["run", "paper-3uav", "--set", "env.dt_s=-1", "--quiet"], tmp.path());

@@ -26,5 +26,22 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
         c.env.start_s + c.env.duration_s,
         c.env.max_steps()
     );
+    // The per-UAV tables, each entry as the keys it sets (`[[fleet.uav]]` serialises only
+    // those; a fault lists all of its own).
+    for entry in &c.fleet.uav {
+        println!("  fleet.uav: UAV {}: {}", entry.agent, keys_set(serde_json::to_value(entry)?)?);
+    }
+    for fault in &config.federation.faulty {
+        println!("  federation.faulty: client {}: {}", fault.agent, keys_set(serde_json::to_value(fault)?)?);
+    }
     Ok(())
+}
+
+/// `key = value, ...` for the keys of a per-UAV `table` other than `agent`.
+fn keys_set(table: serde_json::Value) -> anyhow::Result<String> {
+    let serde_json::Value::Object(map) = table else {
+        anyhow::bail!("a per-UAV entry is not a table");
+    };
+    let keys: Vec<String> = map.iter().filter(|(k, _)| *k != "agent").map(|(k, v)| format!("{k} = {v}")).collect();
+    Ok(if keys.is_empty() { "nothing changed".into() } else { keys.join(", ") })
 }
