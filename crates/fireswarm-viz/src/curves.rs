@@ -95,7 +95,7 @@ pub fn draw_learning<DB: DrawingBackend>(
         .uav_returns()
         .iter()
         .enumerate()
-        .map(|(a, name)| m.line(name, &format!("UAV {}", a + 1), colour(a)))
+        .map(|(a, name)| m.line(name, &format!("UAV {a}"), colour(a)))
         .collect();
     if let (Some(team), n) = (Some(m.get("team_return")).filter(|t| !t.is_empty()), returns.len()) {
         let pts = m.get("episode").iter().zip(team).map(|(&x, &y)| (x, y / n.max(1) as f64)).collect();

@@ -240,7 +240,7 @@ fn draw_map<DB: DrawingBackend>(
         chart
             .draw_series(LineSeries::new(path.iter().copied(), c))
             .map_err(plot_err)?
-            .label(format!("UAV {}", agent + 1))
+            .label(format!("UAV {agent}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
         if let Some(&end) = path.last() {
             chart.draw_series([Circle::new(end, 5, colour(agent).filled())]).map_err(plot_err)?;
@@ -266,7 +266,7 @@ fn draw_profiles<DB: DrawingBackend>(
     let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
     let panels = root.split_evenly((2, 1));
     let speed: Vec<_> =
-        (0..n).map(|a| (format!("UAV {}", a + 1), colour(a), series(rows, a, |r| r.speed_mps))).collect();
+        (0..n).map(|a| (format!("UAV {a}"), colour(a), series(rows, a, |r| r.speed_mps))).collect();
     draw_lines(
         &panels[0],
         "speed",
@@ -282,7 +282,7 @@ fn draw_profiles<DB: DrawingBackend>(
                 let d = fireswarm_sim::uav::wrap_angle(pts[k].1 - pts[k - 1].1);
                 pts[k].1 = pts[k - 1].1 + d;
             }
-            (format!("UAV {}", a + 1), colour(a), pts)
+            (format!("UAV {a}"), colour(a), pts)
         })
         .collect();
     let axes_desc = ("fire time (s)", "heading (rad, unwrapped)");
@@ -329,7 +329,7 @@ fn draw_rewards<DB: DrawingBackend>(
             if a == n {
                 ("team".to_string(), RGBColor(220, 20, 20), pts)
             } else {
-                (format!("UAV {}", a + 1), colour(a), pts)
+                (format!("UAV {a}"), colour(a), pts)
             }
         })
         .collect();

@@ -9,8 +9,9 @@ use plotters::{
     prelude::*,
 };
 
-/// Colours of UAV 1, 2, ... as the paper draws them (blue, black, magenta, cyan, brown),
-/// then more.
+/// Colours of UAV 0, 1, ... (numbered from 0, as the scenario's `agent` keys and the CSVs
+/// count them; the paper's UAV 1, 2, ...) as the paper draws them (blue, black, magenta,
+/// cyan, brown), then more.
 const UAV_COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(0, 0, 0),
