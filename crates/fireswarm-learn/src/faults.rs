@@ -5,8 +5,8 @@
 //!
 //! Deterministic: `random` draws from a stream of its own per client and round (the run's
 //! fault seed, then the client and the round), so a resumed run and a client in its own
-//! process draw the same; `stale` keeps the client's last uploads, saved in the trainer's
-//! (or the client's) state.
+//! process draw the same; its noise's scale is fixed when the fault begins, and `stale` keeps
+//! the client's last uploads, both saved in the trainer's (or the client's) state.
 
 use std::collections::VecDeque;
 
@@ -26,7 +26,9 @@ use crate::{
 #[serde(rename_all = "snake_case")]
 pub enum FaultKind {
     /// Uploads Gaussian noise, each tensor's with `scale` times that tensor's own standard
-    /// deviation, instead of its parameters (a crashed learner, a corrupted message).
+    /// deviation when the fault began, instead of its parameters (a crashed learner, a
+    /// corrupted message). The scale stays fixed: the noise does not grow with a global model
+    /// the client's learner has taken in since (under `tau_g = 1` it would compound).
     Random,
     /// Uploads its parameters negated.
     SignFlip,
@@ -53,7 +55,8 @@ pub struct FaultyClient {
     pub from_round: usize,
     /// What it does.
     pub kind: FaultKind,
-    /// `random`: the noise over each tensor's own standard deviation; `scaled`: the factor.
+    /// `random`: the noise over each tensor's own standard deviation (when the fault began);
+    /// `scaled`: the factor.
     /// Default 10.
     #[serde(default = "default_scale")]
     #[schemars(extend("exclusiveMinimum" = 0, "default" = 10.0))]
@@ -113,15 +116,27 @@ pub fn check(faulty: &[FaultyClient], n: usize) -> Result<(), LearnError> {
 /// The faults of a run (or of one client) and what they keep between rounds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Faults {
-    /// Each faulty client with, for `stale`, its last honest uploads (newest last).
-    entries: Vec<(FaultyClient, VecDeque<Vec<NamedTensor>>)>,
+    entries: Vec<Entry>,
     seed: u64,
+}
+
+/// One faulty client and what it keeps.
+#[derive(Debug, Clone, PartialEq)]
+struct Entry {
+    fault: FaultyClient,
+    /// `stale`: its last honest uploads, newest last.
+    kept: VecDeque<Vec<NamedTensor>>,
+    /// `random`: each tensor's noise standard deviation, fixed in its first faulty round
+    /// (empty before).
+    noise_sd: Vec<f64>,
 }
 
 impl Faults {
     /// The faults of `faulty` (checked with [`check`]), drawing from `seed`.
     pub fn new(faulty: &[FaultyClient], seed: u64) -> Self {
-        Self { entries: faulty.iter().map(|&f| (f, VecDeque::new())).collect(), seed }
+        let entries =
+            faulty.iter().map(|&fault| Entry { fault, kept: VecDeque::new(), noise_sd: Vec::new() }).collect();
+        Self { entries, seed }
     }
 
     /// Those of `faulty` that concern client `agent` alone: what a client in its own process
@@ -147,7 +162,7 @@ impl Faults {
     ) -> Vec<usize> {
         let mut faulty_now = Vec::new();
         for k in 0..self.entries.len() {
-            let i = self.entries[k].0.agent;
+            let i = self.entries[k].fault.agent;
             if self.apply_one(k, round, &mut clients[i], &mut reported[i]) {
                 faulty_now.push(i);
             }
@@ -165,7 +180,7 @@ impl Faults {
     ) -> bool {
         let mut faulty = false;
         for k in 0..self.entries.len() {
-            if self.entries[k].0.agent == agent {
+            if self.entries[k].fault.agent == agent {
                 faulty |= self.apply_one(k, round, upload, reported);
             }
         }
@@ -179,7 +194,7 @@ impl Faults {
         upload: &mut Vec<NamedTensor>,
         reported: &mut f64,
     ) -> bool {
-        let (f, kept) = &mut self.entries[k];
+        let Entry { fault: f, kept, noise_sd } = &mut self.entries[k];
         if f.kind == FaultKind::Stale {
             kept.push_back(upload.clone());
             if kept.len() > f.lag + 1 {
@@ -195,10 +210,12 @@ impl Faults {
         }
         match f.kind {
             FaultKind::Random => {
+                if noise_sd.len() != upload.len() {
+                    *noise_sd = upload.iter().map(|t| std_dev(&t.data) * f.scale).collect();
+                }
                 let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
                 rng.set_stream(((f.agent as u64) << 32) | round as u64);
-                for t in upload.iter_mut() {
-                    let sd = std_dev(&t.data) * f.scale;
+                for (t, &sd) in upload.iter_mut().zip(noise_sd.iter()) {
                     t.data.iter_mut().for_each(|v| {
                         let z: f64 = StandardNormal.sample(&mut rng);
                         *v = (sd * z) as f32;
@@ -216,11 +233,15 @@ impl Faults {
         true
     }
 
-    /// The `stale` clients' kept uploads, as named tensors under `prefix` (none for the
-    /// other kinds).
+    /// The `stale` clients' kept uploads and the `random` ones' fixed noise scales, as named
+    /// tensors under `prefix` (none for the other kinds).
     pub fn state(&self, prefix: &str) -> Vec<NamedTensor> {
         let mut out = Vec::new();
-        for (f, kept) in self.entries.iter().filter(|(f, _)| f.kind == FaultKind::Stale) {
+        for e in self.entries.iter().filter(|e| e.fault.kind == FaultKind::Random && !e.noise_sd.is_empty()) {
+            let bits: Vec<u64> = e.noise_sd.iter().map(|v| v.to_bits()).collect();
+            out.push(NamedTensor::from_u64s(&format!("{prefix}.random.{}.sd", e.fault.agent), &bits));
+        }
+        for Entry { fault: f, kept, .. } in self.entries.iter().filter(|e| e.fault.kind == FaultKind::Stale) {
             let at = format!("{prefix}.stale.{}", f.agent);
             out.push(NamedTensor::from_u64s(&format!("{at}.len"), &[kept.len() as u64]));
             for (k, upload) in kept.iter().enumerate() {
@@ -232,10 +253,24 @@ impl Faults {
         out
     }
 
-    /// Restores [`Faults::state`]; changes nothing on refusal.
+    /// Restores [`Faults::state`]; changes nothing on refusal. A `random` client without a
+    /// saved scale (its fault not begun, or a checkpoint from before scales were kept) fixes
+    /// it in its next faulty round.
     pub fn load_state(&mut self, state: &[NamedTensor], prefix: &str) -> Result<(), LearnError> {
         let mut entries = self.entries.clone();
-        for (f, kept) in entries.iter_mut().filter(|(f, _)| f.kind == FaultKind::Stale) {
+        for e in entries.iter_mut().filter(|e| e.fault.kind == FaultKind::Random) {
+            let name = format!("{prefix}.random.{}.sd", e.fault.agent);
+            e.noise_sd = match state.iter().find(|t| t.name == name) {
+                None => Vec::new(),
+                Some(t) => t
+                    .to_u64s()
+                    .ok_or_else(|| LearnError::BadTensor { name: name.clone(), reason: "expected stored integers".into() })?
+                    .into_iter()
+                    .map(f64::from_bits)
+                    .collect(),
+            };
+        }
+        for Entry { fault: f, kept, .. } in entries.iter_mut().filter(|e| e.fault.kind == FaultKind::Stale) {
             let at = format!("{prefix}.stale.{}", f.agent);
             let len = find_u64s(state, &format!("{at}.len"), 1)?[0] as usize;
             if len > f.lag + 1 {
@@ -310,6 +345,27 @@ mod tests {
         assert_eq!(&c[1..], &honest[1..]);
         let big = 10.0 * std_dev(&honest[0][0].data);
         assert!(c[0][0].data.iter().all(|v| (v.abs() as f64) < 6.0 * big));
+    }
+
+    #[test]
+    fn random_noise_keeps_the_scale_of_its_first_faulty_round_and_it_survives_a_checkpoint() {
+        let mut faults = Faults::new(&[FaultyClient { from_round: 1, ..fault(0, FaultKind::Random) }], 7);
+        let sent = |faults: &mut Faults, round: usize, values: &[f32]| {
+            let mut clients = vec![upload(values)];
+            faults.apply(round, &mut clients, &mut [0.0]);
+            clients[0][0].data.clone()
+        };
+        assert_eq!(sent(&mut faults, 0, &[1.0, -1.0]), vec![1.0, -1.0], "not faulty yet");
+        assert!(faults.state("f").is_empty(), "no scale before the fault begins");
+        // Round 1 fixes the scale at 10 × sd(±1) = 10; a model a million times larger in
+        // round 2 (a global one taken in) does not enlarge the noise.
+        let first = sent(&mut faults, 1, &[1.0, -1.0]);
+        let later = sent(&mut faults, 2, &[1e6, -1e6]);
+        assert!(first.iter().chain(&later).all(|v| v.abs() < 60.0), "{first:?} {later:?}");
+        let mut back = Faults::new(&[FaultyClient { from_round: 1, ..fault(0, FaultKind::Random) }], 7);
+        back.load_state(&faults.state("f"), "f").unwrap();
+        assert_eq!(back, faults);
+        assert_eq!(sent(&mut faults, 3, &[5e6, 0.0]), sent(&mut back, 3, &[5e6, 0.0]));
     }
 
     #[test]
