@@ -134,8 +134,10 @@ struct Entry {
 impl Faults {
     /// The faults of `faulty` (checked with [`check`]), drawing from `seed`.
     pub fn new(faulty: &[FaultyClient], seed: u64) -> Self {
-        let entries =
-            faulty.iter().map(|&fault| Entry { fault, kept: VecDeque::new(), noise_sd: Vec::new() }).collect();
+        let entries = faulty
+            .iter()
+            .map(|&fault| Entry { fault, kept: VecDeque::new(), noise_sd: Vec::new() })
+            .collect();
         Self { entries, seed }
     }
 
@@ -264,7 +266,10 @@ impl Faults {
                 None => Vec::new(),
                 Some(t) => t
                     .to_u64s()
-                    .ok_or_else(|| LearnError::BadTensor { name: name.clone(), reason: "expected stored integers".into() })?
+                    .ok_or_else(|| LearnError::BadTensor {
+                        name: name.clone(),
+                        reason: "expected stored integers".into(),
+                    })?
                     .into_iter()
                     .map(f64::from_bits)
                     .collect(),

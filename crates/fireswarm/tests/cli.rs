@@ -213,7 +213,14 @@ fn bad_input_exits_2_names_file_key_and_reason_and_writes_nothing() {
     std::fs::remove_dir(tmp.path().join("paper-3uav")).unwrap();
     // `check` says what each per-UAV table changes.
     let o = fireswarm(
-        &["check", "paper-3uav", "--set", "fleet.uav=[{agent=1, v_max_mps=18.0}]", "--set", "federation.faulty=[{agent=2, kind=\"liar\"}]"],
+        &[
+            "check",
+            "paper-3uav",
+            "--set",
+            "fleet.uav=[{agent=1, v_max_mps=18.0}]",
+            "--set",
+            "federation.faulty=[{agent=2, kind=\"liar\"}]",
+        ],
         tmp.path(),
     );
     let out = String::from_utf8_lossy(&o.stdout);

@@ -42,6 +42,7 @@ fn keys_set(table: serde_json::Value) -> anyhow::Result<String> {
     let serde_json::Value::Object(map) = table else {
         anyhow::bail!("a per-UAV entry is not a table");
     };
-    let keys: Vec<String> = map.iter().filter(|(k, _)| *k != "agent").map(|(k, v)| format!("{k} = {v}")).collect();
+    let keys: Vec<String> =
+        map.iter().filter(|(k, _)| *k != "agent").map(|(k, v)| format!("{k} = {v}")).collect();
     Ok(if keys.is_empty() { "nothing changed".into() } else { keys.join(", ") })
 }
