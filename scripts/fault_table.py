@@ -81,17 +81,22 @@ def one_run(run: pathlib.Path) -> dict:
     return out
 
 
-def main(dirs: list[str]) -> None:
-    rows: dict[tuple[str, str], list[tuple[int, dict]]] = {}
+def compare_runs(dirs: list[str]):
+    """`(variant, method, seed, run folder)` of every finished run under each DIR/runs, as
+    `fireswarm compare` names them (VARIANT-METHOD-seedS)."""
     for d in dirs:
         for run in sorted(pathlib.Path(d, "runs").iterdir()):
             m = re.fullmatch(r"(.*)-([a-z_]+)-seed(\d+)", run.name)
-            if not m or not (run / "summary.json").exists():
-                continue
-            variant, method, seed = m.group(1), m.group(2), int(m.group(3))
-            if method == "geometric" and variant != "clean":
-                continue  # no server to be faulty to: the same runs in every variant
-            rows.setdefault((variant, method), []).append((seed, one_run(run)))
+            if m and (run / "summary.json").exists():
+                yield m.group(1), m.group(2), int(m.group(3)), run
+
+
+def main(dirs: list[str]) -> None:
+    rows: dict[tuple[str, str], list[tuple[int, dict]]] = {}
+    for variant, method, seed, run in compare_runs(dirs):
+        if method == "geometric" and variant != "clean":
+            continue  # no server to be faulty to: the same runs in every variant
+        rows.setdefault((variant, method), []).append((seed, one_run(run)))
     print("| variant | method | healthy tracking (m) | spacing CV | healthy reward (M) | ÷ clean | near misses | faulty clients' weight | rounds skipped | uploads left out |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     clean = {m: {s: r["run"] for s, r in runs} for (v, m), runs in rows.items() if v == "clean"}

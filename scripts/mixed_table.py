@@ -21,12 +21,12 @@ script with the run's name.
 """
 
 import json
+import math
 import pathlib
-import re
 import statistics
 import sys
 
-from fault_table import interval
+from fault_table import compare_runs, interval
 from healthy_uavs import per_agent_tracking
 
 LEVELS = ["clean", "mild", "moderate", "severe"]
@@ -42,12 +42,13 @@ def one_run(run: pathlib.Path) -> dict:
         "cv": statistics.fmean(e["spacing_cv"] for e in episodes),
         "reward": statistics.fmean(statistics.fmean(e["returns"]) for e in episodes),
         "near": sum(e["near_misses"] for e in episodes),
+        "n": n,
         "uav": [statistics.fmean(ep[a] for ep in per_episode) for a in range(n)],
         "share": None,
         "inputs": None,
     }
     values = [out["tracking"], out["cv"], out["reward"], *out["uav"]]
-    if not all(isinstance(v, float) and v == v and abs(v) != float("inf") for v in values):
+    if not all(math.isfinite(v) for v in values):
         sys.exit(f"{run}: a non-finite metric")
     log = run / "federation.jsonl"
     if log.exists():
@@ -59,23 +60,12 @@ def one_run(run: pathlib.Path) -> dict:
     return out
 
 
-def name_of(run: pathlib.Path) -> tuple[str, str, int] | None:
-    m = re.fullmatch(r"(.*)-([a-z_]+)-seed(\d+)", run.name)
-    if not m or not (run / "summary.json").exists():
-        return None
-    variant, method, seed = m.group(1), m.group(2), int(m.group(3))
-    if variant.endswith("_verified"):
-        variant, method = variant.removesuffix("_verified"), f"{method} (verified)"
-    return variant, method, seed
-
-
 def main(dirs: list[str]) -> None:
     rows: dict[tuple[str, str], dict[int, dict]] = {}
-    for d in dirs:
-        for run in sorted(pathlib.Path(d, "runs").iterdir()):
-            if named := name_of(run):
-                variant, method, seed = named
-                rows.setdefault((variant, method), {})[seed] = one_run(run)
+    for variant, method, seed, run in compare_runs(dirs):
+        if variant.endswith("_verified"):
+            variant, method = variant.removesuffix("_verified"), f"{method} (verified)"
+        rows.setdefault((variant, method), {})[seed] = one_run(run)
     order = sorted(rows, key=lambda k: (LEVELS.index(k[0]) if k[0] in LEVELS else len(LEVELS), k[0]))
     clean = {m: runs for (v, m), runs in rows.items() if v == "clean"}
     # `weighted (verified)` is `weighted` where every UAV senses truly: its clean run is weighted's.
@@ -95,7 +85,7 @@ def main(dirs: list[str]) -> None:
             f"{interval(col('reward'), 2, 1e6)} | {ratio} | {sum(col('near'))} |"
         )
 
-    n = len(next(iter(rows.values()))[min(next(iter(rows.values())))]["uav"])
+    n = max(r["n"] for runs in rows.values() for r in runs.values())
     print()
     print("| level | method | " + " | ".join(f"UAV {a} (m)" for a in range(n)) + " |")
     print("|---|---|" + "---|" * n)
