@@ -212,6 +212,8 @@ impl Faults {
         }
         match f.kind {
             FaultKind::Random => {
+                // Fixed in the first faulty round; a saved scale of another tensor count (a
+                // checkpoint of another model) is fixed again rather than half-applied.
                 if noise_sd.len() != upload.len() {
                     *noise_sd = upload.iter().map(|t| std_dev(&t.data) * f.scale).collect();
                 }
