@@ -8,8 +8,8 @@ scope selects them: :func:`scope_includes`). :func:`round` weights the clients (
 with log-sum-exp), leaves out every client whose parameters are missing, misshapen or
 non-finite (the reason is in the report), and returns the weighted mean; the robust rules
 (``median``, ``trimmed_mean`` with ``trim``, ``krum`` with ``krum_f``) ignore the inputs and
-combine the valid clients alike. A global model that is not finite is refused (``skipped``).
-Each client then :func:`blend` s toward it by ``tau_g``.
+combine the valid clients alike. A global model that is not finite, or holds a value above
+1 000 in size, is refused (``skipped``). Each client then :func:`blend` s toward it by ``tau_g``.
 """
 
 from __future__ import annotations

@@ -42,6 +42,9 @@ def test_fedavg_weights_by_samples_and_bad_clients_are_left_out_with_the_reason(
 def test_no_valid_client_skips_the_round_and_blend_moves_part_way():
     glob, report = federation.round(T, [client(np.nan)], [0.2])
     assert glob is None and report["skipped"] == "no valid client"
+    # Finite uploads whose mean is too large to blend toward (5 000 > 1 000) change nothing either.
+    glob, report = federation.round(T, [client(1.0), client(1e4)], [1, 1], rule="fedavg")
+    assert glob is None and "too large" in report["skipped"] and report["included"] == [0, 1]
     out = federation.blend(np.zeros(4), np.ones(4), 0.25)
     np.testing.assert_array_equal(out, np.full(4, 0.25, dtype=np.float32))
     assert federation.scope_includes("paper", "actor.head.v_d.weight")

@@ -12,8 +12,9 @@
 //! - `median`, `trimmed_mean`, `krum`: robust rules that ignore what clients report
 //!   ([`crate::robust`]).
 //!
-//! Whatever the rule, a global model holding a non-finite value is refused before any client
-//! blends toward it (the round is logged as skipped, with the tensor named).
+//! Whatever the rule, a global model holding a non-finite value, or a value larger in size
+//! than [`GLOBAL_MAX_ABS`], is refused before any client blends toward it (the round is
+//! logged as skipped, with the tensor named).
 //! Each client then moves part of the way to the global parameters: `theta <- (1 - tau_g) theta
 //! + tau_g theta_global` ([`blend`]).
 
@@ -282,7 +283,7 @@ fn defect(template: &[(String, Vec<usize>)], params: &[NamedTensor], log_weight:
 /// each client's log-weight: their weighted mean under [`Combine::Mean`] (accumulated in
 /// f64), or a robust rule's ([`crate::robust`]) over the valid clients, every one alike.
 /// `None` (and the reason in the report) where no client is valid, every weight is zero, the
-/// rule cannot choose, or the result holds a non-finite value.
+/// rule cannot choose, or the result holds a non-finite value or one above [`GLOBAL_MAX_ABS`].
 pub fn aggregate(
     template: &[(String, Vec<usize>)],
     clients: &[Vec<NamedTensor>],
@@ -339,18 +340,40 @@ pub fn aggregate(
             }
         },
     };
-    if let Some(name) = non_finite(&global) {
-        report.skipped = Some(format!("the global model is not finite ({name})"));
+    if let Some(reason) = unusable(&global) {
+        report.skipped = Some(reason);
         return (None, report);
     }
     (Some(global), report)
 }
 
-/// The first tensor holding a non-finite value. Every global model is checked before any
-/// client blends toward it: the rules combine finite values into finite ones, but a rule
-/// added later, or an f32 overflow, must not reach a learner.
-fn non_finite(global: &[NamedTensor]) -> Option<&str> {
-    global.iter().find(|t| t.data.iter().any(|v| !v.is_finite())).map(|t| t.name.as_str())
+/// The largest size a value of a global model may have. A trained actor or critic here holds
+/// values of a few units at most; a model a thousand times that is no average of learners
+/// but an upload that scaled what the server sent (a `scaled` client under `fedavg` at
+/// `tau_g = 1` grows the global model about 2.8-fold a round). Its weights stay finite far
+/// beyond this, but two hidden layers of 64 multiply an input by up to `64^2 * 1e3^3` before
+/// the head, and a critic's squared error of such outputs leaves f32: the bound keeps every
+/// forward pass and loss of a model that clients blend toward inside f32.
+pub const GLOBAL_MAX_ABS: f32 = 1e3;
+
+/// Why a global model must not reach a learner, if it must not: the first tensor holding a
+/// non-finite value, or one whose size exceeds [`GLOBAL_MAX_ABS`]. The rules combine finite
+/// values into finite ones, but a rule added later, or an f32 overflow, must not reach a
+/// learner either.
+fn unusable(global: &[NamedTensor]) -> Option<String> {
+    for t in global {
+        if t.data.iter().any(|v| !v.is_finite()) {
+            return Some(format!("the global model is not finite ({})", t.name));
+        }
+        let largest = t.data.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        if largest > GLOBAL_MAX_ABS {
+            return Some(format!(
+                "the global model is too large ({} holds {largest:e}, above {GLOBAL_MAX_ABS:e})",
+                t.name
+            ));
+        }
+    }
+    None
 }
 
 /// The mean of the included clients with weights `exp(lw - max)`, normalised; writes them
@@ -584,18 +607,41 @@ mod tests {
     }
 
     #[test]
-    fn a_non_finite_global_model_is_named_and_uploads_at_the_f32_limit_stay_finite() {
+    fn a_non_finite_or_oversized_global_model_is_named_and_refused_under_every_rule() {
         let mut g = client(&[1.0, 2.0], 3.0);
-        assert_eq!(non_finite(&g), None);
+        assert_eq!(unusable(&g), None);
         g[1].data[0] = f32::INFINITY;
-        assert_eq!(non_finite(&g), Some("actor.head.v_d.bias"));
-        // The largest finite uploads average to a finite model under every rule.
-        let clients = vec![client(&[f32::MAX, -f32::MAX], f32::MAX); 5];
-        for rule in [Rule::FedAvg, Rule::Median, Rule::TrimmedMean, Rule::Krum] {
+        assert_eq!(unusable(&g).as_deref(), Some("the global model is not finite (actor.head.v_d.bias)"));
+        g[1].data[0] = -GLOBAL_MAX_ABS;
+        assert_eq!(unusable(&g), None, "the bound itself is allowed");
+        g[0].data[1] = 1.5e3;
+        let reason = unusable(&g).unwrap();
+        assert!(reason.contains("too large (actor.head.v_d.weight holds 1.5e3, above 1e3)"), "{reason}");
+        // Uploads at the f32 limit average to a finite model, which the bound still refuses.
+        let rules = [Rule::FedAvg, Rule::Weighted, Rule::Median, Rule::TrimmedMean, Rule::Krum];
+        let huge = vec![client(&[f32::MAX, -f32::MAX], f32::MAX); 5];
+        for rule in rules {
             let cfg = FederationConfig { rule, ..Default::default() };
-            let (global, report) =
-                aggregate(&template(), &clients, &cfg.log_weights(&[10.0; 5]), cfg.combine());
-            assert_eq!(global.as_ref(), Some(&clients[0]), "{rule:?}: {report:?}");
+            let (global, report) = aggregate(&template(), &huge, &cfg.log_weights(&[10.0; 5]), cfg.combine());
+            assert!(global.is_none(), "{rule:?}");
+            assert!(report.skipped.unwrap().contains("too large"), "{rule:?}");
+            assert_eq!(report.included.len(), 5, "{rule:?}: each upload is valid on its own");
+        }
+        // One client uploading 10x under the mean: accepted while small, refused once the
+        // mean passes the bound; the robust rules leave it out either way.
+        for (scale, refused) in [(10.0, false), (1e4, true)] {
+            let mut clients = vec![client(&[1.0, -1.0], 0.5); 5];
+            clients[1] = client(&[scale, -scale], 0.5 * scale);
+            let fedavg = FederationConfig { rule: Rule::FedAvg, ..Default::default() };
+            let (global, _) =
+                aggregate(&template(), &clients, &fedavg.log_weights(&[1.0; 5]), fedavg.combine());
+            assert_eq!(global.is_none(), refused, "fedavg, scale {scale}");
+            for rule in [Rule::Median, Rule::Krum] {
+                let cfg = FederationConfig { rule, krum_f: 1, ..Default::default() };
+                let (global, _) =
+                    aggregate(&template(), &clients, &cfg.log_weights(&[1.0; 5]), cfg.combine());
+                assert_eq!(global.unwrap(), clients[0], "{rule:?}, scale {scale}");
+            }
         }
     }
 

@@ -3,7 +3,7 @@
 
 use fireswarm_learn::{
     faults::{Deviation, FaultKind, FaultyClient},
-    federation::RoundUnit,
+    federation::{RoundUnit, GLOBAL_MAX_ABS},
     ActionSpec, CandleDdpg, DdpgConfig, DdpgLearner, FederationConfig, MultiAgentEnv, NamedTensor, Rule,
     Scope, Trainer, Transition,
 };
@@ -160,6 +160,36 @@ fn a_liar_gets_the_weight_it_reports_unless_deviations_are_verified() {
     assert!(reported.report.weights[2] > 10.0 * honest.report.weights[2]);
     assert_eq!((verified.inputs, verified.report.weights), (honest.inputs, honest.report.weights));
     assert_eq!((reported.faulty, verified.faulty, honest.faulty), (vec![2], vec![2], vec![]));
+}
+
+#[test]
+fn a_scaled_client_under_fedavg_at_a_full_blend_is_refused_once_the_global_model_outgrows_the_bound() {
+    // Each round the mean is (2 + 10) / 3 = 4 times what the clients hold: after a few rounds
+    // the global model passes the bound, every later round is skipped, and training goes on
+    // with finite parameters no larger than the last model accepted.
+    let scaled =
+        vec![FaultyClient { agent: 1, from_round: 0, kind: FaultKind::Scaled, scale: 10.0, lag: 20 }];
+    let fed = FederationConfig {
+        rule: Rule::FedAvg,
+        tau_g: 1.0,
+        scope: Scope::Actor,
+        round_every: 2,
+        round_unit: RoundUnit::Steps,
+        faulty: scaled,
+        ..FederationConfig::default()
+    };
+    let mut t = trainer(fed);
+    let rounds: Vec<_> = (0..2).flat_map(|k| t.train_episode(&mut Toy { t: 0 }, k).unwrap().rounds).collect();
+    let skipped: Vec<_> = rounds.iter().map(|r| r.report.skipped.clone()).collect();
+    let first = skipped.iter().position(|s| s.is_some()).expect("a round is refused");
+    assert!(first >= 2, "the first rounds are accepted: {skipped:?}");
+    for s in &skipped[first..] {
+        assert!(s.as_deref().is_some_and(|s| s.contains("too large")), "{skipped:?}");
+    }
+    for p in t.learner.parameters() {
+        let largest = p.data.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        assert!(largest.is_finite() && largest <= 1.01 * GLOBAL_MAX_ABS, "{}: {largest}", p.name);
+    }
 }
 
 #[test]

@@ -53,9 +53,9 @@ pub fn scope_includes(scope_name: &str, name: &str) -> PyResult<bool> {
 /// `template` (`{name: shape}`), with one log-weight per client: their weighted mean
 /// (`fedavg`, `weighted`) or the robust rule's (`median`, `trimmed_mean` with `trim`, `krum`
 /// with `krum_f`). Returns `(global, report)`: `global` is `None` where no client is valid,
-/// the rule cannot choose or the result is not finite; `report` holds `weights`, `included`,
-/// `excluded` (`(client, reason)`: missing, misshapen or non-finite parameters, a NaN weight),
-/// `skipped` and, under `krum`, `scores`.
+/// the rule cannot choose or the result is not finite or holds a value above 1 000 in size;
+/// `report` holds `weights`, `included`, `excluded` (`(client, reason)`: missing, misshapen or
+/// non-finite parameters, a NaN weight), `skipped` and, under `krum`, `scores`.
 #[pyfunction]
 #[pyo3(signature = (template, clients, log_weights, rule_name = "weighted", trim = 0.2, krum_f = 1))]
 pub fn aggregate<'py>(
