@@ -348,12 +348,12 @@ pub fn aggregate(
 }
 
 /// The largest size a value of a global model may have. A trained actor or critic here holds
-/// values of a few units at most; a model a thousand times that is no average of learners
-/// but an upload that scaled what the server sent (a `scaled` client under `fedavg` at
-/// `tau_g = 1` grows the global model about 2.8-fold a round). Its weights stay finite far
-/// beyond this, but two hidden layers of 64 multiply an input by up to `64^2 * 1e3^3` before
-/// the head, and a critic's squared error of such outputs leaves f32: the bound keeps every
-/// forward pass and loss of a model that clients blend toward inside f32.
+/// values below 5 (4.7 at most in a FedAvg run at `tau_g = 1`); a model two hundred times
+/// that is no mean of learners but of an upload that scaled what the server sent (a `scaled`
+/// client under `fedavg` at `tau_g = 1` grows the global model about 2.8-fold a round). Its
+/// weights stay finite long after its outputs do not: three layers multiply an input by up
+/// to `fan_in * 64^2 * max|w|^3`, and a critic squares that. At this bound an input of
+/// modest size keeps every forward pass and loss inside f32.
 pub const GLOBAL_MAX_ABS: f32 = 1e3;
 
 /// Why a global model must not reach a learner, if it must not: the first tensor holding a
