@@ -627,8 +627,9 @@ mod tests {
             assert!(report.skipped.unwrap().contains("too large"), "{rule:?}");
             assert_eq!(report.included.len(), 5, "{rule:?}: each upload is valid on its own");
         }
-        // One client uploading 10x under the mean: accepted while small, refused once the
-        // mean passes the bound; the robust rules leave it out either way.
+        // One client uploading 10 or 10 000 times the others' values under the mean: accepted
+        // while the mean is small, refused once it passes the bound; median and Krum leave the
+        // client out either way.
         for (scale, refused) in [(10.0, false), (1e4, true)] {
             let mut clients = vec![client(&[1.0, -1.0], 0.5); 5];
             clients[1] = client(&[scale, -scale], 0.5 * scale);
