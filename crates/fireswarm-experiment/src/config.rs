@@ -24,6 +24,13 @@ pub struct TrainConfig {
     /// Factors on the scenario's `[reward]` weights while learning; evaluation (and every
     /// reported reward but `metrics.csv`'s training returns) uses `[reward]` itself.
     pub reward_factors: RewardFactors,
+    /// Weight, per metre, of an evenness term `-evenness |d_{i,i-1} - d_{i,i+1}|` added to every
+    /// UAV's reward while learning (`RewardConfig::g_even`; evaluation and every reported
+    /// reward use `[reward]` alone). Not in the paper: its spacing term, `sum |d_ij - d_des|`,
+    /// pays the same for any place between two neighbours that are both nearer than `d_des`,
+    /// as on a front whose coverage spacing the fleet cannot reach. Default 0.
+    #[schemars(range(min = 0))]
+    pub evenness: f64,
     /// Which learners the run evaluates: those that did best on validation episodes during
     /// training, or the last ones. Default `validation` (docs/tuning-log.md, rows s).
     pub select: Select,
@@ -49,6 +56,11 @@ pub struct TrainConfig {
 }
 
 impl TrainConfig {
+    /// The reward learners train on: `base` times `reward_factors`, with the evenness term.
+    pub fn reward(&self, base: RewardConfig) -> RewardConfig {
+        RewardConfig { g_even: self.evenness, ..self.reward_factors.over(base) }
+    }
+
     /// Checks every value; the error names the key (`train.…`), not yet the file.
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (key, v) in [
@@ -65,6 +77,12 @@ impl TrainConfig {
             return Err(ConfigError::key(
                 "train.validate_from",
                 format!("must be in [0, 1), got {}", self.validate_from),
+            ));
+        }
+        if !(self.evenness.is_finite() && self.evenness >= 0.0) {
+            return Err(ConfigError::key(
+                "train.evenness",
+                format!("must be a finite number >= 0, got {}", self.evenness),
             ));
         }
         for (k, v) in self.reward_factors.all() {
@@ -85,6 +103,7 @@ impl Default for TrainConfig {
             episodes: 200,
             checkpoint_every: 25,
             reward_factors: RewardFactors { g3: 0.35, ..RewardFactors::default() },
+            evenness: 0.0,
             select: Select::Validation,
             validate_every: 5,
             validate_episodes: 3,
@@ -144,6 +163,7 @@ impl RewardFactors {
             g2: self.g2 * base.g2,
             g3: self.g3 * base.g3,
             c_burned: self.c_burned * base.c_burned,
+            g_even: base.g_even,
         }
     }
 
@@ -511,6 +531,22 @@ mod tests {
         assert_eq!(f.over(paper), RewardConfig { g3: 10.0, ..paper });
         assert_eq!(RewardFactors::default().over(paper), paper);
         assert_eq!(f.set(), vec![("g3", 0.5)]);
+    }
+
+    #[test]
+    fn the_evenness_term_is_set_for_training_only_and_refused_below_zero() {
+        let load = |set: &[&str]| {
+            RunConfig::load("paper-3uav", &set.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+        };
+        let c = load(&["train.evenness=3.5"]).unwrap();
+        let learn = c.learn(Method::Weighted).unwrap().unwrap();
+        let base = c.scenario.config.reward;
+        assert_eq!(base.g_even, 0.0, "evaluation keeps eq. 10");
+        assert_eq!(learn.train.reward(base), RewardConfig { g3: 0.35 * base.g3, g_even: 3.5, ..base });
+        for bad in ["-1", "nan"] {
+            let e = load(&[&format!("train.evenness={bad}")]).unwrap_err().to_string();
+            assert!(e.contains("train.evenness") && e.contains(">= 0"), "{e}");
+        }
     }
 
     #[test]

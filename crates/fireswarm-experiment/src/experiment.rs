@@ -641,6 +641,12 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
         for (k, v) in l.train.reward_factors.set() {
             out.push(format!("trained on {v} x reward.{k} (evaluated on the scenario's [reward])"));
         }
+        if l.train.evenness > 0.0 {
+            out.push(format!(
+                "trained with an evenness term {} x |d_(i,i-1) - d_(i,i+1)| per UAV (evaluated on the scenario's [reward])",
+                l.train.evenness
+            ));
+        }
         if d.preact_l2 > 0.0 {
             out.push(format!("actor loss adds {} x the squared pre-squash head outputs", d.preact_l2));
         }

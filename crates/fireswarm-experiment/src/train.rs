@@ -100,7 +100,7 @@ pub fn train(
     resume: Option<Vec<NamedTensor>>,
     on_episode: &mut dyn FnMut(&EpisodeLog),
 ) -> anyhow::Result<(Learner, usize)> {
-    let reward = cfg.train.reward_factors.over(scenario.config.reward);
+    let reward = cfg.train.reward(scenario.config.reward);
     let env = FireSwarmEnv::on(scenario, fires.training(), reward);
     let n = env.n_agents();
     let obs_dim = env.obs_dim();

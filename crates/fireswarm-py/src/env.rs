@@ -64,8 +64,8 @@ impl Env {
                     name.parse().map_err(|e: String| PyValueError::new_err(format!("training_for: {e}")))?;
                 let cfg = world.config.learn(method).map_err(from_anyhow)?;
                 // The geometric controller trains on nothing: the scenario's own reward.
-                let factors = cfg.map(|c| c.train.reward_factors).unwrap_or_default();
-                factors.over(world.config.scenario.config.reward)
+                let base = world.config.scenario.config.reward;
+                cfg.map_or(base, |c| c.train.reward(base))
             }
         };
         let env = FireSwarmEnv::on(&world.config.scenario, world.fires.clone(), reward);

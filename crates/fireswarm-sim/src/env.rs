@@ -626,6 +626,16 @@ impl FireSwarmEnv {
         self.ring.neighbours(i)
     }
 
+    /// `|d_{i,i-1} - d_{i,i+1}|`, metres, of the true state: how far UAV `i` sits from
+    /// midway between its ring neighbours (0 with fewer than two; `reward.g_even`).
+    fn unevenness_m(&self, i: usize) -> f64 {
+        let mut d = self.neighbours(i).map(|j| self.distances[i * self.n + j]);
+        match (d.next(), d.next()) {
+            (Some(a), Some(b)) => (a - b).abs(),
+            _ => 0.0,
+        }
+    }
+
     /// Whether each UAV flies now (`[[roster]]`; all of them without one).
     pub fn in_flight(&self) -> &[bool] {
         &self.active
@@ -886,6 +896,10 @@ impl FireSwarmEnv {
                 true => self.neighbours(i).map(|j| (self.view_distance(i, j) - d_des).abs()).sum(),
                 false => spacing_m,
             };
+            let uneven_m = match r.g_even > 0.0 {
+                true => self.unevenness_m(i),
+                false => 0.0,
+            };
             let info = &mut self.infos[i];
             let tracking = wrap_angle(info.heading_setpoint_rad - uav.heading_rad).abs()
                 / std::f64::consts::PI
@@ -898,6 +912,7 @@ impl FireSwarmEnv {
             self.rewards[i] = -r.g1 * s.phi_m.abs()
                 - r.g2 * tracking
                 - r.g3 * spacing_m
+                - r.g_even * uneven_m
                 - if info.in_burned { r.c_burned } else { 0.0 };
         }
 

@@ -293,11 +293,19 @@ pub struct RewardConfig {
     /// Penalty for a step over burned ground. Default 100.
     #[schemars(range(min = 0))]
     pub c_burned: f64,
+    /// Weight of the evenness term `|d_{i,i-1} - d_{i,i+1}|`, per metre: not in paper eq. 10,
+    /// and never read from a scenario file. Learning only (`train.evenness` sets it): where
+    /// both ring gaps are shorter than `d_des` (or both longer), eq. 10's spacing term pays
+    /// the same wherever the UAV sits between its neighbours, and this term pays it to sit
+    /// midway. 0 (the paper's reward) everywhere else.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub g_even: f64,
 }
 
 impl Default for RewardConfig {
     fn default() -> Self {
-        Self { g1: 20.0, g2: 20.0, g3: 20.0, c_burned: 100.0 }
+        Self { g1: 20.0, g2: 20.0, g3: 20.0, c_burned: 100.0, g_even: 0.0 }
     }
 }
 

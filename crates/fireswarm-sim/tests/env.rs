@@ -121,6 +121,34 @@ fn reward_is_paper_eq_10_on_the_new_state() {
     }
 }
 
+/// The learning-only evenness term (`g_even`, `train.evenness`) takes `w |d_(i,i-1) -
+/// d_(i,i+1)|` off each UAV's eq. 10 reward, on the same state, and nothing else.
+#[test]
+fn the_evenness_term_charges_each_uav_its_distance_from_midway() {
+    let s = Scenario::from_toml(&SMALL.replace("n_uavs = 3", "n_uavs = 4"), "four", "four", Path::new("."))
+        .unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let w = 3.5;
+    let reward = fireswarm_sim::scenario::RewardConfig { g_even: w, ..s.config.reward };
+    let (mut paper, mut even) =
+        (FireSwarmEnv::new(&s, fire.clone()), FireSwarmEnv::with_reward(&s, fire, reward));
+    let actions = vec![[0.3, -0.2, 0.1, 0.5, 0.5]; 4];
+    paper.reset(5);
+    even.reset(5);
+    let (r0, r1) =
+        (paper.step(&actions).unwrap().rewards.to_vec(), even.step(&actions).unwrap().rewards.to_vec());
+    let mut charged = 0.0;
+    for i in 0..4 {
+        let d: Vec<f64> = even.neighbours(i).map(|j| even.distance(i, j)).collect();
+        assert_eq!(d.len(), 2, "four UAVs: two neighbours each");
+        let want = r0[i] - w * (d[0] - d[1]).abs();
+        assert!((r1[i] - want).abs() < 1e-9, "agent {i}: {} vs {want}", r1[i]);
+        charged += r0[i] - r1[i];
+    }
+    // The starting line is uneven along the ring (its ends are neighbours): the term bites.
+    assert!(charged > 1.0, "charged {charged}");
+}
+
 #[test]
 fn bad_actions_are_refused_and_episodes_end_properly() {
     let (s, fire) = small("");

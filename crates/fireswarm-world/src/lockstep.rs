@@ -203,7 +203,7 @@ impl Lockstep {
         let config = RunConfig::load(&cfg.scenario, &cfg.overrides)?;
         let learn = config.learn(cfg.method)?.expect("a learning method");
         let scenario = config.scenario;
-        let reward = learn.train.reward_factors.over(scenario.config.reward);
+        let reward = learn.train.reward(scenario.config.reward);
         // The fires `fireswarm run` trains on: the scenario's one, or its pool for this seed.
         let training = fireswarm_experiment::evaluation::RunFires::new(&scenario, cfg.seed, true).training();
         let env = FireSwarmEnv::on(&scenario, training, reward);
