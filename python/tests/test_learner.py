@@ -13,10 +13,10 @@ from conftest import APART
 SEED, EPISODES = 2, 2
 
 
-def fly_apart(scenario, method):
+def fly_apart(scenario, method, extra=None):
     """Trains the fleet's learners one per UAV, the world stepped here, rounds after every
     episode; returns the learners."""
-    over = fireswarm.as_overrides(APART)
+    over = fireswarm.as_overrides({**APART, **(extra or {})})
     env = fireswarm.Env(scenario, over, training_for=method)
     learners = [fireswarm.UavLearner(scenario, method, SEED, i, over) for i in range(env.n_agents)]
     fed = json.loads(learners[0].federation_json() or "null")
@@ -39,6 +39,21 @@ def fly_apart(scenario, method):
             for i in report["included"]:
                 learners[i].apply_global(glob)
     return learners
+
+
+def test_the_evenness_term_is_in_the_rewards_of_a_training_env(small, tmp_path):
+    """`training_for` gives the rewards `fireswarm run` trains on, `train.evenness` included:
+    learners trained apart on them equal the run's to the bit, and the term changes them."""
+    extra = {"train.evenness": 7.0}
+    over = {**APART, **extra}
+    run = fireswarm.run(small, method="ddpg", seed=SEED, episodes=EPISODES, out=tmp_path / "r", overrides=over)
+    team = fireswarm.read_checkpoint(str(run.path / "checkpoints" / "latest.safetensors"))
+    for i, lr in enumerate(fly_apart(small, "ddpg", extra)):
+        for name, value in lr.state().items():
+            expect = team[name] if name.startswith("adam.step.") else team[name][i : i + 1]
+            np.testing.assert_array_equal(value, expect, err_msg=f"UAV {i}, {name}")
+    plain = fly_apart(small, "ddpg")[0].state()["actor.l1.weight"]
+    assert not np.array_equal(plain, team["actor.l1.weight"][0:1]), "the term must change what is learned"
 
 
 @pytest.mark.parametrize("method", ["weighted", "ddpg"])
