@@ -44,7 +44,8 @@ pub struct Env {
 impl Env {
     /// Loads `scenario` (a file or a built-in name) with `KEY=VALUE` overrides.
     /// With `training_for` a learning method, the rewards are the ones that method trains on
-    /// (`[reward]` times `train.reward_factors`, with `train.evenness`), as in `fireswarm run`'s training episodes.
+    /// (`[reward]` times `train.reward_factors`, with `train.evenness`), as in `fireswarm run`'s
+    /// training episodes.
     /// A scenario with `[draw]` flies the training fires of run seed `fire_seed`
     /// (`fireswarm run --seed fire_seed`'s pool): `reset(seed)` picks one from `seed`.
     #[new]

@@ -627,7 +627,7 @@ impl FireSwarmEnv {
     }
 
     /// `|d_{i,i-1} - d_{i,i+1}|`, metres, of the true state: how far UAV `i` sits from
-    /// midway between its ring neighbours (0 with fewer than two; `reward.g_even`).
+    /// midway between its ring neighbours (0 with fewer than two; `RewardConfig::g_even`).
     fn unevenness_m(&self, i: usize) -> f64 {
         let mut d = self.neighbours(i).map(|j| self.distances[i * self.n + j]);
         match (d.next(), d.next()) {
