@@ -13,7 +13,7 @@ use fireswarm_learn::{
 };
 use fireswarm_sim::{
     fires::PoolCost,
-    scenario::{CollisionRule, DesiredSpacing, NeighbourObs, ShieldRule, Source, SpacingRule},
+    scenario::{CollisionRule, DesiredSpacing, NeighbourObs, NeighbourRule, ShieldRule, Source, SpacingRule},
     FireSwarmEnv, Scenario,
 };
 
@@ -571,6 +571,9 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
     }
     if c.env.neighbour_obs == NeighbourObs::Ring {
         out.push("observations of the two ring neighbours only (i-1, i+1), not of every other UAV".into());
+    }
+    if c.env.neighbours == NeighbourRule::Angular {
+        out.push("neighbours by bearing around the fire's centroid (angular), not by index".into());
     }
     if c.env.shield_m > 0.0 {
         let firm = if c.env.shield_rule == ShieldRule::Firm {

@@ -168,6 +168,32 @@ impl FireHistory {
         (1.0 - w) * per_snapshot[a] + w * per_snapshot[b]
     }
 
+    /// For every snapshot, the centroid of the burned area (the mean position of the nodes
+    /// where `Phi < 0`), metres: the centre UAVs are ordered around under the `angular`
+    /// neighbour rule. `None` for a snapshot with nothing burned.
+    pub fn burned_centroids(&self) -> Vec<Option<(f64, f64)>> {
+        let g = self.grid;
+        self.snapshots
+            .iter()
+            .map(|phi| {
+                let (mut sx, mut sy, mut count) = (0.0, 0.0, 0usize);
+                for j in 0..g.ny {
+                    for i in 0..g.nx {
+                        if phi[g.index(i, j)] < 0.0 {
+                            sx += i as f64;
+                            sy += j as f64;
+                            count += 1;
+                        }
+                    }
+                }
+                (count > 0).then(|| {
+                    let c = count as f64;
+                    (g.x0_m + sx / c * g.cell_m, g.y0_m + sy / c * g.cell_m)
+                })
+            })
+            .collect()
+    }
+
     /// For every snapshot, the mean distance between consecutive points of `n` points spread
     /// evenly by arc length along the front (its longest polyline, closed), averaged over
     /// where the first point sits: the spacing `n` UAVs evenly spread on this front have.

@@ -165,3 +165,24 @@ fn phi_is_a_signed_distance_inside_the_burned_area_too() {
         assert!((phi - (d - r)).abs() < 3.0, "Phi {phi} at {d} m from the centre, want {}", d - r);
     }
 }
+
+/// The burned area of a disk grown by an ellipse is centred where the ellipse is: the
+/// ignition moved downwind by `t (head - back) / 2` (the `angular` neighbour rule's centre).
+#[test]
+fn the_burned_centroid_moves_downwind_by_half_the_head_back_difference() {
+    let cfg: FireConfig = toml::from_str(&format!(
+        "{}spread = {{ model = \"elliptical\", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 30.0 }}",
+        grid_toml(400, 10.0)
+    ))
+    .unwrap();
+    let model = cfg.validate(std::path::Path::new(".")).unwrap();
+    let history = FireHistory::compute(&model, &[0.0, 600.0], &mut |_| {});
+    let shape = SpreadShape::elliptical(1.33, 6.0, 30.0);
+    let c = 399.0 * 10.0 / 2.0;
+    let shift = 0.5 * (shape.head_mps - shape.back_mps) * 600.0;
+    let expect = [(c, c), (c + shift * shape.wind_dir.0, c + shift * shape.wind_dir.1)];
+    for (got, want) in history.burned_centroids().into_iter().zip(expect) {
+        let (x, y) = got.unwrap();
+        assert!((x - want.0).hypot(y - want.1) < 5.0, "centroid ({x}, {y}) vs {want:?}");
+    }
+}

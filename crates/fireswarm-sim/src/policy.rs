@@ -31,7 +31,7 @@ pub trait Policy {
 /// - Separation: every other UAV `j` closer than `separation_m` adds
 ///   `(1 - d_ij / separation_m) (p_i - p_j) / d_ij` to the heading correction and the same
 ///   weight times `(p_i - p_j) · T_i / d_ij` to the speed command, so that UAVs that are not
-///   index neighbours do not collide either.
+///   ring neighbours do not collide either.
 /// - Gains: `K_phi = K_v = 1`.
 ///
 /// It uses the state (Phi and the neighbours' positions), not the observation: it is a

@@ -89,10 +89,30 @@ pub struct Ring {
 }
 
 impl Ring {
-    /// The ring of the UAVs `active` marks.
+    /// The ring of the UAVs `active` marks, in index order (the paper's `N_i`).
     pub fn of(active: &[bool]) -> Self {
-        let n = active.len();
-        let flying: Vec<usize> = (0..n).filter(|&i| active[i]).collect();
+        let flying: Vec<usize> = (0..active.len()).filter(|&i| active[i]).collect();
+        Self::linking(active.len(), &flying)
+    }
+
+    /// The ring of the UAVs `active` marks in the order of their bearing from `centre`,
+    /// counter-clockwise (the sense of the front's tangent; ties by index): SPEC §4's
+    /// `angular` rule, under which a UAV's neighbours are the two beside it around the fire
+    /// whatever their indices. `position(i)` is UAV `i`'s `(x, y)`.
+    pub fn around(active: &[bool], position: impl Fn(usize) -> (f64, f64), centre: (f64, f64)) -> Self {
+        let bearing = |i: usize| {
+            let (x, y) = position(i);
+            (y - centre.1).atan2(x - centre.0)
+        };
+        let mut flying: Vec<(f64, usize)> =
+            (0..active.len()).filter(|&i| active[i]).map(|i| (bearing(i), i)).collect();
+        flying.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let order: Vec<usize> = flying.into_iter().map(|(_, i)| i).collect();
+        Self::linking(active.len(), &order)
+    }
+
+    /// The ring of `n` UAVs whose `flying` ones, in this order, close a cycle.
+    fn linking(n: usize, flying: &[usize]) -> Self {
         let mut ring = Self { prev: (0..n).collect(), next: (0..n).collect(), count: flying.len() };
         for (k, &i) in flying.iter().enumerate() {
             ring.prev[i] = flying[(k + flying.len() - 1) % flying.len()];
@@ -142,6 +162,20 @@ mod tests {
         assert_eq!(two.neighbours(0).collect::<Vec<_>>(), [2]);
         assert_eq!((two.counts_pair(0), two.counts_pair(2)), (true, false));
         assert_eq!(Ring::of(&[true]).neighbours(0).count(), 0);
+    }
+
+    #[test]
+    fn the_angular_ring_follows_the_bearing_around_the_centre() {
+        // Four UAVs at the compass points, indices out of order; UAV 4 does not fly.
+        let at = [(0.0, 10.0), (10.0, 0.0), (0.0, -10.0), (-10.0, 0.0), (5.0, 5.0)];
+        let ring = Ring::around(&[true, true, true, true, false], |i| at[i], (0.0, 0.0));
+        // Counter-clockwise from west (bearing -π excluded, so south first): 2, 1, 0, 3.
+        assert_eq!((ring.next[2], ring.next[1], ring.next[0], ring.next[3]), (1, 0, 3, 2));
+        assert_eq!((ring.prev[1], ring.count, ring.next[4]), (2, 4, 4));
+        assert_eq!(ring.neighbours(0).collect::<Vec<_>>(), [1, 3]);
+        // Seen from a centre east of them all, the order changes (UAVs 1 and 3 tie: by index).
+        let ring = Ring::around(&[true; 4], |i| at[i], (20.0, 0.0));
+        assert_eq!(ring.next, [1, 3, 0, 2]);
     }
 
     #[test]

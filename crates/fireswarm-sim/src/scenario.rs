@@ -107,7 +107,7 @@ pub enum ObsFeature {
     /// T_x)`: the same number wherever on the front a UAV is.
     #[serde(rename = "front_heading")]
     FrontHeading,
-    /// The along-front offsets to the two index neighbours `i-1` and `i+1`:
+    /// The along-front offsets to the two ring neighbours (`i-1` and `i+1` by index):
     /// `(p_j - p_i) · T_i / d_des`, positive when `j` is ahead along the tangent. The paper's
     /// `d_ij` says how far a neighbour is, not whether it is ahead or behind, which is what a
     /// speed set-point must know to even the spacing.
@@ -134,6 +134,20 @@ pub enum NeighbourObs {
     /// The ring neighbours `i-1` and `i+1` only (the reward's `N_i`): two values at any fleet
     /// size, so a learner trained with N UAVs flies M (`fireswarm eval --set fleet.n_uavs=M`).
     Ring,
+}
+
+/// How each UAV's neighbours `N_i` (the reward's, the observation's ring, the metrics' pairs,
+/// the geometric controller's) are chosen among the UAVs in flight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum NeighbourRule {
+    /// `i-1` and `i+1`, cyclic by index (the paper's): fixed for the episode, so a fleet that
+    /// folds (two UAVs swapping places round the fire) keeps neighbours that are far apart.
+    #[default]
+    Index,
+    /// The two UAVs beside `i` in the order of bearing from the burned area's centroid,
+    /// re-linked every step (SPEC §4, opt-in).
+    Angular,
 }
 
 /// The frame of the heading correction `(a0, a1)` of the action.
@@ -235,6 +249,9 @@ pub struct EnvConfig {
     /// Which other UAVs the observation's distances and `bearings` describe: `"all"`
     /// (default, the paper's) or `"ring"` (the two ring neighbours: a size independent of N).
     pub neighbour_obs: NeighbourObs,
+    /// How the neighbours `N_i` are chosen: `"index"` (default, the paper's `i-1, i+1`) or
+    /// `"angular"` (the two beside `i` around the fire's centroid, every step).
+    pub neighbours: NeighbourRule,
 }
 
 impl Default for EnvConfig {
@@ -256,6 +273,7 @@ impl Default for EnvConfig {
             avoid_floor_m: 15.0,
             extra_obs: Vec::new(),
             neighbour_obs: NeighbourObs::All,
+            neighbours: NeighbourRule::Index,
         }
     }
 }
@@ -360,7 +378,7 @@ pub struct GeometricConfig {
     #[schemars(range(min = 0))]
     pub spacing_gain: f64,
     /// Any other UAV closer than this repels (heading and speed), whether a neighbour or not:
-    /// the spacing term alone only keeps index neighbours apart, and a large fleet arriving at
+    /// the spacing term alone only keeps ring neighbours apart, and a large fleet arriving at
     /// one point of the front would collide. Metres. Default 40.
     #[schemars(range(min = 0))]
     pub separation_m: f64,

@@ -464,3 +464,54 @@ fn the_priors_are_back_on_for_a_learner_flying_after_the_controller() {
         .unwrap();
     assert_eq!(rewards(&mut env), fresh);
 }
+
+/// Under `env.neighbours = "angular"` every step's reward charges each UAV its distance to
+/// the two UAVs beside it around the fire's centroid, whatever their indices; UAVs flown by
+/// random actions cross, so that those are not always the index neighbours.
+#[test]
+fn the_angular_rule_takes_the_neighbours_beside_each_uav_around_the_fire() {
+    use rand::{RngExt, SeedableRng};
+    let five = SMALL.replace("n_uavs = 3", "n_uavs = 5");
+    let s = Scenario::from_toml(&format!("{five}neighbours = \"angular\"\n"), "five", "five", Path::new("."))
+        .unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let centroids = fire.burned_centroids();
+    let (cx, cy): (Vec<f64>, Vec<f64>) = centroids.iter().map(|c| c.unwrap()).unzip();
+    let mut env = FireSwarmEnv::new(&s, fire.clone());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    env.reset(3);
+    let (mut steps, mut differ) = (0, 0);
+    while steps < 300 {
+        let actions: Vec<[f64; 5]> =
+            (0..5).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0))).collect();
+        let out = env.step(&actions).unwrap();
+        let (spacing, done) = (
+            out.infos.iter().map(|i| i.spacing_error).collect::<Vec<_>>(),
+            out.terminated[0] || out.truncated[0],
+        );
+        steps += 1;
+        // The order of bearing from the centroid, counter-clockwise.
+        let t = env.time_s();
+        let centre = (fire.interpolate(&cx, t), fire.interpolate(&cy, t));
+        let bearing = |i: usize| (env.uavs()[i].y_m - centre.1).atan2(env.uavs()[i].x_m - centre.0);
+        let mut order: Vec<usize> = (0..5).collect();
+        order.sort_by(|&a, &b| bearing(a).total_cmp(&bearing(b)));
+        for (k, &i) in order.iter().enumerate() {
+            let beside = [order[(k + 4) % 5], order[(k + 1) % 5]];
+            let mut got: Vec<usize> = env.neighbours(i).collect();
+            got.sort();
+            let mut want = beside.to_vec();
+            want.sort();
+            assert_eq!(got, want, "step {steps}, UAV {i}");
+            let charged: f64 = beside.iter().map(|&j| (env.distance(i, j) - env.d_des_m()).abs()).sum();
+            assert!((spacing[i] * env.d_des_m() - charged).abs() < 1e-9, "step {steps}, UAV {i}");
+            let mut index = vec![(i + 4) % 5, (i + 1) % 5];
+            index.sort();
+            differ += usize::from(want != index);
+        }
+        if done {
+            break;
+        }
+    }
+    assert!(steps > 50 && differ > 0, "{steps} steps, {differ} UAV-steps off the index ring");
+}
