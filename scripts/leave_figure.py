@@ -1,6 +1,6 @@
 """The spacing of a fleet that loses a UAV mid-episode, over time, as an SVG line chart.
 
-    python3 scripts/leave_figure.py OUT.svg AGENT LEAVE_S LABEL=TRAJECTORIES.csv ...
+    python3 scripts/leave_figure.py [--around] OUT.svg AGENT LEAVE_S LABEL=TRAJECTORIES.csv ...
 
 For each trajectories file (episode 0; a run's `trajectories.csv`, or the `FIRE/trajectories.csv`
 that `fireswarm eval RUN --suite NAME` writes), the spacing CV of the ring of the UAVs in flight
@@ -8,22 +8,64 @@ over the 60 s before each step, as the episode metrics measure it (each ring pai
 averaged over the window first, SPEC §4), and their mean over `d_des`. Windows that straddle
 the departure (whose pairs change) are left out. Prints, per file, the worst CV from
 LEAVE_S + 120 s on and the range of the mean spacing over `d_des` there.
+
+With `--around`, each UAV's pair is the next UAV around the fire (counter-clockwise bearing
+from the burned area's centroid, as under `env.neighbours = "angular"`) instead of the next
+by index: the centroid is that of the fronts stored in the `fronts.geojson` beside the
+trajectories (the area inside the longest front line), linear in time between them, so the
+pairs can differ from the run's own for two UAVs at nearly the same bearing.
 """
+
+import json
 
 import csv
 import math
+import pathlib
 import sys
 
 WINDOW = 60  # steps of 1 s: 10 % of a 600 s episode
 
 
-def series(path, agent, leave_s):
+def area_centroid(line):
+    a = cx = cy = 0.0
+    for (x0, y0), (x1, y1) in zip(line, line[1:] + line[:1]):
+        c = x0 * y1 - x1 * y0
+        a, cx, cy = a + c, cx + (x0 + x1) * c, cy + (y0 + y1) * c
+    return cx / (3 * a), cy / (3 * a)
+
+
+def front_centroids(path):
+    """(t_s, (x, y)) of each front stored beside the trajectories file, by time."""
+    fronts = json.load(open(pathlib.Path(path).with_name("fronts.geojson")))
+
+    def lines(c):
+        return [c] if isinstance(c[0][0], (int, float)) else [l for x in c for l in lines(x)]
+
+    out = []
+    for f in fronts["features"]:
+        longest = max(lines(f["geometry"]["coordinates"]), key=len)
+        out.append((f["properties"]["t_s"], area_centroid([tuple(p[:2]) for p in longest])))
+    return sorted(out)
+
+
+def centroid_at(centroids, t):
+    if t <= centroids[0][0]:
+        return centroids[0][1]
+    for (t0, c0), (t1, c1) in zip(centroids, centroids[1:]):
+        if t <= t1:
+            w = (t - t0) / (t1 - t0)
+            return tuple(a + w * (b - a) for a, b in zip(c0, c1))
+    return centroids[-1][1]
+
+
+def series(path, agent, leave_s, around=False):
     steps = {}
     with open(path) as f:
         for row in csv.DictReader(f):
             if int(row["episode"]) != 0:
                 continue
             steps.setdefault(int(row["step"]), {})[int(row["agent"])] = row
+    centroids = front_centroids(path) if around else None
     t0 = None
     out = []
     pairs_hist = []
@@ -35,8 +77,13 @@ def series(path, agent, leave_s):
         gone = t - t0 >= leave_s
         flying = [i for i in range(n) if not (gone and i == agent)]
         pos = {i: (float(rows[i]["x_m"]), float(rows[i]["y_m"])) for i in flying}
-        ring = [(flying[k], flying[(k + 1) % len(flying)]) for k in range(len(flying))]
-        d = [math.dist(pos[a], pos[b]) for a, b in ring]
+        order = flying
+        if around:
+            cx, cy = centroid_at(centroids, t)
+            order = sorted(flying, key=lambda i: (math.atan2(pos[i][1] - cy, pos[i][0] - cx), i))
+        nxt = {order[k]: order[(k + 1) % len(order)] for k in range(len(order))}
+        # One pair per UAV in flight, in index order: (i, the next by index or around the fire).
+        d = [math.dist(pos[i], pos[nxt[i]]) for i in flying]
         pairs_hist.append((gone, d, float(rows[0]["d_des_m"])))
         window = pairs_hist[-WINDOW:]
         if len(window) < WINDOW or len({w[0] for w in window}) > 1:
@@ -88,13 +135,15 @@ def split(c, leave_s):
 
 
 def main(argv):
+    around = "--around" in argv
+    argv = [a for a in argv if a != "--around"]
     if len(argv) < 5:
         sys.exit(__doc__)
     out, agent, leave_s = argv[1], int(argv[2]), float(argv[3])
     curves = []
     for spec in argv[4:]:
         label, path = spec.split("=", 1)
-        c = series(path, agent, leave_s)
+        c = series(path, agent, leave_s, around)
         after = [p for p in c if p[0] >= leave_s + 120]
         ratio = [p[2] for p in after]
         print(

@@ -82,6 +82,8 @@ struct SeedRow {
     method: &'static str,
     seed: u64,
     spacing_cv: f64,
+    /// The spacing CV of the pairs beside each other around the fire.
+    spacing_cv_around: f64,
     spacing_mean_over_d_des: f64,
     spacing_mean_m: f64,
     d_des_m: f64,
@@ -108,6 +110,7 @@ struct MethodResult {
     method: &'static str,
     seeds: usize,
     spacing_cv: MeanCi,
+    spacing_cv_around: MeanCi,
     spacing_mean_over_d_des: MeanCi,
     tracking_error_m: MeanCi,
     burned_fraction: MeanCi,
@@ -422,6 +425,7 @@ fn read_row(dir: &Path, variant: &str, method: Method, seed: u64) -> anyhow::Res
         method: method.name(),
         seed,
         spacing_cv: e.spacing_cv,
+        spacing_cv_around: e.spacing_cv_around,
         spacing_mean_over_d_des: e.spacing_mean_m / summary.d_des_m,
         spacing_mean_m: e.spacing_mean_m,
         d_des_m: summary.d_des_m,
@@ -447,6 +451,7 @@ fn over_seeds(variant: &str, method: Method, rows: &[SeedRow]) -> MethodResult {
         method: method.name(),
         seeds: mine.len(),
         spacing_cv: stat(&|r| r.spacing_cv),
+        spacing_cv_around: stat(&|r| r.spacing_cv_around),
         spacing_mean_over_d_des: stat(&|r| r.spacing_mean_over_d_des),
         tracking_error_m: stat(&|r| r.tracking_error_m),
         burned_fraction: stat(&|r| r.burned_fraction),
@@ -480,16 +485,17 @@ fn markdown(scenario: &str, n: usize, results: &[MethodResult], seeds: &[u64]) -
         seeds[0],
         seeds[seeds.len() - 1]
     );
-    s.push_str("| method | spacing CV | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | seeds with a near miss or departure | smallest separation (m) | training CPU µs / env step | bytes / round | paper (single run) |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| method | spacing CV | spacing CV around the fire | spacing / d_des | tracking error (m) | burned fraction | avg episode reward | seeds with a near miss or departure | smallest separation (m) | training CPU µs / env step | bytes / round | paper (single run) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
         let cpu = r
             .cpu_s_per_env_step
             .map_or("—".to_string(), |c| format!("{:.0} ± {:.0}", c.mean * 1e6, c.half_width * 1e6));
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} / {} | {:.1} | {} | {:.0} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} / {} | {:.1} | {} | {:.0} | {} |\n",
             label(&r.variant, r.method),
             r.spacing_cv.show(3),
+            r.spacing_cv_around.show(3),
             r.spacing_mean_over_d_des.show(2),
             r.tracking_error_m.show(1),
             r.burned_fraction.show(3),

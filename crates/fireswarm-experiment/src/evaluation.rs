@@ -80,6 +80,10 @@ pub struct EvalSummary {
     pub spacing_std_m: f64,
     /// `spacing_std_m / spacing_mean_m`, averaged per episode.
     pub spacing_cv: f64,
+    /// The spacing CV of the pairs beside each other around the fire, averaged per episode
+    /// (`EpisodeMetrics::spacing_cv_around`: shows a fleet bunched on part of the front).
+    #[serde(default)]
+    pub spacing_cv_around: f64,
     /// Mean `|Phi|` at the UAVs, metres.
     pub tracking_error_m: f64,
     /// Fraction of agent-steps over burned ground.
@@ -112,6 +116,7 @@ pub fn summarise(episodes: &[EpisodeMetrics], n: usize) -> EvalSummary {
         spacing_mean_m: mean(&|m| m.spacing_mean_m),
         spacing_std_m: mean(&|m| m.spacing_std_m),
         spacing_cv: mean(&|m| m.spacing_cv),
+        spacing_cv_around: mean(&|m| m.spacing_cv_around),
         tracking_error_m: mean(&|m| m.tracking_error_m),
         burned_fraction: mean(&|m| m.burned_fraction),
         coverage: mean(&|m| m.coverage),

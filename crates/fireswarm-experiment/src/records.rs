@@ -184,6 +184,7 @@ mod tests {
             spacing_mean_m: 0.0,
             spacing_std_m: 0.0,
             spacing_cv: 0.0,
+            spacing_cv_around: 0.0,
             d_des_m: 100.0,
             tracking_error_m: 2.0,
             burned_fraction: 0.0,

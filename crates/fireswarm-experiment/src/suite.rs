@@ -202,6 +202,8 @@ pub struct Pooled {
     pub tracking_error_m: [MeanCi; 2],
     /// Spacing CV.
     pub spacing_cv: [MeanCi; 2],
+    /// Spacing CV of the pairs beside each other around the fire.
+    pub spacing_cv_around: [MeanCi; 2],
     /// Burned fraction.
     pub burned_fraction: [MeanCi; 2],
     /// Mean episode reward (the paper's, per agent).
@@ -297,6 +299,7 @@ pub fn fly_suite(
     let pooled = Pooled {
         tracking_error_m: pair(&|e| e.tracking_error_m),
         spacing_cv: pair(&|e| e.spacing_cv),
+        spacing_cv_around: pair(&|e| e.spacing_cv_around),
         burned_fraction: pair(&|e| e.burned_fraction),
         avg_episode_reward: pair(&|e| e.avg_episode_reward),
         reward_at_least_geometric: fires

@@ -1,6 +1,8 @@
 //! A fire history: signed-distance snapshots of `Phi` at fixed times, computed once per
 //! scenario and shared (read-only) by every episode, with sampling at any point and time.
 
+use std::sync::OnceLock;
+
 use serde::Serialize;
 
 use crate::{config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet};
@@ -52,6 +54,8 @@ pub struct FireHistory {
     snapshots: Vec<Vec<f32>>,
     perimeter_m: Vec<f64>,
     reference: Option<Reference>,
+    /// The burned area's centroid per snapshot, x and y, computed on first use.
+    centroids_m: OnceLock<(Vec<f64>, Vec<f64>)>,
 }
 
 impl FireHistory {
@@ -107,7 +111,14 @@ impl FireHistory {
                 None
             }
         };
-        Self { grid, times_s: times_s.to_vec(), snapshots, perimeter_m, reference }
+        Self {
+            grid,
+            times_s: times_s.to_vec(),
+            snapshots,
+            perimeter_m,
+            reference,
+            centroids_m: OnceLock::new(),
+        }
     }
 
     /// Snapshot times `start, start + every, ...` up to and including `end`.
@@ -166,6 +177,18 @@ impl FireHistory {
         assert_eq!(per_snapshot.len(), self.times_s.len(), "one value per snapshot");
         let (a, b, w) = self.bracket(t_s);
         (1.0 - w) * per_snapshot[a] + w * per_snapshot[b]
+    }
+
+    /// The burned area's centroid at time `t`, metres, linear between snapshots (the grid's
+    /// centre at a snapshot with nothing burned): what the `angular` neighbour rule and the
+    /// spacing measured around the fire order UAVs by.
+    pub fn centroid_at(&self, t_s: f64) -> (f64, f64) {
+        let (x, y) = self.centroids_m.get_or_init(|| {
+            let g = self.grid;
+            let middle = (g.x0_m + 0.5 * g.width_m(), g.y0_m + 0.5 * g.height_m());
+            self.burned_centroids().into_iter().map(|c| c.unwrap_or(middle)).unzip()
+        });
+        (self.interpolate(x, t_s), self.interpolate(y, t_s))
     }
 
     /// For every snapshot, the centroid of the burned area (the mean position of the nodes

@@ -76,19 +76,6 @@ pub const ACTION_HEADS: [ActionHead; 4] = [
 /// `v_d` in [-1, 1], gains `K_phi`, `K_v` in [0, 1]. Values outside are clamped.
 pub type Action = [f64; ACTION_DIM];
 
-/// The burned area's centroid at each of `fire`'s snapshots under the `angular` rule (the
-/// grid's centre where nothing is burned), or nothing under the index rule.
-fn burned_centroids(fire: &FireHistory, rule: NeighbourRule) -> (Arc<[f64]>, Arc<[f64]>) {
-    if rule == NeighbourRule::Index {
-        return (Arc::from(Vec::new()), Arc::from(Vec::new()));
-    }
-    let g = fire.grid();
-    let middle = (g.x0_m + 0.5 * g.width_m(), g.y0_m + 0.5 * g.height_m());
-    let (x, y): (Vec<f64>, Vec<f64>) =
-        fire.burned_centroids().into_iter().map(|c| c.unwrap_or(middle)).unzip();
-    (x.into(), y.into())
-}
-
 /// `coverage`'s `d_des` (SPEC §4): `2 R_eq sin(π/N)` with `R_eq = perimeter / 2π`, at least 1 m.
 fn coverage_spacing(perimeter_m: f64, n: usize) -> f64 {
     let r_eq = perimeter_m / std::f64::consts::TAU;
@@ -408,9 +395,6 @@ pub struct FireSwarmEnv {
     flying: Option<usize>,
     active: Vec<bool>,
     ring: Ring,
-    /// The burned area's centroid at every snapshot, x and y (`env.neighbours = "angular"`
-    /// only; empty under the index rule).
-    centroids_m: (Arc<[f64]>, Arc<[f64]>),
     done: bool,
     /// Whether the priors (`env.track_prior_m`, `env.spacing_prior`) are added to the
     /// actions: off while the geometric controller flies ([`Self::set_priors`]).
@@ -441,7 +425,6 @@ impl FireSwarmEnv {
             _ => Arc::from(Vec::new()),
         };
         let chords = vec![(n, chord_d_des_m.clone())];
-        let centroids_m = burned_centroids(&fire, c.env.neighbours);
         Self {
             fire,
             fires,
@@ -483,7 +466,6 @@ impl FireSwarmEnv {
             flying: None,
             active: vec![true; n],
             ring: Ring::of(&vec![true; n]),
-            centroids_m,
             done: true,
             priors: true,
         }
@@ -738,7 +720,6 @@ impl FireSwarmEnv {
                     self.chord_d_des_m = chord_spacings(&fire, self.n).into();
                     self.chords = vec![(self.n, self.chord_d_des_m.clone())];
                 }
-                self.centroids_m = burned_centroids(&fire, self.env.neighbours);
                 self.fire = fire;
             }
             self.fire_index = Some(k);
@@ -1023,8 +1004,7 @@ impl FireSwarmEnv {
             }
         }
         if self.env.neighbours == NeighbourRule::Angular {
-            let (cx, cy) = &self.centroids_m;
-            let centre = (self.fire.interpolate(cx, t), self.fire.interpolate(cy, t));
+            let centre = self.fire.centroid_at(t);
             let uavs = &self.uavs;
             self.ring = Ring::around(&self.active, |i| (uavs[i].x_m, uavs[i].y_m), centre);
         }

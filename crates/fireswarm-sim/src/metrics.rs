@@ -5,6 +5,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::{
     env::{FireSwarmEnv, StepOutput},
+    roster::Ring,
     scenario::EvalConfig,
 };
 
@@ -28,6 +29,13 @@ pub struct EpisodeMetrics {
     pub spacing_std_m: f64,
     /// `spacing_std_m / spacing_mean_m`.
     pub spacing_cv: f64,
+    /// The same coefficient of variation for the pairs beside each other around the fire
+    /// (in the order of bearing from the burned area's centroid, every step), whatever the
+    /// neighbour rule: a fleet bunched on one part of the front shows its gap here even
+    /// where an index ring that folds across the fleet pairs UAVs evenly far apart (and
+    /// `spacing_cv` is low). `spacing_cv` itself under `env.neighbours = "angular"`.
+    #[serde(default)]
+    pub spacing_cv_around: f64,
     /// Desired spacing averaged over the window, metres.
     pub d_des_m: f64,
     /// Mean `|Phi|` at the UAVs over the window, metres.
@@ -64,6 +72,9 @@ pub struct EpisodeRecorder {
     /// Per UAV `i`: the summed distance to its next in the ring, and the window steps summed.
     pair_sum: Vec<f64>,
     pair_steps: Vec<usize>,
+    /// The same for the next UAV around the fire (`spacing_cv_around`).
+    around_sum: Vec<f64>,
+    around_steps: Vec<usize>,
     /// Agent-steps in flight, whole episode.
     flying_steps: usize,
     d_des_sum: f64,
@@ -89,6 +100,8 @@ impl EpisodeRecorder {
             returns: vec![0.0; n],
             pair_sum: vec![0.0; n],
             pair_steps: vec![0; n],
+            around_sum: vec![0.0; n],
+            around_steps: vec![0; n],
             flying_steps: 0,
             d_des_sum: 0.0,
             phi_abs_sum: 0.0,
@@ -124,6 +137,13 @@ impl EpisodeRecorder {
                 self.pair_sum[i] += env.distance(i, ring.next[i]);
                 self.pair_steps[i] += 1;
             }
+            let uavs = env.uavs();
+            let around =
+                Ring::around(active, |i| (uavs[i].x_m, uavs[i].y_m), env.fire().centroid_at(env.time_s()));
+            for i in (0..active.len()).filter(|&i| active[i] && around.counts_pair(i)) {
+                self.around_sum[i] += env.distance(i, around.next[i]);
+                self.around_steps[i] += 1;
+            }
             self.d_des_sum += env.d_des_m();
             let phi: f64 =
                 out.infos.iter().zip(active).filter(|(_, a)| **a).map(|(i, _)| i.phi_m.abs()).sum();
@@ -134,19 +154,16 @@ impl EpisodeRecorder {
     /// The metrics, with coverage measured on the front at the env's current time.
     pub fn finish(self, env: &FireSwarmEnv) -> EpisodeMetrics {
         let w = self.window_steps.max(1) as f64;
-        let pair_distances_m: Vec<f64> = self
-            .pair_sum
-            .iter()
-            .zip(&self.pair_steps)
-            .filter(|(_, k)| **k > 0)
-            .map(|(s, k)| s / *k as f64)
-            .collect();
+        let pair_distances_m = mean_distances(&self.pair_sum, &self.pair_steps);
         let (mean, std) = mean_std(&pair_distances_m);
+        let around = mean_distances(&self.around_sum, &self.around_steps);
+        let (around_mean, around_std) = mean_std(&around);
         EpisodeMetrics {
             steps: self.steps,
             team_return: self.returns.iter().sum(),
             returns: self.returns,
             spacing_cv: if mean > 0.0 { std / mean } else { 0.0 },
+            spacing_cv_around: if around_mean > 0.0 { around_std / around_mean } else { 0.0 },
             spacing_mean_m: mean,
             spacing_std_m: std,
             pair_distances_m,
@@ -160,6 +177,11 @@ impl EpisodeRecorder {
             event: self.event,
         }
     }
+}
+
+/// Each pair's summed distance over the steps it was summed, for the pairs summed at all.
+fn mean_distances(sums: &[f64], steps: &[usize]) -> Vec<f64> {
+    sums.iter().zip(steps).filter(|(_, k)| **k > 0).map(|(s, k)| s / *k as f64).collect()
 }
 
 /// Mean and population standard deviation (0, 0 for an empty slice).

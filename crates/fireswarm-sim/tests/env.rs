@@ -515,3 +515,43 @@ fn the_angular_rule_takes_the_neighbours_beside_each_uav_around_the_fire() {
     }
     assert!(steps > 50 && differ > 0, "{steps} steps, {differ} UAV-steps off the index ring");
 }
+
+/// Flies random actions from its own seed, whatever the fleet observes.
+struct Wander(rand_chacha::ChaCha8Rng);
+
+impl Policy for Wander {
+    fn act(&mut self, _env: &FireSwarmEnv, actions: &mut [[f64; 5]]) {
+        use rand::RngExt;
+        for a in actions {
+            *a = std::array::from_fn(|_| self.0.random_range(-1.0..=1.0));
+        }
+    }
+}
+
+/// `spacing_cv_around` measures the pairs beside each other around the fire whatever the
+/// rule: the same fleet (random actions do not read the rule) gives the same figure under
+/// both rules, it is the angular rule's own `spacing_cv`, and the index ring of a fleet that
+/// has passed itself measures something else.
+#[test]
+fn the_spacing_around_the_fire_is_the_same_under_either_neighbour_rule() {
+    use rand::SeedableRng;
+    let five = SMALL.replace("n_uavs = 3", "n_uavs = 5");
+    let play = |rule: &str| {
+        let toml = format!("{five}neighbours = \"{rule}\"\n");
+        let s = Scenario::from_toml(&toml, "five", "five", Path::new(".")).unwrap();
+        let fire = Arc::new(s.fire_history(&mut |_| {}));
+        let mut env = FireSwarmEnv::new(&s, fire);
+        let mut policy = Wander(rand_chacha::ChaCha8Rng::seed_from_u64(3));
+        play_episode(&mut env, &mut policy, 3, s.config.eval, 0, &mut |_| {}).unwrap()
+    };
+    let (index, angular) = (play("index"), play("angular"));
+    assert_eq!(index.spacing_cv_around, angular.spacing_cv_around);
+    assert_eq!(angular.spacing_cv, angular.spacing_cv_around);
+    assert!(index.spacing_cv_around > 0.0);
+    assert!(
+        (index.spacing_cv - index.spacing_cv_around).abs() > 0.01,
+        "index {} around {}",
+        index.spacing_cv,
+        index.spacing_cv_around
+    );
+}

@@ -18,12 +18,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         let p = &record.pooled;
         for f in &record.fires {
             println!(
-                "{:<16} tracking {:>6.1} m (geometric {:>5.1}), cv {:.3} ({:.3}), burned {:.3} ({:.3}), reward {:.0} ({:.0})",
+                "{:<16} tracking {:>6.1} m (geometric {:>5.1}), cv {:.3} ({:.3}), around the fire {:.3} ({:.3}), burned {:.3} ({:.3}), reward {:.0} ({:.0})",
                 f.name,
                 f.policy.tracking_error_m,
                 f.geometric.tracking_error_m,
                 f.policy.spacing_cv,
                 f.geometric.spacing_cv,
+                f.policy.spacing_cv_around,
+                f.geometric.spacing_cv_around,
                 f.policy.burned_fraction,
                 f.geometric.burned_fraction,
                 f.policy.avg_episode_reward,
@@ -31,7 +33,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             );
         }
         println!(
-            "{} v{}, {} fires: tracking {} m (geometric {}), cv {} ({}), burned {} ({}); reward >= geometric on {} of {}; near misses {}",
+            "{} v{}, {} fires: tracking {} m (geometric {}), cv {} ({}), around the fire {} ({}), burned {} ({}); reward >= geometric on {} of {}; near misses {}",
             record.suite,
             record.version,
             record.fires.len(),
@@ -39,6 +41,8 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             p.tracking_error_m[1].show(1),
             p.spacing_cv[0].show(3),
             p.spacing_cv[1].show(3),
+            p.spacing_cv_around[0].show(3),
+            p.spacing_cv_around[1].show(3),
             p.burned_fraction[0].show(3),
             p.burned_fraction[1].show(3),
             p.reward_at_least_geometric,

@@ -18,13 +18,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let outcome = experiment.run(&out, args.resume, args.scenario.quiet)?;
     let (s, e) = (&outcome.summary, &outcome.summary.eval);
     println!(
-        "{} / {} / seed {}: spacing {:.1} ± {:.1} m (cv {:.3}, d_des {:.1} m), tracking error {:.1} m, burned {:.3}, avg episode reward {:.1}",
+        "{} / {} / seed {}: spacing {:.1} ± {:.1} m (cv {:.3}, around the fire {:.3}, d_des {:.1} m), tracking error {:.1} m, burned {:.3}, avg episode reward {:.1}",
         s.scenario,
         s.method,
         s.seed,
         e.spacing_mean_m,
         e.spacing_std_m,
         e.spacing_cv,
+        e.spacing_cv_around,
         s.d_des_m,
         e.tracking_error_m,
         e.burned_fraction,
