@@ -7,9 +7,11 @@ use std::path::Path;
 
 use fireswarm_experiment::{
     config::FORMAT,
+    evaluation::EvalSummary,
     experiment::{reevaluate, EvalOptions},
     files, Experiment, Method, RunRequest, Summary,
 };
+use fireswarm_sim::EpisodeMetrics;
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/before-format-version");
 
@@ -24,6 +26,18 @@ fn copy_dir(from: &Path, to: &Path) {
             std::fs::copy(entry.path(), target).unwrap();
         }
     }
+}
+
+/// `eval` and `episodes` without the figures measured since the fixtures were written
+/// (`spacing_cv_around`, which reads as 0 from them), after checking that they were measured.
+fn as_of_the_fixtures(
+    mut eval: EvalSummary,
+    mut episodes: Vec<EpisodeMetrics>,
+) -> (EvalSummary, Vec<EpisodeMetrics>) {
+    assert!(eval.spacing_cv_around > 0.0, "measured today: {eval:?}");
+    eval.spacing_cv_around = 0.0;
+    episodes.iter_mut().for_each(|e| e.spacing_cv_around = 0.0);
+    (eval, episodes)
 }
 
 /// The request the fixtures were made with (`fireswarm run paper-3uav --method weighted
@@ -53,8 +67,7 @@ fn an_old_run_folder_re_evaluates_to_its_summary() {
     copy_dir(&Path::new(FIXTURES).join("run"), &run);
     let summary = Summary::read(&run).unwrap();
     let record = reevaluate(&run, &EvalOptions::default(), true).unwrap();
-    assert_eq!(record.eval, summary.eval);
-    assert_eq!(record.episodes, summary.episodes);
+    assert_eq!(as_of_the_fixtures(record.eval, record.episodes), (summary.eval, summary.episodes));
 }
 
 #[test]
@@ -65,8 +78,9 @@ fn an_old_interrupted_run_resumes_to_the_uninterrupted_result() {
     let outcome = Experiment::load(&request()).unwrap().run(&out, true, true).unwrap();
     let whole = Summary::read(&Path::new(FIXTURES).join("run")).unwrap();
     assert_eq!(whole.format, 0, "the fixture was written before the format was recorded");
+    let (eval, episodes) = as_of_the_fixtures(outcome.summary.eval, outcome.summary.episodes);
     assert_eq!(
-        outcome.summary,
+        Summary { eval, episodes, ..outcome.summary },
         Summary { format: FORMAT, ..whole },
         "resumed from episode 2 of 4, as the uninterrupted run"
     );
