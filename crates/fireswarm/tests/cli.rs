@@ -105,6 +105,7 @@ fn run_writes_a_complete_run_folder_and_is_reproducible() {
         "spacing_mean_m",
         "spacing_std_m",
         "spacing_cv",
+        "spacing_cv_around",
         "tracking_error_m",
         "burned_fraction",
         "avg_episode_reward",
