@@ -37,8 +37,18 @@ fn windowed(steps: &[Vec<f64>], d_des: f64) -> (f64, f64) {
 
 #[test]
 fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
+    closes_the_gap_after_a_departure("index");
+}
+
+/// The same under the angular neighbour rule: the ring of the four is re-linked by bearing.
+#[test]
+fn a_fleet_with_angular_neighbours_closes_the_gap_within_two_minutes() {
+    closes_the_gap_after_a_departure("angular");
+}
+
+fn closes_the_gap_after_a_departure(rule: &str) {
     let leave_s = 300.0;
-    let set = [format!("roster=[{{agent = 2, leave_s = {leave_s}}}]")];
+    let set = [format!("roster=[{{agent = 2, leave_s = {leave_s}}}]"), format!("env.neighbours=\"{rule}\"")];
     let scenario = Scenario::load("paper-5uav", &set).unwrap();
     let fire = Arc::new(scenario.fire_history(&mut |_| {}));
     let mut env = FireSwarmEnv::new(&scenario, fire);
@@ -58,8 +68,13 @@ fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
             assert_eq!(env.ring().count, 5);
             d_des_before = env.d_des_m();
         } else {
-            // The ring closes over the gap: 1 and 3 are neighbours, and 2 is nobody's.
-            assert_eq!((env.ring().count, env.ring().next[1], env.ring().prev[3]), (4, 3, 1));
+            // The ring closes over the gap: 2 is nobody's neighbour (and by index, 1 and 3 are
+            // each other's).
+            assert_eq!(env.ring().count, 4);
+            assert!((0..5).all(|i| env.neighbours(i).all(|j| j != 2)));
+            if rule == "index" {
+                assert_eq!((env.ring().next[1], env.ring().prev[3]), (3, 1));
+            }
             assert_eq!(env.output().rewards[2], 0.0, "a UAV not in flight earns nothing");
             if t == leave_s {
                 // d_des follows the fleet's size: the chord of four, not five (coverage).
@@ -84,7 +99,7 @@ fn a_fleet_that_loses_a_uav_mid_episode_closes_the_gap_within_two_minutes() {
         }
     }
     println!(
-        "after UAV 2 left at {leave_s} s: from 120 s on, worst spacing CV {worst_cv:.3}, mean spacing / d_des {:.3}-{:.3}; near misses {near_misses}",
+        "{rule} rule, after UAV 2 left at {leave_s} s: from 120 s on, worst spacing CV {worst_cv:.3}, mean spacing / d_des {:.3}-{:.3}; near misses {near_misses}",
         ratio.0, ratio.1
     );
     assert!(worst_cv <= 0.15, "CV {worst_cv:.3}");
