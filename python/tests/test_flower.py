@@ -22,7 +22,7 @@ SEED = 2
 N = 3
 # The SHA-256 of the Flower run's summary.json, pinned before the configuration refactoring
 # of the Rust crates (crates/fireswarm-experiment/tests/golden.rs pins the in-process runs'),
-# taken without its `format` line, the one field added since.
+# taken without its `format` and `spacing_cv_around` lines, the fields added since.
 SUMMARY_SHA256 = {
     "weighted": "fc7b5d5a3f7e418ddc408b52c2475b132279fd0f12071e54ddb2ef551ea983d4",
     "fedavg": "6aabefff4c86b001c6d9a8bafe3952709d24e7e788d7519842d007b59c288ce5",
@@ -56,7 +56,9 @@ def test_a_flower_run_equals_the_in_process_run(small, tmp_path, method):
     text = (out / "summary.json").read_text()
     assert '  "format": 1,\n' in text
     if method in SUMMARY_SHA256:
-        digest = hashlib.sha256(text.replace('  "format": 1,\n', "", 1).encode()).hexdigest()
+        pinned = text.replace('  "format": 1,\n', "", 1)
+        pinned = "".join(line for line in pinned.splitlines(keepends=True) if '"spacing_cv_around"' not in line)
+        digest = hashlib.sha256(pinned.encode()).hexdigest()
         assert digest == SUMMARY_SHA256[method]
     rounds, ref_rounds = lines(out / "federation.jsonl"), lines(ref.path / "federation.jsonl")
     assert [r["weights"] for r in rounds] == [r["weights"] for r in ref_rounds]
