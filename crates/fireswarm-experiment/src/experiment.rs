@@ -575,6 +575,13 @@ pub fn departures(scenario: &Scenario, learn: Option<&LearnConfig>) -> Vec<Strin
     if c.env.neighbours == NeighbourRule::Angular {
         out.push("neighbours by bearing around the fire's centroid (angular), not by index".into());
     }
+    if c.env.neighbours == NeighbourRule::Along {
+        out.push(
+            "neighbours beside each other along the front (along), not by index; the controller's speed \
+             rule and the spacing prior even their shares of the front"
+                .into(),
+        );
+    }
     if c.env.shield_m > 0.0 {
         let firm = if c.env.shield_rule == ShieldRule::Firm {
             " (firm: on the closest approach 4 s ahead, full inside half of it, gains at their maximum)"

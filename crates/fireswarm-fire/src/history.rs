@@ -5,7 +5,9 @@ use std::sync::OnceLock;
 
 use serde::Serialize;
 
-use crate::{config::FireModel, contour, distance::redistance, grid::Grid, levelset::LevelSet};
+use crate::{
+    config::FireModel, contour, distance::redistance, front_loop::FrontLoop, grid::Grid, levelset::LevelSet,
+};
 
 /// `Phi`, its gradient and the front tangent at one point and time (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +58,8 @@ pub struct FireHistory {
     reference: Option<Reference>,
     /// The burned area's centroid per snapshot, x and y, computed on first use.
     centroids_m: OnceLock<(Vec<f64>, Vec<f64>)>,
+    /// The front's longest loop per snapshot, computed on first use.
+    loops: OnceLock<Vec<Option<FrontLoop>>>,
 }
 
 impl FireHistory {
@@ -118,6 +122,7 @@ impl FireHistory {
             perimeter_m,
             reference,
             centroids_m: OnceLock::new(),
+            loops: OnceLock::new(),
         }
     }
 
@@ -189,6 +194,26 @@ impl FireHistory {
             self.burned_centroids().into_iter().map(|c| c.unwrap_or(middle)).unzip()
         });
         (self.interpolate(x, t_s), self.interpolate(y, t_s))
+    }
+
+    /// Where along the front the point nearest `(x, y)` lies at time `t`, as a share of the
+    /// front's length counter-clockwise from a point of its own, in `[0, 1)`: what the `along`
+    /// neighbour rule orders UAVs by and measures their gaps in. The front is the longest loop
+    /// of the snapshot nearest `t` (a share's origin moves between snapshots; differences of
+    /// shares at one time do not). `None` when that snapshot has no front.
+    pub fn front_share_at(&self, x_m: f64, y_m: f64, t_s: f64) -> Option<f64> {
+        let loops = self.loops.get_or_init(|| {
+            (0..self.times_s.len())
+                .map(|k| {
+                    let lines = self.front(k);
+                    let longest =
+                        lines.iter().max_by(|a, b| polyline_length(a).total_cmp(&polyline_length(b)))?;
+                    FrontLoop::new(longest)
+                })
+                .collect()
+        });
+        let (a, b, w) = self.bracket(t_s);
+        loops[if w < 0.5 { a } else { b }].as_ref().map(|l| l.fraction_at(x_m, y_m))
     }
 
     /// For every snapshot, the centroid of the burned area (the mean position of the nodes

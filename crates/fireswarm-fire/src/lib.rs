@@ -35,6 +35,7 @@ pub mod contour;
 pub mod distance;
 pub mod error;
 pub mod export;
+pub mod front_loop;
 pub mod geotiff;
 pub mod grid;
 pub mod history;

@@ -20,7 +20,7 @@
 
 use std::sync::Arc;
 
-use fireswarm_fire::{FireHistory, FireSample};
+use fireswarm_fire::{front_loop::share_between, FireHistory, FireSample};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -123,7 +123,7 @@ pub fn observation_dim(env: &EnvConfig, n: usize) -> usize {
             ObsFeature::Phi => 1,
             ObsFeature::Heading => 2,
             ObsFeature::Bearings => 2 * k,
-            ObsFeature::Gaps | ObsFeature::ScaledGaps => 2,
+            ObsFeature::Gaps | ObsFeature::ScaledGaps | ObsFeature::ArcGaps => 2,
             ObsFeature::FrontHeading => 2,
             ObsFeature::Spacing => 1,
         })
@@ -156,6 +156,7 @@ pub fn observation_bounds(env: &EnvConfig, uavs: &[UavConfig], n: usize) -> Vec<
             ObsFeature::Heading | ObsFeature::FrontHeading => b.extend([unit, unit]),
             ObsFeature::Bearings => b.extend(std::iter::repeat_n(unit, 2 * k)),
             ObsFeature::Gaps | ObsFeature::ScaledGaps => b.extend([free, free]),
+            ObsFeature::ArcGaps => b.extend([(0.0, f32::INFINITY); 2]),
             ObsFeature::Spacing => b.push((0.0, f32::INFINITY)),
         }
     }
@@ -218,7 +219,14 @@ pub fn tracking_pull(sample: &FireSample, scale_m: f64) -> (f64, f64) {
 /// when it is too close behind one or too far ahead of the other, so that `-gain` times it
 /// is a speed command that evens the spacing. The controller's speed rule, and the spacing
 /// prior (`env.spacing_prior`).
+///
+/// Under `env.neighbours = "along"` it is `N (behind - ahead) / 2`, the shares of the front
+/// behind and ahead of `i` times the UAVs in flight: the gradient of the same error in shares
+/// of the front, so that a UAV at the head of a bunch sees the rest of the front ahead of it.
 pub fn spacing_push(env: &FireSwarmEnv, i: usize) -> f64 {
+    if let Some((behind, ahead)) = env.front_gaps(i).filter(|_| env.env.neighbours == NeighbourRule::Along) {
+        return env.ring.count as f64 * (behind - ahead) / 2.0;
+    }
     let (uavs, d_des) = (env.view_uavs(), env.d_des_m());
     let (tx, ty) = env.view_samples()[i].tangent;
     env.neighbours(i)
@@ -228,6 +236,14 @@ pub fn spacing_push(env: &FireSwarmEnv, i: usize) -> f64 {
             (d / d_des - 1.0) * (ux * tx + uy * ty)
         })
         .sum()
+}
+
+/// See [`FireSwarmEnv::front_gaps`].
+fn front_gaps(ring: &Ring, shares: &[f64], i: usize) -> Option<(f64, f64)> {
+    let (p, q) = (ring.prev[i], ring.next[i]);
+    let (u, up, uq) = (shares[i], shares[p], shares[q]);
+    (p != i && u.is_finite() && up.is_finite() && uq.is_finite())
+        .then(|| (share_between(up, u), share_between(u, uq)))
 }
 
 /// Why an episode was terminated.
@@ -395,6 +411,9 @@ pub struct FireSwarmEnv {
     flying: Option<usize>,
     active: Vec<bool>,
     ring: Ring,
+    /// Where each UAV's nearest point of the front lies along it, a share in `[0, 1)`, under
+    /// the `along` rule or with `arc_gaps` observed (NaN otherwise, or without a front).
+    front_shares: Vec<f64>,
     done: bool,
     /// Whether the priors (`env.track_prior_m`, `env.spacing_prior`) are added to the
     /// actions: off while the geometric controller flies ([`Self::set_priors`]).
@@ -466,6 +485,7 @@ impl FireSwarmEnv {
             flying: None,
             active: vec![true; n],
             ring: Ring::of(&vec![true; n]),
+            front_shares: vec![f64::NAN; n],
             done: true,
             priors: true,
         }
@@ -644,6 +664,20 @@ impl FireSwarmEnv {
     /// The ring of the UAVs in flight.
     pub fn ring(&self) -> &Ring {
         &self.ring
+    }
+
+    /// The shares of the front between UAV `i` and its ring neighbours behind and ahead
+    /// (counter-clockwise along the front's longest loop, each in `[0, 1)`), under the `along`
+    /// rule or with `arc_gaps` observed; `None` otherwise, alone, or without a front. Under
+    /// `along` the shares of the ring sum to 1; under the other rules a pair out of order
+    /// along the front reads nearly all of it.
+    pub fn front_gaps(&self, i: usize) -> Option<(f64, f64)> {
+        front_gaps(&self.ring, &self.front_shares, i)
+    }
+
+    /// Whether the front shares are measured: the `along` rule, or `arc_gaps` observed.
+    fn measures_front_shares(&self) -> bool {
+        self.env.neighbours == NeighbourRule::Along || self.env.extra_obs.contains(&ObsFeature::ArcGaps)
     }
 
     /// Who flies at the current step, from the roster; on a change, the ring re-links and the
@@ -1003,7 +1037,23 @@ impl FireSwarmEnv {
                 self.distances[j * n + i] = d;
             }
         }
-        if self.env.neighbours == NeighbourRule::Angular {
+        if self.measures_front_shares() {
+            for (i, share) in self.front_shares.iter_mut().enumerate() {
+                let u = self.uavs[i];
+                *share = if self.active[i] {
+                    self.fire.front_share_at(u.x_m, u.y_m, t).unwrap_or(f64::NAN)
+                } else {
+                    f64::NAN
+                };
+            }
+        }
+        let along = self.env.neighbours == NeighbourRule::Along
+            && (0..n).all(|i| !self.active[i] || self.front_shares[i].is_finite());
+        if along {
+            let shares = &self.front_shares;
+            self.ring = Ring::ordered(&self.active, |i| shares[i]);
+        } else if self.env.neighbours != NeighbourRule::Index {
+            // `angular`, and `along` at a time without a front.
             let centre = self.fire.centroid_at(t);
             let uavs = &self.uavs;
             self.ring = Ring::around(&self.active, |i| (uavs[i].x_m, uavs[i].y_m), centre);
@@ -1116,6 +1166,14 @@ impl FireSwarmEnv {
                     ObsFeature::Spacing => {
                         o[k] = (self.d_des_m / SPACING_OBS_SCALE_M) as f32;
                         k += 1;
+                    }
+                    ObsFeature::ArcGaps => {
+                        let count = self.ring.count as f64;
+                        let (behind, ahead) = front_gaps(&self.ring, &self.front_shares, i)
+                            .unwrap_or((1.0 / count, 1.0 / count));
+                        o[k] = (1.0 + count * behind).log2() as f32;
+                        o[k + 1] = (1.0 + count * ahead).log2() as f32;
+                        k += 2;
                     }
                     ObsFeature::Bearings => {
                         for j in observed(rule, &self.ring, i) {

@@ -100,12 +100,18 @@ impl Ring {
     /// `angular` rule, under which a UAV's neighbours are the two beside it around the fire
     /// whatever their indices. `position(i)` is UAV `i`'s `(x, y)`.
     pub fn around(active: &[bool], position: impl Fn(usize) -> (f64, f64), centre: (f64, f64)) -> Self {
-        let bearing = |i: usize| {
+        Self::ordered(active, |i| {
             let (x, y) = position(i);
             (y - centre.1).atan2(x - centre.0)
-        };
+        })
+    }
+
+    /// The ring of the UAVs `active` marks in ascending order of `key(i)` (ties by index),
+    /// closed: by bearing around the fire ([`Ring::around`]) or by share along the front
+    /// (the `along` rule).
+    pub fn ordered(active: &[bool], key: impl Fn(usize) -> f64) -> Self {
         let mut flying: Vec<(f64, usize)> =
-            (0..active.len()).filter(|&i| active[i]).map(|i| (bearing(i), i)).collect();
+            (0..active.len()).filter(|&i| active[i]).map(|i| (key(i), i)).collect();
         flying.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let order: Vec<usize> = flying.into_iter().map(|(_, i)| i).collect();
         Self::linking(active.len(), &order)

@@ -118,6 +118,13 @@ pub enum ObsFeature {
     /// 1 at every N, for a policy that flies another fleet size than it trained with.
     #[serde(rename = "scaled_gaps")]
     ScaledGaps,
+    /// The shares of the front between the UAV and its ring neighbours behind and ahead
+    /// (along the front's longest loop, counter-clockwise), as `log2(1 + N share)` with N the
+    /// UAVs in flight: 1 each when the fleet is evenly spread, at any N; 0 beside a UAV at the
+    /// same place; `log2(1 + N)` across the rest of the front from the end of a bunch. A gap's
+    /// length in the plane is blind to that: across an elongated fire it is short.
+    #[serde(rename = "arc_gaps")]
+    ArcGaps,
     /// `d_des / 500 m` (see `env::SPACING_OBS_SCALE_M`): the formation's scale, which every
     /// other distance is divided by, for a policy that flies fleets of many sizes (closing a
     /// tenth of a 140 m gap asks less of the speed than a tenth of a 500 m one).
@@ -148,6 +155,12 @@ pub enum NeighbourRule {
     /// The two UAVs beside `i` in the order of bearing from the burned area's centroid,
     /// re-linked every step (SPEC §4, opt-in).
     Angular,
+    /// The two UAVs beside `i` along the front: ordered by where each one's nearest point of
+    /// the front lies along it (its longest loop, counter-clockwise), re-linked every step;
+    /// the geometric controller's speed rule and the spacing prior then even the shares of
+    /// the front between neighbours instead of their distances in the plane (opt-in). On an
+    /// elongated fire, UAVs on opposite flanks are near in the plane and far along the front.
+    Along,
 }
 
 /// The frame of the heading correction `(a0, a1)` of the action.
@@ -250,7 +263,8 @@ pub struct EnvConfig {
     /// (default, the paper's) or `"ring"` (the two ring neighbours: a size independent of N).
     pub neighbour_obs: NeighbourObs,
     /// How the neighbours `N_i` are chosen: `"index"` (default, the paper's `i-1, i+1`) or
-    /// `"angular"` (the two beside `i` around the fire's centroid, every step).
+    /// `"angular"` (the two beside `i` around the fire's centroid, every step) or `"along"`
+    /// (the two beside `i` along the front, every step, spaced by their shares of it).
     pub neighbours: NeighbourRule,
 }
 

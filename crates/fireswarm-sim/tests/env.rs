@@ -555,3 +555,84 @@ fn the_spacing_around_the_fire_is_the_same_under_either_neighbour_rule() {
         index.spacing_cv_around
     );
 }
+
+/// The `along` rule: every step, each UAV's neighbours are the two beside it in the order of
+/// its nearest point along the front (recomputed here from the fire's own front), the shares
+/// of the front between neighbours go once round it, and `arc_gaps` reads them.
+#[test]
+fn the_along_rule_takes_the_neighbours_beside_each_uav_along_the_front() {
+    use rand::{RngExt, SeedableRng};
+    let five = SMALL.replace("n_uavs = 3", "n_uavs = 5");
+    let toml = format!("{five}neighbours = \"along\"\nextra_obs = [\"arc_gaps\"]\n");
+    let s = Scenario::from_toml(&toml, "five", "five", Path::new(".")).unwrap();
+    let fire = Arc::new(s.fire_history(&mut |_| {}));
+    let mut env = FireSwarmEnv::new(&s, fire.clone());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    env.reset(3);
+    let dim = env.obs_dim();
+    let mut steps = 0;
+    while steps < 300 {
+        let actions: Vec<[f64; 5]> =
+            (0..5).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..=1.0))).collect();
+        let out = env.step(&actions).unwrap();
+        let done = out.terminated[0] || out.truncated[0];
+        steps += 1;
+        let t = env.time_s();
+        let share = |i: usize| fire.front_share_at(env.uavs()[i].x_m, env.uavs()[i].y_m, t).unwrap();
+        let mut order: Vec<usize> = (0..5).collect();
+        order.sort_by(|&a, &b| share(a).total_cmp(&share(b)));
+        let mut once_round = 0.0;
+        for (k, &i) in order.iter().enumerate() {
+            let (prev, next) = (order[(k + 4) % 5], order[(k + 1) % 5]);
+            assert_eq!((env.ring().prev[i], env.ring().next[i]), (prev, next), "step {steps}, UAV {i}");
+            let (behind, ahead) = env.front_gaps(i).unwrap();
+            once_round += ahead;
+            // The observation's last two values: log2(1 + N share), behind then ahead.
+            let o = &env.observations()[i * dim + dim - 2..(i + 1) * dim];
+            assert!((o[0] as f64 - (1.0 + 5.0 * behind).log2()).abs() < 1e-5, "step {steps}, UAV {i}");
+            assert!((o[1] as f64 - (1.0 + 5.0 * ahead).log2()).abs() < 1e-5, "step {steps}, UAV {i}");
+        }
+        assert!((once_round - 1.0).abs() < 1e-9, "step {steps}: the shares sum to {once_round}");
+        if done {
+            break;
+        }
+    }
+    assert!(steps > 50, "{steps} steps");
+}
+
+/// Twelve UAVs on a wind-driven fire about four times as long as it is wide: the controller
+/// spacing by distance in the plane bunches (a UAV at the head of a bunch sees its neighbour
+/// across the fire, near in the plane), and spacing by shares of the front spreads the fleet
+/// round it.
+#[test]
+fn spacing_by_shares_of_the_front_spreads_a_fleet_round_an_elongated_fire() {
+    const LONG: &str = r#"
+[fire]
+nx = 201
+ny = 201
+cell_m = 20.0
+ignition = { x_m = 2000.0, y_m = 2000.0, radius_m = 50.0 }
+spread = { model = "elliptical", head_mps = 1.33, midflame_wind_mps = 7.0, wind_deg = 45.0 }
+[fleet]
+n_uavs = 12
+start_x_m = 1400.0
+start_y_m = 2000.0
+[env]
+start_s = 300.0
+duration_s = 600.0
+d_des = "coverage"
+"#;
+    let play = |rule: &str| {
+        let toml = format!("{LONG}neighbours = \"{rule}\"\n");
+        let s = Scenario::from_toml(&toml, "long", "long", Path::new(".")).unwrap();
+        let fire = Arc::new(s.fire_history(&mut |_| {}));
+        let mut env = FireSwarmEnv::new(&s, fire);
+        let mut policy = Geometric::new(s.config.geometric);
+        play_episode(&mut env, &mut policy, 1, s.config.eval, 0, &mut |_| {}).unwrap()
+    };
+    let (angular, along) = (play("angular"), play("along"));
+    assert_eq!(along.near_misses, 0);
+    assert!(along.tracking_error_m < 15.0, "tracking {} m", along.tracking_error_m);
+    assert!(along.spacing_cv_around < 0.2, "along: CV around the fire {}", along.spacing_cv_around);
+    assert!(angular.spacing_cv_around > 0.5, "angular: CV around the fire {}", angular.spacing_cv_around);
+}

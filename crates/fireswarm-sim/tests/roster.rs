@@ -46,6 +46,13 @@ fn a_fleet_with_angular_neighbours_closes_the_gap_within_two_minutes() {
     closes_the_gap_after_a_departure("angular");
 }
 
+/// The same under the `along` rule: the four re-linked along the front and spaced by their
+/// shares of it.
+#[test]
+fn a_fleet_spaced_along_the_front_closes_the_gap_within_two_minutes() {
+    closes_the_gap_after_a_departure("along");
+}
+
 fn closes_the_gap_after_a_departure(rule: &str) {
     let leave_s = 300.0;
     let set = [format!("roster=[{{agent = 2, leave_s = {leave_s}}}]"), format!("env.neighbours=\"{rule}\"")];
