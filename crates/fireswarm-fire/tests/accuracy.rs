@@ -12,15 +12,26 @@ const T_END: f64 = 900.0;
 const R0: f64 = 50.0;
 
 fn run(cfg_toml: &str) -> FireStats {
+    history(cfg_toml, &[T_END]).stats(0)
+}
+
+fn history(cfg_toml: &str, times_s: &[f64]) -> FireHistory {
     let cfg: FireConfig = toml::from_str(cfg_toml).unwrap();
     let model = cfg.validate(std::path::Path::new(".")).unwrap();
-    let history = FireHistory::compute(&model, &[T_END], &mut |_| {});
-    history.stats(0)
+    FireHistory::compute(&model, times_s, &mut |_| {})
 }
 
 fn grid_toml(n: usize, cell: f64) -> String {
     let c = (n - 1) as f64 * cell / 2.0;
     format!("nx = {n}\nny = {n}\ncell_m = {cell}\nignition = {{ x_m = {c}, y_m = {c}, radius_m = {R0} }}\n")
+}
+
+/// The 400 × 400, 10 m grid's elliptical fire toward `wind_deg`.
+fn elliptical_toml(wind_deg: f64) -> String {
+    format!(
+        "{}spread = {{ model = \"elliptical\", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = {wind_deg} }}",
+        grid_toml(400, 10.0)
+    )
 }
 
 fn elliptical(n: usize, cell: f64, wind_deg: f64) -> FireStats {
@@ -170,13 +181,7 @@ fn phi_is_a_signed_distance_inside_the_burned_area_too() {
 /// ignition moved downwind by `t (head - back) / 2` (the `angular` neighbour rule's centre).
 #[test]
 fn the_burned_centroid_moves_downwind_by_half_the_head_back_difference() {
-    let cfg: FireConfig = toml::from_str(&format!(
-        "{}spread = {{ model = \"elliptical\", head_mps = 1.33, midflame_wind_mps = 6.0, wind_deg = 30.0 }}",
-        grid_toml(400, 10.0)
-    ))
-    .unwrap();
-    let model = cfg.validate(std::path::Path::new(".")).unwrap();
-    let history = FireHistory::compute(&model, &[0.0, 600.0], &mut |_| {});
+    let history = history(&elliptical_toml(30.0), &[0.0, 600.0]);
     let shape = SpreadShape::elliptical(1.33, 6.0, 30.0);
     let c = 399.0 * 10.0 / 2.0;
     let shift = 0.5 * (shape.head_mps - shape.back_mps) * 600.0;
@@ -184,5 +189,26 @@ fn the_burned_centroid_moves_downwind_by_half_the_head_back_difference() {
     for (got, want) in history.burned_centroids().into_iter().zip(expect) {
         let (x, y) = got.unwrap();
         assert!((x - want.0).hypot(y - want.1) < 5.0, "centroid ({x}, {y}) vs {want:?}");
+    }
+}
+
+/// The front of a disk grown by an ellipse is symmetric through its centre: two points
+/// opposite each other through it, at the head and the back or on either flank, are half the
+/// front apart along it (the `along` neighbour rule's measure), however near in the plane.
+#[test]
+fn points_opposite_through_the_centre_are_half_the_front_apart_along_it() {
+    let history = history(&elliptical_toml(30.0), &[600.0]);
+    let shape = SpreadShape::elliptical(1.33, 6.0, 30.0);
+    let c = 399.0 * 10.0 / 2.0;
+    let shift = 0.5 * (shape.head_mps - shape.back_mps) * 600.0;
+    let centre = (c + shift * shape.wind_dir.0, c + shift * shape.wind_dir.1);
+    let (along, across) = (shape.wind_dir, (-shape.wind_dir.1, shape.wind_dir.0));
+    for (axis, reach_m) in [(along, 1500.0), (across, 600.0)] {
+        let at = |sign: f64| {
+            let (x, y) = (centre.0 + sign * reach_m * axis.0, centre.1 + sign * reach_m * axis.1);
+            history.front_share_at(x, y, 600.0).unwrap()
+        };
+        let share = fireswarm_fire::front_loop::share_between(at(1.0), at(-1.0));
+        assert!((share - 0.5).abs() < 0.01, "axis {axis:?}: {share}");
     }
 }

@@ -666,6 +666,11 @@ impl FireSwarmEnv {
         &self.ring
     }
 
+    /// How the neighbours are chosen (`env.neighbours`).
+    pub fn neighbour_rule(&self) -> NeighbourRule {
+        self.env.neighbours
+    }
+
     /// The shares of the front between UAV `i` and its ring neighbours behind and ahead
     /// (counter-clockwise along the front's longest loop, each in `[0, 1)`), under the `along`
     /// rule or with `arc_gaps` observed; `None` otherwise, alone, or without a front. Under

@@ -6,7 +6,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use crate::{
     env::{FireSwarmEnv, StepOutput},
     roster::Ring,
-    scenario::EvalConfig,
+    scenario::{EvalConfig, NeighbourRule},
 };
 
 /// Metrics of one evaluation episode.
@@ -137,9 +137,19 @@ impl EpisodeRecorder {
                 self.pair_sum[i] += env.distance(i, ring.next[i]);
                 self.pair_steps[i] += 1;
             }
-            let uavs = env.uavs();
-            let around =
-                Ring::around(active, |i| (uavs[i].x_m, uavs[i].y_m), env.fire().centroid_at(env.time_s()));
+            // The angular rule's own ring is the one around the fire.
+            let built;
+            let around = if env.neighbour_rule() == NeighbourRule::Angular {
+                ring
+            } else {
+                let uavs = env.uavs();
+                built = Ring::around(
+                    active,
+                    |i| (uavs[i].x_m, uavs[i].y_m),
+                    env.fire().centroid_at(env.time_s()),
+                );
+                &built
+            };
             for i in (0..active.len()).filter(|&i| active[i] && around.counts_pair(i)) {
                 self.around_sum[i] += env.distance(i, around.next[i]);
                 self.around_steps[i] += 1;
