@@ -73,7 +73,8 @@ pub struct Timing {
     /// whose cost is `fire_history_s`).
     #[serde(default)]
     pub training_fires: usize,
-    /// Seconds spent computing them, inside `training_s`.
+    /// Seconds spent computing them, inside `training_s`: their solves, and the distances
+    /// their snapshots computed when first read.
     #[serde(default)]
     pub training_fires_s: f64,
 }

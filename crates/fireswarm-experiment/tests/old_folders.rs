@@ -2,6 +2,12 @@
 //! (committed fixtures, made by the binary of that time: a finished weighted run, and the same
 //! run's staging folder as a kill after its second of four episodes would leave it) still
 //! re-evaluate and resume.
+//!
+//! The fixtures' figures were computed on the fire of their time. Since the fire's snapshots are
+//! re-distanced on demand (exact nearest-segment distances where the fleet reads them, issue 41)
+//! Φ moved by up to 0.14 m where UAVs fly, so today's figures match theirs to a relative 1e-3
+//! (the largest gap: 1.9e-4, a spacing CV), not to the bit; every count, flag and string still
+//! matches exactly. The bits of today's runs are pinned by `golden.rs`.
 
 use std::path::Path;
 
@@ -12,6 +18,8 @@ use fireswarm_experiment::{
     files, Experiment, Method, RunRequest, Summary,
 };
 use fireswarm_sim::EpisodeMetrics;
+use serde::Serialize;
+use serde_json::Value;
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/before-format-version");
 
@@ -38,6 +46,66 @@ fn as_of_the_fixtures(
     eval.spacing_cv_around = 0.0;
     episodes.iter_mut().for_each(|e| e.spacing_cv_around = 0.0);
     (eval, episodes)
+}
+
+/// Relative agreement of a figure computed today with the fixture's (see the module doc).
+const FIXTURE_FIGURES_TOLERANCE: f64 = 1e-3;
+
+/// Whether `today` matches `fixture`: the same shape and every string, flag and integer
+/// equal; floating-point figures within [`FIXTURE_FIGURES_TOLERANCE`]. The first difference, by
+/// its path, when not.
+fn differs(today: &Value, fixture: &Value, path: &str) -> Option<String> {
+    match (today, fixture) {
+        (Value::Number(a), Value::Number(b)) if a.is_f64() || b.is_f64() => {
+            let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+            let scale = a.abs().max(b.abs()).max(1e-9);
+            ((a - b).abs() > FIXTURE_FIGURES_TOLERANCE * scale).then(|| format!("{path}: {a} against {b}"))
+        }
+        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => {
+            a.iter().zip(b).enumerate().find_map(|(i, (a, b))| differs(a, b, &format!("{path}[{i}]")))
+        }
+        (Value::Object(a), Value::Object(b)) if a.len() == b.len() => {
+            a.iter().find_map(|(k, v)| match b.get(k) {
+                Some(w) => differs(v, w, &format!("{path}.{k}")),
+                None => Some(format!("{path}.{k}: absent from the fixture")),
+            })
+        }
+        _ => (today != fixture).then(|| format!("{path}: {today} against {fixture}")),
+    }
+}
+
+fn assert_matches_fixture(today: &impl Serialize, fixture: &impl Serialize, what: &str) {
+    let (today, fixture) = (serde_json::to_value(today).unwrap(), serde_json::to_value(fixture).unwrap());
+    if let Some(difference) = differs(&today, &fixture, "") {
+        panic!("{what}: {difference}");
+    }
+}
+
+#[test]
+fn the_fixture_comparison_sees_a_figure_move_and_a_count_change() {
+    let figures = serde_json::json!({"reward": -512818.1, "near_misses": 0, "event": null});
+    assert_eq!(
+        differs(&figures, &serde_json::json!({"reward": -512819.3, "near_misses": 0, "event": null}), ""),
+        None
+    );
+    assert!(differs(
+        &figures,
+        &serde_json::json!({"reward": -513818.1, "near_misses": 0, "event": null}),
+        ""
+    )
+    .is_some());
+    assert!(differs(
+        &figures,
+        &serde_json::json!({"reward": -512818.1, "near_misses": 1, "event": null}),
+        ""
+    )
+    .is_some());
+    assert!(differs(
+        &figures,
+        &serde_json::json!({"reward": -512818.1, "near_misses": 0, "event": "left"}),
+        ""
+    )
+    .is_some());
 }
 
 /// The request the fixtures were made with (`fireswarm run paper-3uav --method weighted
@@ -67,7 +135,11 @@ fn an_old_run_folder_re_evaluates_to_its_summary() {
     copy_dir(&Path::new(FIXTURES).join("run"), &run);
     let summary = Summary::read(&run).unwrap();
     let record = reevaluate(&run, &EvalOptions::default(), true).unwrap();
-    assert_eq!(as_of_the_fixtures(record.eval, record.episodes), (summary.eval, summary.episodes));
+    assert_matches_fixture(
+        &as_of_the_fixtures(record.eval, record.episodes),
+        &(summary.eval, summary.episodes),
+        "re-evaluated",
+    );
 }
 
 #[test]
@@ -79,10 +151,10 @@ fn an_old_interrupted_run_resumes_to_the_uninterrupted_result() {
     let whole = Summary::read(&Path::new(FIXTURES).join("run")).unwrap();
     assert_eq!(whole.format, 0, "the fixture was written before the format was recorded");
     let (eval, episodes) = as_of_the_fixtures(outcome.summary.eval, outcome.summary.episodes);
-    assert_eq!(
-        Summary { eval, episodes, ..outcome.summary },
-        Summary { format: FORMAT, ..whole },
-        "resumed from episode 2 of 4, as the uninterrupted run"
+    assert_matches_fixture(
+        &Summary { eval, episodes, ..outcome.summary },
+        &Summary { format: FORMAT, ..whole },
+        "resumed from episode 2 of 4, as the uninterrupted run",
     );
     assert!(!root.path().join(".cut.partial-1").exists());
     let config = std::fs::read_to_string(out.join(files::CONFIG)).unwrap();

@@ -15,7 +15,7 @@ use crate::{
 };
 
 #[inline]
-fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
+pub(crate) fn point_segment_distance_sq(px: f64, py: f64, s: &contour::Segment) -> f64 {
     let (dx, dy) = (s[2] - s[0], s[3] - s[1]);
     let len_sq = dx * dx + dy * dy;
     let t = if len_sq > 0.0 { (((px - s[0]) * dx + (py - s[1]) * dy) / len_sq).clamp(0.0, 1.0) } else { 0.0 };

@@ -6,8 +6,17 @@ use std::sync::OnceLock;
 use serde::Serialize;
 
 use crate::{
-    config::FireModel, contour, distance::redistance, front_loop::FrontLoop, grid::Grid, levelset::LevelSet,
+    config::FireModel,
+    contour,
+    front_loop::FrontLoop,
+    grid::Grid,
+    levelset::LevelSet,
+    snapshot::{put_u64, FillClock, Reader, Redistancing, Snapshot},
 };
+
+/// The first bytes of [`FireHistory::to_bytes`]: its format's name and version (the version
+/// moves with the layout).
+const STORED_MAGIC: &[u8; 8] = b"FSFIRE01";
 
 /// `Phi`, its gradient and the front tangent at one point and time (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,7 +62,11 @@ pub struct FireStats {
 pub struct FireHistory {
     grid: Grid,
     times_s: Vec<f64>,
-    snapshots: Vec<Vec<f32>>,
+    snapshots: Vec<Snapshot>,
+    /// What a node beyond the grid's reach of the front holds: `±` more than any distance on it.
+    far_m: f64,
+    /// What computing the snapshots' distances on demand has cost so far.
+    fill_clock: FillClock,
     perimeter_m: Vec<f64>,
     reference: Option<Reference>,
     /// The burned area's centroid per snapshot, x and y, computed on first use.
@@ -66,15 +79,28 @@ impl FireHistory {
     /// Builds the history of `model` at `times_s` (ascending, >= 0). `progress` is told the
     /// fraction done after each snapshot.
     pub fn compute(model: &FireModel, times_s: &[f64], progress: &mut dyn FnMut(f64)) -> Self {
+        Self::compute_with(model, times_s, progress, Redistancing::OnDemand)
+    }
+
+    /// [`Self::compute`] with the snapshots' distances computed as `how` says: on demand (what
+    /// `compute` does) or over the whole grid at store time (the reference).
+    pub fn compute_with(
+        model: &FireModel,
+        times_s: &[f64],
+        progress: &mut dyn FnMut(f64),
+        how: Redistancing,
+    ) -> Self {
         assert!(!times_s.is_empty(), "a history needs at least one time");
         assert!(times_s.windows(2).all(|w| w[0] < w[1]), "times must ascend");
         let grid = *model.grid();
         let mut snapshots = Vec::with_capacity(times_s.len());
         let mut perimeter_m = Vec::with_capacity(times_s.len());
         let t_end = *times_s.last().unwrap();
-        let store = |phi: &[f64], snapshots: &mut Vec<Vec<f32>>, perimeter: &mut Vec<f64>| {
-            perimeter.push(contour::contour_length(&grid, phi));
-            snapshots.push(phi.iter().map(|&v| v as f32).collect());
+        let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
+        let mut store = |phi: &[f64], keep_m: f64| {
+            let (snapshot, perimeter) = Snapshot::store(&grid, phi, keep_m, far, how);
+            snapshots.push(snapshot);
+            perimeter_m.push(perimeter);
         };
         let reference = match model {
             FireModel::Simulated { grid, shape, shifts, fuel, ignitions, numerics } => {
@@ -83,33 +109,27 @@ impl FireHistory {
                 if let Some(fuel) = fuel {
                     ls = ls.with_rate_field(fuel.field(grid).into());
                 }
-                let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
-                let mut phi = Vec::new();
                 for &t in times_s {
                     ls.advance_to(t);
                     ls.reinitialise();
                     // The solver's values inside the burned area are not a distance: for a
                     // spreading front the viscosity solution keeps the ignition's depth
                     // (Phi(x, t) = min over the reachable ball of Phi_0), a plateau at about
-                    // -radius_m, and the band keeps it. The stored snapshot gets the exact
+                    // -radius_m, and the band keeps it. The stored snapshot gives the exact
                     // distance everywhere but within two cells of the front, where the solver's
-                    // values (and so the front itself) are kept; the solver's state is untouched.
-                    phi.clear();
-                    phi.extend_from_slice(ls.phi());
-                    redistance(grid, &mut phi, far, 2.0 * grid.cell_m);
-                    store(&phi, &mut snapshots, &mut perimeter_m);
+                    // values (and so the front itself) are kept (`snapshot.rs`); the solver's
+                    // state is untouched.
+                    store(ls.phi(), 2.0 * grid.cell_m);
                     progress(t / t_end.max(1e-9));
                 }
                 Some(Reference { centre: (ignitions[0].x_m, ignitions[0].y_m), wind_dir: shape.wind_dir })
             }
-            FireModel::Arrival { grid, arrival_s, .. } => {
-                let far = grid.width_m().hypot(grid.height_m()) + grid.cell_m;
+            FireModel::Arrival { arrival_s, .. } => {
                 for &t in times_s {
                     // Finite stand-in for "never": far in the future, so crossings hug burned nodes.
-                    let mut phi: Vec<f64> =
+                    let phi: Vec<f64> =
                         arrival_s.iter().map(|&a| if a.is_finite() { a - t } else { t_end + 1e7 }).collect();
-                    redistance(grid, &mut phi, far, 0.0);
-                    store(&phi, &mut snapshots, &mut perimeter_m);
+                    store(&phi, 0.0);
                     progress(t / t_end.max(1e-9));
                 }
                 None
@@ -119,11 +139,92 @@ impl FireHistory {
             grid,
             times_s: times_s.to_vec(),
             snapshots,
+            far_m: far,
+            fill_clock: FillClock::default(),
             perimeter_m,
             reference,
             centroids_m: OnceLock::new(),
             loops: OnceLock::new(),
         }
+    }
+
+    /// The history in a compact binary form, for a cache on disk: the front, the signs and
+    /// the values fixed when each snapshot was stored (a few MB for a drawn fire; the
+    /// distances computed on demand are not kept). [`Self::from_bytes`] gives back a history
+    /// that answers every question to the bit.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        out.extend_from_slice(STORED_MAGIC);
+        let g = self.grid;
+        put_u64(&mut out, g.nx as u64);
+        put_u64(&mut out, g.ny as u64);
+        for v in [g.cell_m, g.x0_m, g.y0_m, self.far_m] {
+            put_u64(&mut out, v.to_bits());
+        }
+        put_u64(&mut out, self.times_s.len() as u64);
+        for (&t, &p) in self.times_s.iter().zip(&self.perimeter_m) {
+            put_u64(&mut out, t.to_bits());
+            put_u64(&mut out, p.to_bits());
+        }
+        match self.reference {
+            None => put_u64(&mut out, 0),
+            Some(r) => {
+                put_u64(&mut out, 1);
+                for v in [r.centre.0, r.centre.1, r.wind_dir.0, r.wind_dir.1] {
+                    put_u64(&mut out, v.to_bits());
+                }
+            }
+        }
+        self.snapshots.iter().for_each(|s| s.write(&mut out));
+        out
+    }
+
+    /// A history written by [`Self::to_bytes`]; `None` if the bytes are not one (truncated,
+    /// another format, values that make no sense).
+    pub fn from_bytes(bytes: &[u8]) -> Option<Self> {
+        let mut r = Reader(bytes);
+        if r.take(STORED_MAGIC.len())? != STORED_MAGIC {
+            return None;
+        }
+        let (nx, ny) = (usize::try_from(r.u64()?).ok()?, usize::try_from(r.u64()?).ok()?);
+        let (cell_m, x0_m, y0_m, far_m) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+        let sane = (crate::grid::MIN_NODES..=crate::grid::MAX_NODES).contains(&nx)
+            && (crate::grid::MIN_NODES..=crate::grid::MAX_NODES).contains(&ny)
+            && [cell_m, x0_m, y0_m, far_m].iter().all(|v| v.is_finite())
+            && cell_m > 0.0;
+        if !sane {
+            return None;
+        }
+        let grid = Grid { nx, ny, cell_m, x0_m, y0_m };
+        let n = r.len(16)?;
+        let (mut times_s, mut perimeter_m) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for _ in 0..n {
+            times_s.push(r.f64()?);
+            perimeter_m.push(r.f64()?);
+        }
+        if n == 0 || !times_s.windows(2).all(|w| w[0] < w[1]) || !perimeter_m.iter().all(|p| p.is_finite()) {
+            return None;
+        }
+        let reference = match r.u64()? {
+            0 => None,
+            1 => Some(Reference { centre: (r.f64()?, r.f64()?), wind_dir: (r.f64()?, r.f64()?) }),
+            _ => return None,
+        };
+        let snapshots = (0..n).map(|_| Snapshot::read(&mut r, &grid, far_m)).collect::<Option<Vec<_>>>()?;
+        if !r.0.is_empty() {
+            return None;
+        }
+        Some(Self {
+            grid,
+            times_s,
+            snapshots,
+            far_m,
+            fill_clock: FillClock::default(),
+            perimeter_m,
+            reference,
+            centroids_m: OnceLock::new(),
+            loops: OnceLock::new(),
+        })
     }
 
     /// Snapshot times `start, start + every, ...` up to and including `end`.
@@ -146,9 +247,29 @@ impl FireHistory {
         &self.times_s
     }
 
-    /// The snapshot `k` as `f64` values, for contouring and statistics.
+    /// The snapshot `k` as `f64` values: every node's (computing the distances no read has
+    /// needed yet, the whole grid's).
     pub fn snapshot(&self, k: usize) -> Vec<f64> {
-        self.snapshots[k].iter().map(|&v| v as f64).collect()
+        self.snapshots[k].values_f64(&self.grid, &self.fill_clock)
+    }
+
+    /// Snapshot `k`'s values with the same front, areas and signs as [`Self::snapshot`] but
+    /// `±` a far distance away from the front: what contours and statistics read, without
+    /// computing a distance.
+    fn contour_values(&self, k: usize) -> Vec<f64> {
+        self.snapshots[k].raw_f64(&self.grid)
+    }
+
+    /// How many of the snapshots' tiles of distances have been computed, of how many (they
+    /// are computed when first read).
+    pub fn tiles_filled(&self) -> (usize, usize) {
+        self.snapshots.iter().map(|s| s.tiles_filled()).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    }
+
+    /// Seconds spent so far computing the snapshots' distances on demand (on any thread):
+    /// with the time [`Self::compute`] took, what this fire has cost.
+    pub fn fill_seconds(&self) -> f64 {
+        self.fill_clock.seconds()
     }
 
     /// Head/back/flank reference, when the fire was simulated from an ignition.
@@ -223,11 +344,11 @@ impl FireHistory {
         let g = self.grid;
         self.snapshots
             .iter()
-            .map(|phi| {
+            .map(|snapshot| {
                 let (mut sx, mut sy, mut count) = (0.0, 0.0, 0usize);
                 for j in 0..g.ny {
                     for i in 0..g.nx {
-                        if phi[g.index(i, j)] < 0.0 {
+                        if snapshot.burned(g.index(i, j)) {
                             sx += i as f64;
                             sy += j as f64;
                             count += 1;
@@ -279,9 +400,10 @@ impl FireHistory {
     #[inline]
     fn sample_snapshot(&self, k: usize, x_m: f64, y_m: f64) -> (f64, f64, f64) {
         let g = &self.grid;
-        let f = &self.snapshots[k];
         let (i, j, fx, fy) = g.locate(x_m, y_m);
-        let at = |i: usize, j: usize| f[j * g.nx + i] as f64;
+        // The cell's tile holds its corners' stencils too.
+        let (f, i0, j0, w) = self.snapshots[k].tile_of_cell(g, i, j, &self.fill_clock);
+        let at = |i: usize, j: usize| f[(j - j0) * w + (i - i0)] as f64;
         let inv2h = 0.5 / g.cell_m;
         // Value and central-difference gradient at node (i, j), one-sided at the edges.
         let node = |i: usize, j: usize| {
@@ -304,7 +426,7 @@ impl FireHistory {
 
     /// Statistics of snapshot `k`.
     pub fn stats(&self, k: usize) -> FireStats {
-        let phi = self.snapshot(k);
+        let phi = self.contour_values(k);
         let g = &self.grid;
         let (mut head_m, mut back_m, mut flank_m) = (None, None, None);
         if let Some(r) = self.reference {
@@ -336,7 +458,7 @@ impl FireHistory {
 
     /// The front at snapshot `k` as polylines, metres.
     pub fn front(&self, k: usize) -> Vec<Vec<(f64, f64)>> {
-        contour::polylines(&self.grid, &self.snapshot(k))
+        contour::polylines(&self.grid, &self.contour_values(k))
     }
 }
 
@@ -442,6 +564,40 @@ mod tests {
                 (a * t.cos(), b * t.sin())
             })
             .collect()
+    }
+
+    #[test]
+    fn a_history_read_back_from_its_bytes_answers_to_the_bit_and_bad_bytes_are_refused() {
+        let cfg: crate::FireConfig = toml::from_str(
+            r#"
+            nx = 90
+            ny = 80
+            cell_m = 10.0
+            spread = { model = "elliptical", head_mps = 1.2, midflame_wind_mps = 6.0, wind_deg = 30.0 }
+            "#,
+        )
+        .unwrap();
+        let model = cfg.validate(std::path::Path::new(".")).unwrap();
+        let history = FireHistory::compute(&model, &[0.0, 60.0, 120.0], &mut |_| {});
+        // A read before writing fills a tile; the bytes do not hold it.
+        history.sample(300.0, 200.0, 90.0);
+        let bytes = history.to_bytes();
+        let back = FireHistory::from_bytes(&bytes).expect("its own bytes");
+        assert_eq!(back.tiles_filled().0, 0);
+        for k in 0..3 {
+            assert_eq!(back.snapshot(k), history.snapshot(k));
+            assert_eq!(back.stats(k), history.stats(k));
+            assert_eq!(back.front(k), history.front(k));
+        }
+        assert_eq!(back.times_s(), history.times_s());
+        assert_eq!(back.reference(), history.reference());
+        assert_eq!(back.sample(512.3, 401.7, 77.0), history.sample(512.3, 401.7, 77.0));
+        assert_eq!(back.to_bytes(), bytes);
+        // Cut short, grown, or of another format: refused, never a wrong history.
+        assert!(FireHistory::from_bytes(&bytes[..bytes.len() - 1]).is_none());
+        assert!(FireHistory::from_bytes(&[&bytes[..], &[0]].concat()).is_none());
+        assert!(FireHistory::from_bytes(&[b"FSFIRE00", &bytes[8..]].concat()).is_none());
+        assert!(FireHistory::from_bytes(&[]).is_none());
     }
 
     #[test]

@@ -41,6 +41,7 @@ pub mod grid;
 pub mod history;
 pub mod levelset;
 mod rate;
+mod snapshot;
 pub mod spread;
 
 pub use config::{
@@ -50,4 +51,9 @@ pub use error::FireError;
 pub use grid::Grid;
 pub use history::{FireHistory, FireSample, FireStats, Reference};
 pub use levelset::{LevelSet, NumericsConfig};
+pub use snapshot::Redistancing;
+
+/// A fingerprint of this crate's sources: what a history cached on disk is keyed by beside
+/// its fire, so that a changed solver never reads an old one.
+pub const SOURCE_FINGERPRINT: &str = env!("FIRESWARM_FIRE_SOURCE");
 pub use spread::SpreadShape;

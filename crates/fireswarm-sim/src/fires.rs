@@ -44,7 +44,7 @@ pub struct FirePool {
 pub struct PoolCost {
     /// Fires computed.
     pub fires: usize,
-    /// Seconds spent computing them.
+    /// Seconds spent computing them (their solves and their snapshots' distances).
     pub seconds: f64,
 }
 
@@ -108,11 +108,13 @@ impl FirePool {
             .clone()
     }
 
-    /// The fires computed so far and their cost.
+    /// The fires computed so far and their cost: each one's solve and, wherever they were
+    /// spent, the distances its snapshots computed on demand since.
     pub fn cost(&self) -> PoolCost {
+        let filled: f64 = self.histories.iter().filter_map(|h| h.get()).map(|h| h.fill_seconds()).sum();
         PoolCost {
             fires: self.computed.load(Ordering::Relaxed),
-            seconds: self.compute_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+            seconds: self.compute_ns.load(Ordering::Relaxed) as f64 * 1e-9 + filled,
         }
     }
 }

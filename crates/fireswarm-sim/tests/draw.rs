@@ -105,3 +105,80 @@ fn draw_refuses_the_keys_it_draws_naming_them() {
     let e = Scenario::load("paper-5uav", &["draw.pool=4".into()]).unwrap_err();
     assert!(e.to_string().contains("fire.spread") && e.to_string().contains("[draw]"), "{e}");
 }
+
+/// The snapshots' distances, computed on demand per tile, are the whole-grid re-distancing's
+/// within 0.1 m wherever UAVs sample them, but where the sweep itself is off: on 5 fires of
+/// `wildfires-5uav`'s pool as built in, in an episode of the geometric controller and one of
+/// random actions (an untrained learner, which strays far wider than a trained one) on each.
+///
+/// The sweep carries each node's nearest segment from its neighbours and now and then keeps
+/// one that is not the nearest, so its value is the larger there, by a fraction of a cell;
+/// on demand every node gets the nearest. Where they differ by more than 0.1 m the on-demand
+/// value must be the nearer one, and within a quarter of a cell.
+#[test]
+fn distances_computed_on_demand_are_the_whole_grid_ones_where_uavs_fly() {
+    use fireswarm_fire::{FireHistory, Redistancing};
+    let s = Scenario::load("wildfires-5uav", &[]).unwrap();
+    let pool = Arc::new(FirePool::new(&s, 100, "train", 5).unwrap());
+    let mut env = FireSwarmEnv::on(&s, Fires::Pool(pool.clone()), s.config.reward);
+    let (mut worst, mut samples, mut over) = (0.0f64, 0usize, 0usize);
+    let quarter = 0.25 * s.config.fire.cell_m.unwrap();
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    for k in 0..5 {
+        let whole = FireHistory::compute_with(
+            pool.model(k),
+            &s.history_times(),
+            &mut |_| {},
+            Redistancing::WholeGrid,
+        );
+        for random in [false, true] {
+            env.select_fire(k).unwrap();
+            env.reset(k as u64);
+            let mut policy = Geometric::new(Default::default());
+            let mut actions = vec![[0.0; 5]; env.n_agents()];
+            loop {
+                if random {
+                    for a in actions.iter_mut().flatten() {
+                        rng ^= rng << 13;
+                        rng ^= rng >> 7;
+                        rng ^= rng << 17;
+                        *a = (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+                    }
+                } else {
+                    policy.act(&env, &mut actions);
+                }
+                let done = {
+                    let out = env.step(&actions).unwrap();
+                    out.terminated[0] || out.truncated[0]
+                };
+                let t = env.time_s();
+                for (u, got) in env.uavs().iter().zip(env.samples()) {
+                    let want = whole.sample(u.x_m, u.y_m, t).phi_m;
+                    let (got, gap) = (got.phi_m, (got.phi_m - want).abs());
+                    assert_eq!(got.signum(), want.signum(), "fire {k} at ({}, {}), {t} s", u.x_m, u.y_m);
+                    if gap > 0.1 {
+                        assert!(
+                            got.abs() < want.abs() && gap < quarter,
+                            "fire {k} at ({}, {}), {t} s: Phi {got} on demand, {want} swept",
+                            u.x_m,
+                            u.y_m
+                        );
+                        over += 1;
+                    }
+                    worst = worst.max(gap);
+                    samples += 1;
+                }
+                if done {
+                    break;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{samples} samples; largest difference in Phi {worst:.4} m; {over} over 0.1 m, each the nearer"
+    );
+    assert!(samples > 5 * 2 * 5 * 100, "{samples} samples");
+    assert!(over * 1000 < samples, "{over} of {samples} samples differ by more than 0.1 m");
+    let (filled, tiles) = pool.fire(0).tiles_filled();
+    assert!(filled * 10 < tiles, "the episodes filled {filled} of the first fire's {tiles} tiles");
+}
