@@ -12,12 +12,14 @@ use fireswarm_fire::FireHistory;
 
 use crate::progress;
 
-/// The scenario's fire history, computed once, with a progress bar.
+/// The scenario's fire history, computed once (with a progress bar) or taken from the
+/// [fire cache](crate::fire_cache).
 pub fn fire_history(scenario: &Scenario, quiet: bool) -> Arc<FireHistory> {
     let bar = progress::bar(1000, "fire history", quiet);
-    let fire = scenario.fire_history(&mut |f| bar.set_position((f * 1000.0) as u64));
+    let fire = crate::fire_cache::FireCache::global()
+        .history_with_progress(scenario, &mut |f| bar.set_position((f * 1000.0) as u64));
     bar.finish_and_clear();
-    Arc::new(fire)
+    fire
 }
 
 /// A run's fires: one history for every episode, computed once (a scenario without

@@ -32,6 +32,7 @@ pub mod config;
 pub mod evaluation;
 pub mod experiment;
 pub mod files;
+pub mod fire_cache;
 pub mod fleet_env;
 pub mod input;
 pub mod keys;

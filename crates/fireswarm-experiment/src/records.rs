@@ -61,7 +61,7 @@ pub struct Timing {
     pub agent_steps_per_s: f64,
     /// Evaluation.
     pub evaluation_s: f64,
-    /// Computing the fire history.
+    /// Computing the fire history (near 0 when the fire cache had it).
     pub fire_history_s: f64,
     /// CPU time of this process's training (of this attempt only, after a resume).
     pub training_cpu_s: f64,

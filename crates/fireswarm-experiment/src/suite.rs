@@ -260,7 +260,8 @@ pub fn fly_suite(
     let n = base.config.fleet.n_uavs;
     let mut fires = Vec::with_capacity(scenarios.len());
     for (entry, scenario) in suite.file.fires.iter().zip(&scenarios) {
-        let fire = std::sync::Arc::new(scenario.fire_history(&mut |_| {}));
+        // Computed once by whichever run of a comparison flies it first, or read from disk.
+        let fire = crate::fire_cache::FireCache::global().history(scenario);
         let mut env = FireSwarmEnv::new(scenario, fire);
         let mut flown = policy::policy(scenario, learner);
         let mut first = Vec::new();

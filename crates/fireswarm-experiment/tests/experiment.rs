@@ -461,6 +461,29 @@ fn a_comparison_on_a_suite_tables_every_method_beside_the_geometric_controller()
     let geometric = rows.iter().find(|r| r["method"] == "geometric").unwrap();
     assert_eq!(geometric["tracking_error_m"], geometric["geometric_tracking_error_m"]);
     assert_eq!(geometric["reward_at_least_geometric"], 1.0);
+    // A run inside the comparison (its suite fires shared with the other runs, or read from
+    // the fire cache) writes what the same run writes alone, then flown on the suite alone.
+    let inside = out.join("runs").join("ddpg-seed0");
+    let alone = root.path().join("alone");
+    let job = RunRequest {
+        scenario: request.scenario.clone(),
+        set: request.set.clone(),
+        seed: 0,
+        episodes: Some(1),
+        ..RunRequest::new(&request.scenario, Method::Ddpg)
+    };
+    Experiment::load(&job).unwrap().run(&alone, false, true).unwrap();
+    fireswarm_experiment::experiment::evaluate_suite(
+        &alone,
+        &suite::Suite::find(file.to_str().unwrap()).unwrap(),
+        &EvalOptions::default(),
+        true,
+    )
+    .unwrap();
+    for name in [files::SUMMARY, files::TRAJECTORIES, "eval-tiny.json"] {
+        let (a, b) = (std::fs::read(inside.join(name)).unwrap(), std::fs::read(alone.join(name)).unwrap());
+        assert!(a == b, "{name} differs inside the comparison and alone");
+    }
     // A suite that does not exist is refused before any run.
     let bad =
         CompareRequest { suite: Some("no-such-suite".into()), out: Some(root.path().join("bad")), ..request };
