@@ -30,12 +30,14 @@ fn main() {
     let history = FireHistory::compute(&model, &[seconds], &mut |_| {});
     let secs = started.elapsed().as_secs_f64();
     let s = history.stats(history.times_s().len() - 1);
-    // A hash of every bit of the last snapshot: a change that should leave the solution as it
-    // is must leave this as it is.
+    // A hash of the stored history (burned bits, the solver's values near the front, the
+    // front's segments: everything a snapshot's every value is computed from), without
+    // filling the grid's distances, which no reader asks for: a change that should leave the
+    // solution as it is must leave this as it is.
     let hash = history
-        .snapshot(history.times_s().len() - 1)
+        .to_bytes()
         .iter()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3));
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
     println!(
         "{n}x{n}, {seconds} s: {secs:.3} s; head {:.2} m, burned {:.0} m², snapshot hash {hash:016x}",
         s.head_m.unwrap_or(f64::NAN),
