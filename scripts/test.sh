@@ -9,19 +9,19 @@
 # 4. the third-party learner examples for a few thousand steps (the plumbing, not a result).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+step() { echo "test.sh: $1 done at ${SECONDS} s"; }
 
-cargo test --workspace
+# In release: the Python extension below is built in release too, so the two builds share
+# every dependency compiled once (a debug test build was a second whole build, 8 minutes of
+# CI's 2 cores), and the fire and learning tests run at full speed.
+cargo test --workspace --release
+step "Rust tests"
 # The architecture's two rules that no compiler checks: no module of a crate imports one that
 # imports it back, and the world server links no plotting library.
 python3 scripts/check_modules.py
 if cargo tree -p fireswarm-world -e normal --prefix none | grep -E '^(plotters|gif|fireswarm-viz) '; then
   echo "scripts/test.sh: fireswarm-world links a plotting library (above)" >&2
   exit 1
-fi
-if [ "${FIRESWARM_TEST_LOW_DISK:-0}" = 1 ]; then
-  # CI on a small disk: the debug build is not used past this point (the Python package is
-  # built in release); 1.6 GB back before the Python environment's ~5 GB.
-  rm -rf target/debug
 fi
 
 venv=target/py
@@ -42,10 +42,13 @@ if [ "$(pins)" != "$(installed)" ]; then
   pins | grep -v -E "$heavy" | pip install --quiet --no-deps -r /dev/stdin
 fi
 # maturin is found on PATH by the build; the build reuses target/ like cargo does.
+step "Python environment"
 PATH="$PWD/$venv/bin:$PATH" pip install --quiet --no-build-isolation .
 py="$PWD/$venv/bin/python"
+step "Python extension"
 
-"$py" -m pytest -q python/tests --ignore=python/tests/test_ray.py
+"$py" -m pytest -q --durations=12 python/tests --ignore=python/tests/test_ray.py
+step "Python tests"
 
 if unshare --net true 2>/dev/null; then
   unshare --net sh -c "ip link set lo up && FIRESWARM_REQUIRE_RAY=1 '$py' -m pytest -q python/tests/test_ray.py"
@@ -54,5 +57,7 @@ else
   "$py" -m pytest -q python/tests/test_ray.py
 fi
 
+step "Ray test"
 "$py" -W ignore examples/sb3_supersuit.py --timesteps 3000
 "$py" -W ignore examples/torchrl_mappo.py --frames 4000
+step "examples"
