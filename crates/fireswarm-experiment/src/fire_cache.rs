@@ -73,7 +73,11 @@ impl FireCache {
     }
 
     /// [`Self::history`], reporting a computation's progress (0 to 1) to `progress`.
-    pub fn history_with_progress(&self, scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Arc<FireHistory> {
+    pub fn history_with_progress(
+        &self,
+        scenario: &Scenario,
+        progress: &mut dyn FnMut(f64),
+    ) -> Arc<FireHistory> {
         let times = scenario.history_times();
         let key = key(&scenario.fire, &times);
         let slot = self.memory.lock().expect("the cache's map").entry(key.clone()).or_default().clone();
