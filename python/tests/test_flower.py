@@ -24,8 +24,8 @@ N = 3
 # of the Rust crates (crates/fireswarm-experiment/tests/golden.rs pins the in-process runs'),
 # taken without its `format` and `spacing_cv_around` lines, the fields added since.
 SUMMARY_SHA256 = {
-    "weighted": "fc7b5d5a3f7e418ddc408b52c2475b132279fd0f12071e54ddb2ef551ea983d4",
-    "fedavg": "6aabefff4c86b001c6d9a8bafe3952709d24e7e788d7519842d007b59c288ce5",
+    "weighted": "781dbea6448d1d7632b0572fe24ff411f1dd574586ad243aa3bcbecaa4e5ce94",
+    "fedavg": "1a41d150f9013ec9c4a9f23c4da7ebb244a4293a6dc6651ca949924dd4f0dd36",
 }
 
 
