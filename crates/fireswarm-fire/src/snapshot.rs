@@ -71,7 +71,8 @@ impl FillClock {
     }
 }
 
-/// How [`Snapshot`]s are stored.
+/// How a fire history stores its snapshots: the distances away from the front computed
+/// per tile when first read, or all of them up front.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Redistancing {
     /// Each tile's distances computed when first read (the default).
