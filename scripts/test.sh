@@ -47,7 +47,8 @@ PATH="$PWD/$venv/bin:$PATH" pip install --quiet --no-build-isolation .
 py="$PWD/$venv/bin/python"
 step "Python extension"
 
-"$py" -m pytest -q --durations=12 python/tests --ignore=python/tests/test_ray.py
+# Two workers (pytest-xdist): the Flower tests spend most of their time waiting on processes.
+"$py" -m pytest -q -n 2 --durations=12 python/tests --ignore=python/tests/test_ray.py
 step "Python tests"
 
 if unshare --net true 2>/dev/null; then
