@@ -29,13 +29,20 @@ pub struct RunFires<'a> {
     seed: u64,
     one: Option<Arc<FireHistory>>,
     training: std::sync::OnceLock<Fires>,
+    validation: std::sync::OnceLock<Fires>,
 }
 
 impl<'a> RunFires<'a> {
     /// The fires of run `seed` on `scenario` (its one fire computed now, with a progress bar).
     pub fn new(scenario: &'a Scenario, seed: u64, quiet: bool) -> Self {
         let one = (!scenario.draws_fires()).then(|| fire_history(scenario, quiet));
-        Self { scenario, seed, one, training: std::sync::OnceLock::new() }
+        Self {
+            scenario,
+            seed,
+            one,
+            training: std::sync::OnceLock::new(),
+            validation: std::sync::OnceLock::new(),
+        }
     }
 
     /// Fires of seed stream `name` (see [`stream`]): the one fire, or a pool of `size`.
@@ -56,6 +63,21 @@ impl<'a> RunFires<'a> {
                 self.stream(stream::TRAIN, self.scenario.config.draw.as_ref().map_or(1, |d| d.pool))
             })
             .clone()
+    }
+
+    /// Model selection's fires: a pool of `size` (one pool however often it is asked for).
+    pub fn validation(&self, size: usize) -> Fires {
+        self.validation.get_or_init(|| self.stream(stream::VALIDATE, size)).clone()
+    }
+
+    /// What training's fires cost: its pool's and model selection's, the fires computed and
+    /// the seconds spent on them (solves and the distances their snapshots filled).
+    pub fn training_cost(&self) -> fireswarm_sim::fires::PoolCost {
+        let (a, b) = (
+            self.training.get().map(Fires::cost).unwrap_or_default(),
+            self.validation.get().map(Fires::cost).unwrap_or_default(),
+        );
+        fireswarm_sim::fires::PoolCost { fires: a.fires + b.fires, seconds: a.seconds + b.seconds }
     }
 
     /// Evaluation's fires: one per evaluation episode.

@@ -199,7 +199,7 @@ impl Experiment {
             Some(cfg) => {
                 let (learner, steps) = self.train(cfg, &fires, &dir, resume_from, quiet)?;
                 training_env_steps = steps;
-                pool = fires.training().cost();
+                pool = fires.training_cost();
                 Some(learner)
             }
             None => None,

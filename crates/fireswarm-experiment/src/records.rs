@@ -69,8 +69,8 @@ pub struct Timing {
     pub training_env_steps: usize,
     /// Training.
     pub training_s: f64,
-    /// Distinct fires training flew (computed when first flown; 0 on a scenario's one fire,
-    /// whose cost is `fire_history_s`).
+    /// Distinct fires training flew, model selection's validation fires included (computed
+    /// when first flown; 0 on a scenario's one fire, whose cost is `fire_history_s`).
     #[serde(default)]
     pub training_fires: usize,
     /// Seconds spent computing them, inside `training_s`: their solves, and the distances

@@ -8,7 +8,7 @@ use fireswarm_learn::{
     candle_ddpg::agent_slice, checkpoint, faults::Deviation, ClientTrainer, DdpgLearner, EpisodeLog,
     NamedTensor, Trainer,
 };
-use fireswarm_sim::{fires::stream, seeds, FireSwarmEnv, Fires, Scenario};
+use fireswarm_sim::{seeds, FireSwarmEnv, Fires, Scenario};
 
 use crate::{
     backend::{self, Learner},
@@ -142,11 +142,7 @@ pub fn train(
         Select::Last => None,
         Select::Validation => Some(Selection::new(
             scenario,
-            FireSwarmEnv::on(
-                scenario,
-                fires.stream(stream::VALIDATE, cfg.train.validate_episodes),
-                scenario.config.reward,
-            ),
+            FireSwarmEnv::on(scenario, fires.validation(cfg.train.validate_episodes), scenario.config.reward),
             &cfg.train,
             seed,
             dir,

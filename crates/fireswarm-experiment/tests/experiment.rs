@@ -244,7 +244,10 @@ fn training_on_drawn_fires_flies_the_whole_pool_and_repeats_itself() {
     let out = root.path().join("run");
     let outcome = Experiment::load(&drawn(2)).unwrap().run(&out, false, true).unwrap();
     let timing = Timing::read(&out).unwrap();
-    assert_eq!(timing.training_fires, 3, "four episodes on a pool of three fires");
+    assert_eq!(
+        timing.training_fires, 6,
+        "four episodes on a pool of three fires, and model selection's three validation fires"
+    );
     assert!(timing.training_fires_s > 0.0);
     // Each evaluation episode on its own fire: the fronts differ, so the spacings do.
     let d: Vec<f64> = outcome.summary.episodes.iter().map(|m| m.d_des_m).collect();
