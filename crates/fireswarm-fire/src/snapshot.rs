@@ -122,9 +122,11 @@ impl Snapshot {
                     .collect();
                 outside.sort_unstable();
                 outside.dedup();
+                // Every segment, with no bound to stop the scan (rarely more than a few nodes).
+                let every: Vec<(f64, Segment)> = snapshot.front.iter().map(|s| (0.0, *s)).collect();
                 let outside: Vec<(usize, f64)> = outside
                     .into_iter()
-                    .map(|k| (k, snapshot.distance(grid, k % grid.nx, k / grid.nx, &snapshot.front)))
+                    .map(|k| (k, snapshot.distance(grid, k % grid.nx, k / grid.nx, (0.0, 0.0), &every)))
                     .collect();
                 fixed.extend(outside.iter().map(|&(k, d)| (k as u32, d as f32)));
                 fixed.sort_unstable_by_key(|e| e.0);
@@ -204,10 +206,29 @@ impl Snapshot {
     }
 
     /// The signed distance of node `(i, j)` to the nearest of `candidates`, at most `far_m`.
-    fn distance(&self, grid: &Grid, i: usize, j: usize, candidates: &[Segment]) -> f64 {
+    /// The signed distance of node `(i, j)` to the nearest of `candidates`: segments with
+    /// their distance to the tile's centre `centre`, nearest first. A segment `d` from the
+    /// centre is at least `d - |node - centre|` from the node, so the scan stops once that
+    /// bound passes the nearest so far: the same minimum as a scan of them all, to the bit.
+    fn distance(
+        &self,
+        grid: &Grid,
+        i: usize,
+        j: usize,
+        centre: (f64, f64),
+        candidates: &[(f64, Segment)],
+    ) -> f64 {
         let (x, y) = grid.node_xy(i, j);
-        let d_sq =
-            candidates.iter().map(|s| point_segment_distance_sq(x, y, s)).fold(f64::INFINITY, f64::min);
+        let off_centre = (x - centre.0).hypot(y - centre.1);
+        let mut d_sq = f64::INFINITY;
+        for (from_centre, s) in candidates {
+            // A hair of slack for the rounding of the bound itself.
+            let bound = from_centre - off_centre;
+            if bound > 0.0 && bound * bound > d_sq * (1.0 + 1e-9) + 1e-9 {
+                break;
+            }
+            d_sq = d_sq.min(point_segment_distance_sq(x, y, s));
+        }
         let magnitude = if d_sq.is_finite() { d_sq.sqrt().min(self.far_m) } else { self.far_m };
         if self.is_burned(grid.index(i, j)) {
             -magnitude
@@ -258,13 +279,14 @@ impl Snapshot {
         let d_c = from_centre.iter().copied().fold(f64::INFINITY, f64::min);
         // A hair of slack for rounding in the bound itself.
         let reach = d_c + 2.0 * r + 1e-6 * (1.0 + d_c);
-        let candidates: Vec<Segment> =
-            self.front.iter().zip(&from_centre).filter(|(_, &d)| d <= reach).map(|(s, _)| *s).collect();
+        let mut candidates: Vec<(f64, Segment)> =
+            self.front.iter().zip(&from_centre).filter(|(_, &d)| d <= reach).map(|(s, &d)| (d, *s)).collect();
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
         rows.clone()
             .flat_map(|j| cols.clone().map(move |i| (i, j)))
             .map(|(i, j)| match self.fixed_at(grid.index(i, j)) {
                 Some(v) => v,
-                None => self.distance(grid, i, j, &candidates) as f32,
+                None => self.distance(grid, i, j, (cx, cy), &candidates) as f32,
             })
             .collect()
     }
@@ -427,6 +449,40 @@ mod tests {
         // The contours are the same: the crossing cells' corners are fixed in both.
         assert!((p_lazy - p_swept).abs() < 1e-9 * p_swept, "{p_lazy} vs {p_swept}");
         assert_eq!(contour::segments(&g, &lazy.raw_f64(&g)), contour::segments(&g, &b));
+    }
+
+    #[test]
+    fn a_tile_holds_the_nearest_of_every_segment_to_the_bit() {
+        // Two fires, one far off the other: the far tiles' candidates are many, and the scan
+        // that stops at the bound must still find the very nearest.
+        let g = Grid { nx: 160, ny: 120, cell_m: 5.0, x0_m: 0.0, y0_m: 0.0 };
+        let phi: Vec<f64> = ellipse_phi(&g)
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| {
+                let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+                p.min((x - 700.0).hypot(y - 480.0) - 40.0)
+            })
+            .collect();
+        let far = 1e4;
+        let (snapshot, _) = Snapshot::store(&g, &phi, 0.0, far, Redistancing::OnDemand);
+        let values = snapshot.values_f64(&g, &FillClock::default());
+        let mut checked = 0;
+        for (k, &v) in values.iter().enumerate() {
+            if snapshot.fixed_at(k).is_some() {
+                continue;
+            }
+            let (x, y) = g.node_xy(k % g.nx, k / g.nx);
+            let d_sq = snapshot
+                .front
+                .iter()
+                .map(|s| point_segment_distance_sq(x, y, s))
+                .fold(f64::INFINITY, f64::min);
+            let exact = d_sq.sqrt().min(far) as f32;
+            assert_eq!(v.abs() as f32, exact, "node {k}");
+            checked += 1;
+        }
+        assert!(checked > g.len() / 2, "{checked}");
     }
 
     #[test]
